@@ -1,17 +1,55 @@
-# The functional core: physics, estimation, control, identification, scoring, config.
-# Plain C++ over Eigen and Protobuf: no DDS, no I/O in the loop.
-set(PROTO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/config)
-set(PROTO_GEN ${CMAKE_CURRENT_BINARY_DIR}/proto)
-file(MAKE_DIRECTORY ${PROTO_GEN})
+# The functional core, one library per layer. Plain C++ over Eigen and Protobuf: no DDS, no
+# I/O in the loop. Each layer sees only the headers of the layers it links: its folder is on
+# the include path as aero/<layer>/ through a layer-private root in the build tree, so an
+# include that runs back up the layers fails to compile, and a link that does fails to link.
+#
+#   model ← scenario, control, estimation, loop ← scoring ← sim ← config ← studies, sysid
+#   log (the run log), util (CSV, plots)          dds (in ../common/dds: wire ↔ core)
+
+# aero_layer(NAME DIR SOURCES... DEPENDS targets...): library aero_<NAME> from DIR's files,
+# its headers reachable as "aero/<NAME>/x.h" by whoever links it.
+function(aero_layer name)
+  cmake_parse_arguments(L "" "DIR" "SOURCES;DEPENDS" ${ARGN})
+  if(NOT L_DIR)
+    set(L_DIR ${CMAKE_CURRENT_SOURCE_DIR}/${name})
+  endif()
+  set(root ${PROJECT_BINARY_DIR}/include/${name})
+  file(MAKE_DIRECTORY ${root}/aero)
+  file(CREATE_LINK ${L_DIR} ${root}/aero/${name} SYMBOLIC)
+  if(L_SOURCES)
+    add_library(aero_${name} STATIC ${L_SOURCES})
+    target_include_directories(aero_${name} PUBLIC ${root})
+    target_link_libraries(aero_${name} PUBLIC ${L_DEPENDS})
+    set_target_properties(aero_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  else()
+    add_library(aero_${name} INTERFACE)
+    target_include_directories(aero_${name} INTERFACE ${root})
+    target_link_libraries(aero_${name} INTERFACE ${L_DEPENDS})
+  endif()
+endfunction()
+
+# Sources of a layer: every .cc of its folder but those listed after EXCEPT.
+function(aero_sources out dir)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cc)
+  set(${out} ${srcs} PARENT_SCOPE)
+endfunction()
+
+# Schemas (config, log record, summary): generated as aero/config/<name>.pb.h.
+set(PROTO_SRC_ROOT ${PROJECT_BINARY_DIR}/proto_src)
+set(PROTO_GEN ${PROJECT_BINARY_DIR}/proto)
+file(MAKE_DIRECTORY ${PROTO_SRC_ROOT}/aero ${PROTO_GEN})
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/config ${PROTO_SRC_ROOT}/aero/config SYMBOLIC)
 set(PROTOS aero_config control_tuning log_record summary estimation hil)
 set(PROTO_SRCS)
 foreach(p ${PROTOS})
+  set(src ${CMAKE_CURRENT_SOURCE_DIR}/config/${p}.proto)
   add_custom_command(
-    OUTPUT ${PROTO_GEN}/${p}.pb.cc ${PROTO_GEN}/${p}.pb.h
-    COMMAND protobuf::protoc --cpp_out=${PROTO_GEN} -I ${PROTO_DIR} ${PROTO_DIR}/${p}.proto
-    DEPENDS ${PROTO_DIR}/${p}.proto
+    OUTPUT ${PROTO_GEN}/aero/config/${p}.pb.cc ${PROTO_GEN}/aero/config/${p}.pb.h
+    COMMAND protobuf::protoc --cpp_out=${PROTO_GEN} -I ${PROTO_SRC_ROOT}
+            ${PROTO_SRC_ROOT}/aero/config/${p}.proto
+    DEPENDS ${src}
     COMMENT "protoc ${p}.proto")
-  list(APPEND PROTO_SRCS ${PROTO_GEN}/${p}.pb.cc)
+  list(APPEND PROTO_SRCS ${PROTO_GEN}/aero/config/${p}.pb.cc)
 endforeach()
 add_library(aero_proto STATIC ${PROTO_SRCS})
 target_include_directories(aero_proto PUBLIC ${PROTO_GEN})
@@ -19,29 +57,24 @@ target_link_libraries(aero_proto PUBLIC protobuf::libprotobuf)
 target_compile_options(aero_proto PRIVATE -w)
 set_target_properties(aero_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-file(GLOB_RECURSE CORE_SRCS CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/model/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/control/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/estimation/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/scenario/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/scoring/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/plant/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/config/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/log/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/sysid/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/util/*.cc)
-# Development aid while several people work in one tree: leave out sources matching a regex.
-set(AERO_CORE_EXCLUDE "" CACHE STRING "regex of core sources to leave out (development only)")
-if(AERO_CORE_EXCLUDE)
-  list(FILTER CORE_SRCS EXCLUDE REGEX "${AERO_CORE_EXCLUDE}")
-endif()
-add_library(aero_core STATIC ${CORE_SRCS})
-target_include_directories(aero_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(aero_core PUBLIC aero_proto Eigen3::Eigen)
-set_target_properties(aero_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+foreach(layer model scenario control estimation loop scoring sim log util config studies sysid)
+  aero_sources(${layer}_SRCS ${layer})
+endforeach()
+aero_layer(model SOURCES ${model_SRCS} DEPENDS Eigen3::Eigen)
+aero_layer(scenario SOURCES ${scenario_SRCS} DEPENDS aero_model)
+aero_layer(control SOURCES ${control_SRCS} DEPENDS aero_model)
+aero_layer(estimation SOURCES ${estimation_SRCS} DEPENDS aero_model)
+aero_layer(loop SOURCES ${loop_SRCS} DEPENDS aero_model)
+aero_layer(scoring SOURCES ${scoring_SRCS} DEPENDS aero_scenario)
+aero_layer(sim SOURCES ${sim_SRCS} DEPENDS aero_control aero_estimation aero_loop aero_scoring)
+aero_layer(log SOURCES ${log_SRCS} DEPENDS aero_proto)
+aero_layer(util SOURCES ${util_SRCS})
+aero_layer(config SOURCES ${config_SRCS}
+           DEPENDS aero_proto aero_model aero_scenario aero_control aero_estimation)
+aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)
+aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
 
-# The DDS layer: participants with the loopback profile, QoS per topic, sample conversion.
-file(GLOB DDS_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds/*.cc)
-add_library(aero_dds STATIC ${DDS_SRCS})
-target_link_libraries(aero_dds PUBLIC aero_core aero_msgs spdlog::spdlog)
+# The DDS layer: participants with the loopback profile, QoS per topic, wire ↔ core types.
+aero_sources(dds_SRCS dds)
+aero_layer(dds SOURCES ${dds_SRCS}
+           DEPENDS aero_msgs aero_control aero_estimation aero_scenario spdlog::spdlog)

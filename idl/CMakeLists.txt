@@ -1,6 +1,7 @@
 # IDL is the only definition of the wire types. fastddsgen runs at build time; its output
-# lives in the build tree and is never committed.
-set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# lives in the build tree (as aero/msg/aero.h) and is never committed.
+set(GEN_ROOT ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(GEN_DIR ${GEN_ROOT}/aero/msg)
 set(GEN_SRCS ${GEN_DIR}/aero.cxx ${GEN_DIR}/aeroPubSubTypes.cxx)
 set(GEN_HDRS ${GEN_DIR}/aero.h ${GEN_DIR}/aeroPubSubTypes.h)
 add_custom_command(
@@ -12,5 +13,5 @@ add_custom_command(
 add_library(aero_msgs STATIC ${GEN_SRCS})
 set_target_properties(aero_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(aero_msgs PRIVATE -w)
-target_include_directories(aero_msgs PUBLIC ${GEN_DIR})
+target_include_directories(aero_msgs PUBLIC ${GEN_ROOT})
 target_link_libraries(aero_msgs PUBLIC fastrtps fastcdr)

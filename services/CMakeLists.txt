@@ -1,21 +1,29 @@
-# One process per folder; each a thin shell over common/.
-add_library(aero_service STATIC common/cli.cc)
-target_link_libraries(aero_service PUBLIC aero_dds spdlog::spdlog)
-target_compile_definitions(aero_service PRIVATE AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
-
-foreach(svc plant estimator controller setpoint recorder ctl)
-  file(GLOB SVC_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${svc}/*.cc)
-  if(SVC_SRCS)
-    add_executable(aero_${svc} ${SVC_SRCS})
-    target_link_libraries(aero_${svc} PRIVATE aero_service)
-    set_target_properties(aero_${svc} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-  endif()
-endforeach()
+# One process per folder; each a thin shell over the core's layers, linking only what it uses.
+# services/common is the shell they share (options, signals, logging, the run watch), seen as
+# aero/service/.
+aero_layer(service DIR ${CMAKE_CURRENT_SOURCE_DIR}/common SOURCES common/cli.cc
+           DEPENDS aero_dds spdlog::spdlog)
+target_compile_definitions(aero_service PRIVATE
+  AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 
 # The real AERO: the HIL backend on the Quanser HIL C API, loaded with dlopen at run time, so
 # nothing of the Quanser SDK is needed to build (services/plant/hil, docs/HIL.md).
 file(GLOB HIL_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plant/hil/*.cc)
 add_library(aero_hil_backend STATIC ${HIL_SRCS})
 target_include_directories(aero_hil_backend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plant/hil)
-target_link_libraries(aero_hil_backend PUBLIC aero_core spdlog::spdlog ${CMAKE_DL_LIBS})
-target_link_libraries(aero_plant PRIVATE aero_hil_backend)
+target_link_libraries(aero_hil_backend PUBLIC aero_config spdlog::spdlog ${CMAKE_DL_LIBS})
+
+# aero_service(NAME LIBS...): the program aero_NAME from services/NAME/*.cc.
+function(aero_service name)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cc)
+  add_executable(aero_${name} ${srcs})
+  target_link_libraries(aero_${name} PRIVATE aero_service ${ARGN})
+  set_target_properties(aero_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+endfunction()
+
+aero_service(plant aero_config aero_loop aero_sim aero_hil_backend)
+aero_service(estimator aero_config)
+aero_service(controller aero_config)
+aero_service(setpoint aero_config)
+aero_service(recorder aero_config aero_log aero_scoring aero_sim)
+aero_service(ctl)

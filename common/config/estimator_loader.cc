@@ -1,10 +1,10 @@
-#include "config/estimator_loader.h"
+#include "aero/config/estimator_loader.h"
 
 #include <stdexcept>
 
-#include "config/plant_loader.h"
-#include "config/sensor_loader.h"
-#include "config/text_proto.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/text_proto.h"
 
 namespace aero {
 namespace {

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "estimation.pb.h"
-#include "estimation/estimator.h"
-#include "estimation/kalman.h"
+#include "aero/config/estimation.pb.h"
+#include "aero/estimation/estimator.h"
+#include "aero/estimation/kalman.h"
 
 namespace aero {
 

@@ -1,8 +1,8 @@
-#include "config/plant_loader.h"
+#include "aero/config/plant_loader.h"
 
 #include <cmath>
 
-#include "config/text_proto.h"
+#include "aero/config/text_proto.h"
 
 namespace aero::config {
 namespace {

@@ -4,9 +4,9 @@
 #include <optional>
 #include <string>
 
-#include "aero_config.pb.h"
-#include "model/linear_model.h"
-#include "model/nonlinear_model.h"
+#include "aero/config/aero_config.pb.h"
+#include "aero/model/linear_model.h"
+#include "aero/model/nonlinear_model.h"
 
 namespace aero::config {
 

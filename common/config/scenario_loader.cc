@@ -1,9 +1,9 @@
-#include "config/scenario_loader.h"
+#include "aero/config/scenario_loader.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "config/text_proto.h"
+#include "aero/config/text_proto.h"
 
 namespace aero::config {
 

@@ -1,8 +1,8 @@
 #pragma once
 #include <string>
 
-#include "aero_config.pb.h"
-#include "scenario/setpoint_schedule.h"
+#include "aero/config/aero_config.pb.h"
+#include "aero/scenario/setpoint_schedule.h"
 
 namespace aero::config {
 

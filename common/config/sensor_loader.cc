@@ -1,8 +1,8 @@
-#include "config/sensor_loader.h"
+#include "aero/config/sensor_loader.h"
 
 #include <cmath>
 
-#include "config/text_proto.h"
+#include "aero/config/text_proto.h"
 
 namespace aero::config {
 

@@ -6,8 +6,8 @@
 #include <optional>
 #include <string>
 
-#include "aero_config.pb.h"
-#include "estimation/aero_sensors.h"
+#include "aero/config/aero_config.pb.h"
+#include "aero/estimation/aero_sensors.h"
 
 namespace aero::config {
 

@@ -1,4 +1,4 @@
-#include "config/text_proto.h"
+#include "aero/config/text_proto.h"
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/tokenizer.h>

@@ -1,4 +1,4 @@
-#include "control/cascade.h"
+#include "aero/control/cascade.h"
 
 #include <algorithm>
 #include <cmath>

@@ -12,7 +12,7 @@
 // are back-calculated from the applied voltages, so taking charge is bumpless.
 #include <functional>
 
-#include "control/controller.h"
+#include "aero/control/controller.h"
 
 namespace aero {
 

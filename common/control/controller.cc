@@ -1,4 +1,4 @@
-#include "control/controller.h"
+#include "aero/control/controller.h"
 
 #include <cmath>
 

@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-#include "model/types.h"
+#include "aero/model/types.h"
 
 namespace aero {
 

@@ -1,4 +1,4 @@
-#include "control/design.h"
+#include "aero/control/design.h"
 
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>

@@ -1,4 +1,4 @@
-#include "control/laguerre.h"
+#include "aero/control/laguerre.h"
 
 #include <cmath>
 #include <stdexcept>

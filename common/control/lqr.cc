@@ -1,4 +1,4 @@
-#include "control/lqr.h"
+#include "aero/control/lqr.h"
 
 #include <Eigen/Dense>
 #include <cmath>

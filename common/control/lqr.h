@@ -20,9 +20,9 @@
 // tail after every large step).
 #include <array>
 
-#include "control/controller.h"
-#include "control/design.h"
-#include "model/linear_model.h"
+#include "aero/control/controller.h"
+#include "aero/control/design.h"
+#include "aero/model/linear_model.h"
 
 namespace aero {
 

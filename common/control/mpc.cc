@@ -1,4 +1,4 @@
-#include "control/mpc.h"
+#include "aero/control/mpc.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "control/laguerre.h"
+#include "aero/control/laguerre.h"
 
 namespace aero {
 namespace {

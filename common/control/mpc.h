@@ -25,10 +25,10 @@
 #include <array>
 #include <vector>
 
-#include "control/controller.h"
-#include "control/design.h"
-#include "control/qp.h"
-#include "model/linear_model.h"
+#include "aero/control/controller.h"
+#include "aero/control/design.h"
+#include "aero/control/qp.h"
+#include "aero/model/linear_model.h"
 
 namespace aero {
 

@@ -1,4 +1,4 @@
-#include "control/mrac.h"
+#include "aero/control/mrac.h"
 
 #include <algorithm>
 #include <cmath>

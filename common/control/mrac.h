@@ -27,7 +27,7 @@
 // voltages.
 #include <functional>
 
-#include "control/controller.h"
+#include "aero/control/controller.h"
 
 namespace aero {
 

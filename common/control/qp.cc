@@ -1,4 +1,4 @@
-#include "control/qp.h"
+#include "aero/control/qp.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>

@@ -1,4 +1,4 @@
-#include "dds/convert.h"
+#include "aero/dds/convert.h"
 
 namespace aero::dds {
 

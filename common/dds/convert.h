@@ -2,10 +2,10 @@
 // Between the wire types (idl/aero.idl) and the core's types. The only place that knows both.
 #include <optional>
 
-#include "aero.h"
-#include "control/controller.h"
-#include "estimation/estimator.h"
-#include "scenario/setpoint_schedule.h"
+#include "aero/msg/aero.h"
+#include "aero/control/controller.h"
+#include "aero/estimation/estimator.h"
+#include "aero/scenario/setpoint_schedule.h"
 
 namespace aero::dds {
 

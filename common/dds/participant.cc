@@ -1,4 +1,4 @@
-#include "dds/participant.h"
+#include "aero/dds/participant.h"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>

@@ -1,4 +1,4 @@
-#include "dds/topics.h"
+#include "aero/dds/topics.h"
 
 #include <fastrtps/rtps/common/Time_t.h>
 

@@ -1,4 +1,4 @@
-#include "estimation/aero_sensors.h"
+#include "aero/estimation/aero_sensors.h"
 
 #include <cmath>
 #include <stdexcept>

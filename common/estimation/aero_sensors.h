@@ -15,8 +15,8 @@
 #include <Eigen/Core>
 #include <cstdint>
 
-#include "estimation/gaussian.h"
-#include "estimation/sensor_model.h"
+#include "aero/estimation/gaussian.h"
+#include "aero/estimation/sensor_model.h"
 
 namespace aero {
 

@@ -1,4 +1,4 @@
-#include "estimation/estimator.h"
+#include "aero/estimation/estimator.h"
 
 #include <cmath>
 #include <stdexcept>

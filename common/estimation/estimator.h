@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <string>
 
-#include "estimation/sensor_reading.h"
+#include "aero/estimation/sensor_reading.h"
 
 namespace aero {
 

@@ -1,11 +1,11 @@
-#include "estimation/kalman.h"
+#include "aero/estimation/kalman.h"
 
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include "estimation/discretize.h"
+#include "aero/estimation/discretize.h"
 
 namespace aero {
 namespace {

@@ -20,8 +20,8 @@
 // kEncoderOnly. quality = trace of the covariance of (θp, θy, θ̇p, θ̇y).
 #include <Eigen/Core>
 
-#include "estimation/estimator.h"
-#include "model/linear_model.h"
+#include "aero/estimation/estimator.h"
+#include "aero/model/linear_model.h"
 
 namespace aero {
 

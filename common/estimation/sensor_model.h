@@ -2,7 +2,7 @@
 // The simulated AERO's sensors: encoders and gyro computed from the true state.
 // IdealSensors: no quantisation, no noise. AeroSensors (aero_sensors.h): the real ones.
 // By config: make_sensor_model (config/sensor_loader.h).
-#include "estimation/sensor_reading.h"
+#include "aero/estimation/sensor_reading.h"
 
 namespace aero {
 

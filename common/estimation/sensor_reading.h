@@ -3,7 +3,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
-#include "model/types.h"
+#include "aero/model/types.h"
 
 namespace aero {
 

@@ -1,4 +1,4 @@
-#include "log/run_log.h"
+#include "aero/log/run_log.h"
 
 #include <google/protobuf/io/zero_copy_stream_impl.h>
 #include <google/protobuf/util/delimited_message_util.h>

@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-#include "log_record.pb.h"
+#include "aero/config/log_record.pb.h"
 
 namespace aero::log {
 

@@ -1,7 +1,7 @@
 #pragma once
 // Fixed-step integrators behind one small interface. Fixed steps keep lockstep runs
 // deterministic and equal to the in-process simulation.
-#include "model/plant_model.h"
+#include "aero/model/plant_model.h"
 
 namespace aero {
 

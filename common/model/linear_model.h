@@ -6,7 +6,7 @@
 //   linear      Eq. 158     (the hand-tuned design model used by every controller)
 #include <Eigen/Core>
 
-#include "model/plant_model.h"
+#include "aero/model/plant_model.h"
 
 namespace aero {
 

@@ -1,4 +1,4 @@
-#include "model/nonlinear_model.h"
+#include "aero/model/nonlinear_model.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -16,7 +16,7 @@
 //   |θp| ≤ 60°: an inelastic mechanical stop.
 //
 // Decisions on the thesis' typos are in docs/MODEL.md.
-#include "model/plant_model.h"
+#include "aero/model/plant_model.h"
 
 namespace aero {
 

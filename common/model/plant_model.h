@@ -4,7 +4,7 @@
 #include <memory>
 #include <string>
 
-#include "model/types.h"
+#include "aero/model/types.h"
 
 namespace aero {
 

@@ -1,4 +1,4 @@
-#include "scenario/setpoint_schedule.h"
+#include "aero/scenario/setpoint_schedule.h"
 
 #include <algorithm>
 #include <cmath>

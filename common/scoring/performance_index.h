@@ -2,7 +2,7 @@
 // Performance index of the thesis, Eq. 159:  PI = ∫₀^T (e_pitch² + e_yaw²) dt,
 // e = command signal − plant output [rad], summed at the control period (rectangle rule,
 // the value at t_k held over [t_k, t_k+1)).
-#include "model/types.h"
+#include "aero/model/types.h"
 
 namespace aero {
 

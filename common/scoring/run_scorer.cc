@@ -1,9 +1,9 @@
-#include "scoring/run_scorer.h"
+#include "aero/scoring/run_scorer.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "scoring/performance_index.h"
+#include "aero/scoring/performance_index.h"
 
 namespace aero {
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "scenario/setpoint_schedule.h"
+#include "aero/scenario/setpoint_schedule.h"
 
 namespace aero {
 

@@ -1,10 +1,10 @@
-#include "sim/closed_loop.h"
+#include "aero/sim/closed_loop.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "plant/actuation_gate.h"
-#include "scoring/performance_index.h"
+#include "aero/loop/actuation_gate.h"
+#include "aero/scoring/performance_index.h"
 
 namespace aero {
 

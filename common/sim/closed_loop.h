@@ -4,11 +4,11 @@
 // numbers (a test). Used by unit tests, the results table and shadow prediction.
 #include <vector>
 
-#include "control/controller.h"
-#include "estimation/estimator.h"
-#include "estimation/sensor_model.h"
-#include "model/integrator.h"
-#include "scenario/setpoint_schedule.h"
+#include "aero/control/controller.h"
+#include "aero/estimation/estimator.h"
+#include "aero/estimation/sensor_model.h"
+#include "aero/model/integrator.h"
+#include "aero/scenario/setpoint_schedule.h"
 
 namespace aero {
 

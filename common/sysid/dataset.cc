@@ -1,11 +1,11 @@
-#include "sysid/dataset.h"
+#include "aero/sysid/dataset.h"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
-#include "util/csv.h"
+#include "aero/util/csv.h"
 
 namespace aero::sysid {
 namespace {

@@ -1,12 +1,12 @@
-#include "sysid/experiment.h"
+#include "aero/sysid/experiment.h"
 
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
 
-#include "model/integrator.h"
-#include "sim/closed_loop.h"
+#include "aero/model/integrator.h"
+#include "aero/sim/closed_loop.h"
 
 namespace aero::sysid {
 

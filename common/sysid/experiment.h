@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <functional>
 
-#include "control/controller.h"
-#include "sysid/dataset.h"
-#include "sysid/identified_model.h"
+#include "aero/control/controller.h"
+#include "aero/sysid/dataset.h"
+#include "aero/sysid/identified_model.h"
 
 namespace aero::sysid {
 

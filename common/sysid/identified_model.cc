@@ -1,11 +1,11 @@
-#include "sysid/identified_model.h"
+#include "aero/sysid/identified_model.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-#include "aero_config.pb.h"
-#include "config/text_proto.h"
+#include "aero/config/aero_config.pb.h"
+#include "aero/config/text_proto.h"
 
 namespace aero::sysid {
 

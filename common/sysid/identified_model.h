@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "model/linear_model.h"
+#include "aero/model/linear_model.h"
 
 namespace aero::sysid {
 

@@ -1,4 +1,4 @@
-#include "sysid/identify.h"
+#include "aero/sysid/identify.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -10,9 +10,9 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "config/plant_loader.h"
-#include "model/integrator.h"
-#include "sim/closed_loop.h"
+#include "aero/config/plant_loader.h"
+#include "aero/model/integrator.h"
+#include "aero/sim/closed_loop.h"
 
 namespace aero::sysid {
 namespace {

@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "sysid/dataset.h"
-#include "sysid/identified_model.h"
-#include "sysid/statistics.h"
+#include "aero/sysid/dataset.h"
+#include "aero/sysid/identified_model.h"
+#include "aero/sysid/statistics.h"
 
 namespace aero::sysid {
 

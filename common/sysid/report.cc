@@ -1,4 +1,4 @@
-#include "sysid/report.h"
+#include "aero/sysid/report.h"
 
 #include <cmath>
 #include <filesystem>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "util/plot.h"
+#include "aero/util/plot.h"
 
 namespace aero::sysid {
 namespace {

@@ -6,7 +6,7 @@
 // a controller's design_model field can read).
 #include <string>
 
-#include "sysid/identify.h"
+#include "aero/sysid/identify.h"
 
 namespace aero::sysid {
 

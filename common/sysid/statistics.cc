@@ -1,4 +1,4 @@
-#include "sysid/statistics.h"
+#include "aero/sysid/statistics.h"
 
 #include <Eigen/Dense>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "util/csv.h"
+#include "aero/util/csv.h"
 
 #include <cmath>
 #include <cstdlib>

@@ -1,4 +1,4 @@
-#include "util/plot.h"
+#include "aero/util/plot.h"
 
 #include <cstdio>
 #include <cstdlib>

@@ -3,9 +3,9 @@
 // finished or failed, every other process finishes its work and exits by itself.
 #include <string>
 
-#include "aeroPubSubTypes.h"
-#include "dds/participant.h"
-#include "dds/topics.h"
+#include "aero/msg/aeroPubSubTypes.h"
+#include "aero/dds/participant.h"
+#include "aero/dds/topics.h"
 
 namespace aero::service {
 

@@ -7,9 +7,9 @@
 #include <map>
 #include <vector>
 
-#include "aero.h"
-#include "dds/convert.h"
-#include "scenario/setpoint_schedule.h"
+#include "aero/msg/aero.h"
+#include "aero/dds/convert.h"
+#include "aero/scenario/setpoint_schedule.h"
 
 namespace aero::service {
 

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "../common/cli.h"
-#include "dds/convert.h"
+#include "aero/service/cli.h"
+#include "aero/dds/convert.h"
 
 namespace aero::controller {
 namespace {

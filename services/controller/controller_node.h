@@ -5,13 +5,13 @@
 #include <map>
 #include <memory>
 
-#include "../common/run_watch.h"
-#include "../common/setpoint_collector.h"
-#include "aeroPubSubTypes.h"
-#include "control/controller.h"
-#include "dds/participant.h"
-#include "dds/topics.h"
-#include "scenario/setpoint_schedule.h"
+#include "aero/service/run_watch.h"
+#include "aero/service/setpoint_collector.h"
+#include "aero/msg/aeroPubSubTypes.h"
+#include "aero/control/controller.h"
+#include "aero/dds/participant.h"
+#include "aero/dds/topics.h"
+#include "aero/scenario/setpoint_schedule.h"
 
 namespace aero::controller {
 

@@ -2,9 +2,9 @@
 // config file (deploy/config/controllers/NAME.pbtxt).
 #include <spdlog/spdlog.h>
 
-#include "../common/cli.h"
-#include "config/text_proto.h"
-#include "control/factory.h"
+#include "aero/service/cli.h"
+#include "aero/config/text_proto.h"
+#include "aero/config/controller_loader.h"
 #include "controller_node.h"
 
 using namespace aero;

@@ -7,11 +7,11 @@
 #include <sstream>
 #include <thread>
 
-#include "../common/cli.h"
-#include "../common/run_watch.h"
-#include "aeroPubSubTypes.h"
-#include "dds/participant.h"
-#include "dds/topics.h"
+#include "aero/service/cli.h"
+#include "aero/service/run_watch.h"
+#include "aero/msg/aeroPubSubTypes.h"
+#include "aero/dds/participant.h"
+#include "aero/dds/topics.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;

@@ -1,12 +1,12 @@
 // aero_estimator: aero/sensors → aero/state. The algorithm is chosen by config.
 #include <spdlog/spdlog.h>
 
-#include "../common/cli.h"
-#include "../common/run_watch.h"
-#include "config/estimator_loader.h"
-#include "config/text_proto.h"
-#include "dds/convert.h"
-#include "estimation/estimator.h"
+#include "aero/service/cli.h"
+#include "aero/service/run_watch.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/dds/convert.h"
+#include "aero/estimation/estimator.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <iostream>
 
-#include "../common/cli.h"
-#include "config/plant_loader.h"
-#include "config/scenario_loader.h"
-#include "config/sensor_loader.h"
-#include "config/text_proto.h"
+#include "aero/service/cli.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/text_proto.h"
 #include "hil/hil_backend.h"
 #include "plant_node.h"
 #include "sim_backend.h"

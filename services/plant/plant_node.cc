@@ -9,9 +9,9 @@
 #include <set>
 #include <thread>
 
-#include "../common/cli.h"
-#include "../common/run_watch.h"
-#include "dds/convert.h"
+#include "aero/service/cli.h"
+#include "aero/service/run_watch.h"
+#include "aero/dds/convert.h"
 
 namespace aero::plant {
 namespace {

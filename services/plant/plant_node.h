@@ -6,12 +6,12 @@
 #include <string>
 #include <vector>
 
-#include "aeroPubSubTypes.h"
+#include "aero/msg/aeroPubSubTypes.h"
 #include "backend.h"
-#include "dds/participant.h"
-#include "dds/topics.h"
-#include "plant/arbiter.h"
-#include "scenario/setpoint_schedule.h"
+#include "aero/dds/participant.h"
+#include "aero/dds/topics.h"
+#include "aero/loop/arbiter.h"
+#include "aero/scenario/setpoint_schedule.h"
 
 namespace aero::plant {
 

@@ -3,9 +3,9 @@
 #include <memory>
 
 #include "backend.h"
-#include "estimation/sensor_model.h"
-#include "model/integrator.h"
-#include "sim/closed_loop.h"
+#include "aero/estimation/sensor_model.h"
+#include "aero/model/integrator.h"
+#include "aero/sim/closed_loop.h"
 
 namespace aero::plant {
 

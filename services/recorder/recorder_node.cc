@@ -8,11 +8,11 @@
 #include <cmath>
 #include <fstream>
 
-#include "../common/cli.h"
-#include "config/plant_loader.h"
-#include "control/factory.h"
-#include "dds/convert.h"
-#include "scoring/shadow_predictor.h"
+#include "aero/service/cli.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/controller_loader.h"
+#include "aero/dds/convert.h"
+#include "aero/sim/shadow_predictor.h"
 
 namespace aero::recorder {
 namespace {

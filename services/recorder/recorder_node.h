@@ -8,15 +8,15 @@
 #include <unordered_set>
 #include <vector>
 
-#include "../common/run_watch.h"
-#include "../common/setpoint_collector.h"
-#include "aeroPubSubTypes.h"
-#include "dds/participant.h"
-#include "dds/topics.h"
-#include "log/run_log.h"
-#include "scenario/setpoint_schedule.h"
-#include "scoring/run_scorer.h"
-#include "summary.pb.h"
+#include "aero/service/run_watch.h"
+#include "aero/service/setpoint_collector.h"
+#include "aero/msg/aeroPubSubTypes.h"
+#include "aero/dds/participant.h"
+#include "aero/dds/topics.h"
+#include "aero/log/run_log.h"
+#include "aero/scenario/setpoint_schedule.h"
+#include "aero/scoring/run_scorer.h"
+#include "aero/config/summary.pb.h"
 
 namespace aero::recorder {
 

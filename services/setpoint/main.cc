@@ -4,11 +4,11 @@
 
 #include <chrono>
 
-#include "../common/cli.h"
-#include "../common/run_watch.h"
-#include "config/scenario_loader.h"
-#include "config/text_proto.h"
-#include "dds/convert.h"
+#include "aero/service/cli.h"
+#include "aero/service/run_watch.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/dds/convert.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;

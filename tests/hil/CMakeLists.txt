@@ -1,15 +1,11 @@
 # The HIL backend against an emulated AERO: libaero_hil_emulator.so exports the Quanser HIL C
 # functions and is loaded by the backend with dlopen, as the SDK's libhil.so would be.
-# The emulator is self-contained (the model and sensor sources compiled in, no protobuf: a
-# second copy of the project's generated descriptors in one process would abort).
-set(EMU_SRCS hil_emulator.cc
-  ${PROJECT_SOURCE_DIR}/common/model/nonlinear_model.cc
-  ${PROJECT_SOURCE_DIR}/common/estimation/aero_sensors.cc)
+# The emulator links the model and estimation layers, which need no protobuf (a second copy
+# of the project's generated descriptors in one process would abort).
 foreach(variant aero_hil_emulator aero_hil_emulator_missing)
-  add_library(${variant} SHARED ${EMU_SRCS})
-  target_include_directories(${variant} PRIVATE ${PROJECT_SOURCE_DIR}/common
-    ${PROJECT_SOURCE_DIR}/services/plant/hil)
-  target_link_libraries(${variant} PRIVATE Eigen3::Eigen)
+  add_library(${variant} SHARED hil_emulator.cc)
+  target_include_directories(${variant} PRIVATE ${PROJECT_SOURCE_DIR}/services/plant/hil)
+  target_link_libraries(${variant} PRIVATE aero_model aero_estimation)
   set_target_properties(${variant} PROPERTIES CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   target_link_options(${variant} PRIVATE -Wl,-Bsymbolic -Wl,--no-undefined)
@@ -26,7 +22,7 @@ foreach(src ${HIL_TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE aero_hil_backend aero_core GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE aero_hil_backend GTest::gtest_main)
   add_dependencies(${name} aero_hil_emulator aero_hil_emulator_missing aero_hil_drive)
   target_compile_definitions(${name} PRIVATE
     AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config"

@@ -18,8 +18,8 @@
 //                                  watch another process
 #include <cstdint>
 
-#include "estimation/aero_sensors.h"
-#include "model/nonlinear_model.h"
+#include "aero/estimation/aero_sensors.h"
+#include "aero/model/nonlinear_model.h"
 
 extern "C" {
 

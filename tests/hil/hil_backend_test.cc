@@ -10,8 +10,8 @@
 #include <cstdlib>
 #include <thread>
 
-#include "config/plant_loader.h"
-#include "config/sensor_loader.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/sensor_loader.h"
 #include "emulator_api.h"
 #include "hil_test_support.h"
 

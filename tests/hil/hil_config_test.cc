@@ -9,8 +9,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "config/text_proto.h"
-#include "model/types.h"
+#include "aero/config/text_proto.h"
+#include "aero/model/types.h"
 
 namespace aero::hil {
 namespace {

@@ -22,7 +22,7 @@
 
 #include "emulator_api.h"
 #include "hil_api.h"
-#include "model/integrator.h"
+#include "aero/model/integrator.h"
 
 #define AERO_EXPORT extern "C" __attribute__((visibility("default")))
 

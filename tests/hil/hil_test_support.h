@@ -9,8 +9,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "config/plant_loader.h"
-#include "config/sensor_loader.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/sensor_loader.h"
 #include "emulator_api.h"
 #include "hil_config.h"
 

@@ -14,10 +14,10 @@
 #include <cstdio>
 #include <map>
 
-#include "config/plant_loader.h"
-#include "control/factory.h"
-#include "model/integrator.h"
-#include "sim/closed_loop.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/controller_loader.h"
+#include "aero/model/integrator.h"
+#include "aero/sim/closed_loop.h"
 
 namespace aero {
 namespace {

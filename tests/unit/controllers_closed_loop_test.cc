@@ -9,14 +9,14 @@
 #include <filesystem>
 #include <fstream>
 
-#include "config/plant_loader.h"
-#include "config/scenario_loader.h"
-#include "config/text_proto.h"
-#include "control/factory.h"
-#include "control/mpc.h"
-#include "estimation/estimator.h"
-#include "estimation/sensor_model.h"
-#include "sim/closed_loop.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/config/controller_loader.h"
+#include "aero/control/mpc.h"
+#include "aero/estimation/estimator.h"
+#include "aero/estimation/sensor_model.h"
+#include "aero/sim/closed_loop.h"
 
 namespace aero {
 namespace {

@@ -1,16 +1,16 @@
 // Estimators by config, their input rules, and the offline mode over a real AERO log
 // (issue 4, items 2-5).
-#include "estimation/estimator.h"
+#include "aero/estimation/estimator.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
 
-#include "config/estimator_loader.h"
-#include "config/text_proto.h"
-#include "estimation/kalman.h"
-#include "estimation/offline.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/estimation/kalman.h"
+#include "aero/studies/offline.h"
 
 namespace aero {
 namespace {

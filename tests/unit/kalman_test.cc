@@ -1,6 +1,6 @@
 // The Kalman filter (issue 4): discretisation, the Test 1 goals against the simulator's
 // truth, an honest covariance, gyro dropout, determinism, and an allocation-free update.
-#include "estimation/kalman.h"
+#include "aero/estimation/kalman.h"
 
 #include <gtest/gtest.h>
 
@@ -9,13 +9,13 @@
 #include <new>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "config/estimator_loader.h"
-#include "config/plant_loader.h"
-#include "config/scenario_loader.h"
-#include "config/sensor_loader.h"
-#include "control/factory.h"
-#include "estimation/discretize.h"
-#include "estimation/study.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/controller_loader.h"
+#include "aero/estimation/discretize.h"
+#include "aero/studies/study.h"
 
 namespace {
 std::size_t g_allocations = 0;

@@ -1,6 +1,6 @@
 // LQR design math (thesis sec. 5.2, 6.5.2): Riccati solver, pole placement, pre-filter,
 // observer, against textbook values and properties.
-#include "control/lqr.h"
+#include "aero/control/lqr.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
-#include "config/plant_loader.h"
-#include "control/design.h"
+#include "aero/config/plant_loader.h"
+#include "aero/control/design.h"
 
 namespace aero {
 namespace {

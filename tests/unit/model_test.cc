@@ -5,10 +5,10 @@
 #include <cmath>
 #include <fstream>
 
-#include "config/plant_loader.h"
-#include "config/text_proto.h"
-#include "model/integrator.h"
-#include "model/nonlinear_model.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/model/integrator.h"
+#include "aero/model/nonlinear_model.h"
 
 namespace aero {
 namespace {

@@ -1,5 +1,5 @@
 // Laguerre MPC (thesis sec. 5.3, 6.5.3): basis, prediction, cost, observer, constraints.
-#include "control/mpc.h"
+#include "aero/control/mpc.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <cmath>
 #include <random>
 
-#include "config/plant_loader.h"
-#include "control/laguerre.h"
+#include "aero/config/plant_loader.h"
+#include "aero/control/laguerre.h"
 
 namespace aero {
 namespace {

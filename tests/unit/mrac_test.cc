@@ -1,15 +1,15 @@
 // MRAC (thesis sec. 5.4, 6.5.4): the three adaptation laws of Table 3 make the yaw rate
 // follow the reference model on the design model, whose yaw axis is exactly the first-order
 // plant of Eq. 122 (ω̇ = −0.2 ω + 0.05 (V1 − V0)).
-#include "control/mrac.h"
+#include "aero/control/mrac.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 
-#include "config/plant_loader.h"
-#include "model/integrator.h"
+#include "aero/config/plant_loader.h"
+#include "aero/model/integrator.h"
 
 namespace aero {
 namespace {

@@ -1,6 +1,6 @@
 // Quadratic programming of the constrained MPC (thesis sec. 5.3.6): both solvers against the
 // thesis' worked example, the unconstrained optimum and the KKT conditions.
-#include "control/qp.h"
+#include "aero/control/qp.h"
 
 #include <gtest/gtest.h>
 

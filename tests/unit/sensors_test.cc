@@ -7,9 +7,9 @@
 #include <fstream>
 #include <new>
 
-#include "config/sensor_loader.h"
-#include "config/text_proto.h"
-#include "estimation/aero_sensors.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/estimation/aero_sensors.h"
 
 namespace {
 std::size_t g_allocations = 0;

@@ -1,6 +1,6 @@
 // The schedule a reader assembles from aero/setpoint, which the setpoint process says again
 // and again for late readers.
-#include "../../services/common/setpoint_collector.h"
+#include "aero/service/setpoint_collector.h"
 
 #include <gtest/gtest.h>
 

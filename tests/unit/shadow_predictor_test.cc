@@ -3,7 +3,7 @@
 // the prediction must be within 15 % of what it really reaches. Also: predicting the
 // controller that IS in charge reproduces its PI to rounding (the fork machinery adds no
 // error of its own), and the tracker copy computes what the real shadow computed.
-#include "scoring/shadow_predictor.h"
+#include "aero/sim/shadow_predictor.h"
 
 #include <gtest/gtest.h>
 
@@ -12,15 +12,15 @@
 #include <cstdio>
 #include <fstream>
 
-#include "config/estimator_loader.h"
-#include "config/plant_loader.h"
-#include "config/scenario_loader.h"
-#include "config/sensor_loader.h"
-#include "config/text_proto.h"
-#include "control/factory.h"
-#include "estimation/estimator.h"
-#include "estimation/sensor_model.h"
-#include "sim/closed_loop.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/config/controller_loader.h"
+#include "aero/estimation/estimator.h"
+#include "aero/estimation/sensor_model.h"
+#include "aero/sim/closed_loop.h"
 
 namespace aero {
 namespace {

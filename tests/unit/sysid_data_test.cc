@@ -8,13 +8,13 @@
 #include <fstream>
 #include <random>
 
-#include "config/plant_loader.h"
-#include "config/text_proto.h"
-#include "model/integrator.h"
-#include "sysid/dataset.h"
-#include "sysid/identify.h"
-#include "sysid/report.h"
-#include "sysid/statistics.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/model/integrator.h"
+#include "aero/sysid/dataset.h"
+#include "aero/sysid/identify.h"
+#include "aero/sysid/report.h"
+#include "aero/sysid/statistics.h"
 
 namespace aero::sysid {
 namespace {

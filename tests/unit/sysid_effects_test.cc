@@ -9,10 +9,10 @@
 #include <cmath>
 #include <cstdio>
 
-#include "config/plant_loader.h"
-#include "control/factory.h"
-#include "sysid/experiment.h"
-#include "sysid/identify.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/controller_loader.h"
+#include "aero/sysid/experiment.h"
+#include "aero/sysid/identify.h"
 
 namespace aero::sysid {
 namespace {

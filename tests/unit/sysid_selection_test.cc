@@ -9,11 +9,11 @@
 #include <cstdio>
 #include <fstream>
 
-#include "config/plant_loader.h"
-#include "control/factory.h"
-#include "sysid/experiment.h"
-#include "sysid/identify.h"
-#include "sysid/report.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/controller_loader.h"
+#include "aero/sysid/experiment.h"
+#include "aero/sysid/identify.h"
+#include "aero/sysid/report.h"
 
 namespace aero::sysid {
 namespace {

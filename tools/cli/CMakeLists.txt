@@ -1,12 +1,20 @@
 # Offline command-line tools behind `tools/aero <command>`: each tools/cli/aero_<command>.cc
-# becomes build/tools/cli/aero_<command>, which tools/aero runs for that subcommand.
+# becomes build/tools/cli/aero_<command> (target tool_<command>), which tools/aero runs.
 file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aero_*.cc)
 foreach(src ${CLI_SRCS})
   get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE aero_core)
-  target_compile_definitions(${name} PRIVATE AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
+  string(REPLACE "aero_" "tool_" target ${name})
+  add_executable(${target} ${src})
+  set_target_properties(${target} PROPERTIES OUTPUT_NAME ${name})
+  target_link_libraries(${target} PRIVATE aero_config)
+  target_compile_definitions(${target} PRIVATE AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 endforeach()
-# The exporter decodes samples, so it needs the generated wire types.
-target_link_libraries(aero_export PRIVATE aero_msgs)
-target_link_libraries(aero_pingpong PRIVATE aero_dds)
+# What each tool uses beyond the configuration.
+target_link_libraries(tool_bench_core PRIVATE aero_sim aero_loop aero_studies)
+target_link_libraries(tool_design PRIVATE aero_control)
+target_link_libraries(tool_estimate PRIVATE aero_studies)
+target_link_libraries(tool_export PRIVATE aero_msgs aero_log aero_util)
+target_link_libraries(tool_pingpong PRIVATE aero_dds)
+target_link_libraries(tool_simulate PRIVATE aero_sim aero_util)
+target_link_libraries(tool_sysid PRIVATE aero_sysid)
+target_link_libraries(tool_table PRIVATE aero_sim aero_studies aero_util)

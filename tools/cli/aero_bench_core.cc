@@ -18,21 +18,21 @@
 #include <thread>
 #include <vector>
 
-#include "config/estimator_loader.h"
-#include "config/plant_loader.h"
-#include "config/scenario_loader.h"
-#include "config/sensor_loader.h"
-#include "control/factory.h"
-#include "control/mpc.h"
-#include "estimation/estimator.h"
-#include "estimation/evaluation.h"
-#include "estimation/sensor_model.h"
-#include "sim/closed_loop.h"
-#include "sysid/dataset.h"
-#include "sysid/experiment.h"
-#include "sysid/identify.h"
-#include "sysid/report.h"
-#include "util/csv.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/controller_loader.h"
+#include "aero/control/mpc.h"
+#include "aero/estimation/estimator.h"
+#include "aero/studies/evaluation.h"
+#include "aero/estimation/sensor_model.h"
+#include "aero/sim/closed_loop.h"
+#include "aero/sysid/dataset.h"
+#include "aero/sysid/experiment.h"
+#include "aero/sysid/identify.h"
+#include "aero/sysid/report.h"
+#include "aero/util/csv.h"
 
 namespace {
 

@@ -6,12 +6,12 @@
 #include <sstream>
 #include <string>
 
-#include "config/text_proto.h"
-#include "control/cascade.h"
-#include "control/factory.h"
-#include "control/lqr.h"
-#include "control/mpc.h"
-#include "control/mrac.h"
+#include "aero/config/text_proto.h"
+#include "aero/control/cascade.h"
+#include "aero/config/controller_loader.h"
+#include "aero/control/lqr.h"
+#include "aero/control/mpc.h"
+#include "aero/control/mrac.h"
 
 namespace {
 

@@ -6,10 +6,10 @@
 #include <iostream>
 #include <string>
 
-#include "config/estimator_loader.h"
-#include "config/text_proto.h"
-#include "estimation/offline.h"
-#include "estimation/study.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/studies/offline.h"
+#include "aero/studies/study.h"
 
 using namespace aero;
 

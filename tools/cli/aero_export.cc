@@ -7,9 +7,9 @@
 #include <map>
 #include <string>
 
-#include "aeroPubSubTypes.h"
-#include "log/run_log.h"
-#include "util/csv.h"
+#include "aero/msg/aeroPubSubTypes.h"
+#include "aero/log/run_log.h"
+#include "aero/util/csv.h"
 
 using namespace aero;
 

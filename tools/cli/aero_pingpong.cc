@@ -11,9 +11,9 @@
 #include <thread>
 #include <vector>
 
-#include "aeroPubSubTypes.h"
-#include "dds/participant.h"
-#include "dds/topics.h"
+#include "aero/msg/aeroPubSubTypes.h"
+#include "aero/dds/participant.h"
+#include "aero/dds/topics.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;

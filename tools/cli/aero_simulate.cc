@@ -12,14 +12,14 @@
 #include <string>
 #include <vector>
 
-#include "config/estimator_loader.h"
-#include "config/plant_loader.h"
-#include "config/scenario_loader.h"
-#include "config/sensor_loader.h"
-#include "config/text_proto.h"
-#include "control/factory.h"
-#include "sim/closed_loop.h"
-#include "util/csv.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/config/controller_loader.h"
+#include "aero/sim/closed_loop.h"
+#include "aero/util/csv.h"
 
 using namespace aero;
 

@@ -6,13 +6,13 @@
 #include <iostream>
 #include <string>
 
-#include "config/plant_loader.h"
-#include "config/text_proto.h"
-#include "control/factory.h"
-#include "sysid/experiment.h"
-#include "sysid/identify.h"
-#include "sysid/report.h"
-#include "util/csv.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/config/controller_loader.h"
+#include "aero/sysid/experiment.h"
+#include "aero/sysid/identify.h"
+#include "aero/sysid/report.h"
+#include "aero/util/csv.h"
 
 namespace {
 

@@ -20,16 +20,16 @@
 #include <string>
 #include <vector>
 
-#include "config/estimator_loader.h"
-#include "config/plant_loader.h"
-#include "config/scenario_loader.h"
-#include "config/sensor_loader.h"
-#include "config/text_proto.h"
-#include "control/factory.h"
-#include "estimation/estimator.h"
-#include "estimation/sensor_model.h"
-#include "sim/closed_loop.h"
-#include "util/plot.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/config/controller_loader.h"
+#include "aero/estimation/estimator.h"
+#include "aero/estimation/sensor_model.h"
+#include "aero/sim/closed_loop.h"
+#include "aero/util/plot.h"
 
 namespace {
 

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "config/text_proto.h"
-#include "hil.pb.h"
-#include "model/types.h"
+#include "aero/config/text_proto.h"
+#include "aero/config/hil.pb.h"
+#include "aero/model/types.h"
 
 namespace aero::hil {
 namespace {

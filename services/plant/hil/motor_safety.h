@@ -11,7 +11,7 @@
 //      the outward push is enough; the inward one is left for the controller.
 #include <cmath>
 
-#include "model/types.h"
+#include "aero/model/types.h"
 
 namespace aero::hil {
 

@@ -1,10 +1,10 @@
-#include "scoring/shadow_predictor.h"
+#include "aero/sim/shadow_predictor.h"
 
 #include <cmath>
 #include <stdexcept>
 
-#include "plant/actuation_gate.h"
-#include "sim/closed_loop.h"
+#include "aero/loop/actuation_gate.h"
+#include "aero/sim/closed_loop.h"
 
 namespace aero {
 namespace {

@@ -1,4 +1,4 @@
-#include "estimation/offline.h"
+#include "aero/studies/offline.h"
 
 #include <cmath>
 

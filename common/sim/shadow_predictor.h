@@ -26,12 +26,12 @@
 #include <memory>
 #include <vector>
 
-#include "control/controller.h"
-#include "estimation/estimator.h"
-#include "estimation/sensor_model.h"
-#include "model/integrator.h"
-#include "scenario/setpoint_schedule.h"
-#include "scoring/performance_index.h"
+#include "aero/control/controller.h"
+#include "aero/estimation/estimator.h"
+#include "aero/estimation/sensor_model.h"
+#include "aero/model/integrator.h"
+#include "aero/scenario/setpoint_schedule.h"
+#include "aero/scoring/performance_index.h"
 
 namespace aero {
 

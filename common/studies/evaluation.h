@@ -5,9 +5,9 @@
 #include <array>
 #include <vector>
 
-#include "estimation/aero_sensors.h"
-#include "estimation/estimator.h"
-#include "sim/closed_loop.h"
+#include "aero/estimation/aero_sensors.h"
+#include "aero/estimation/estimator.h"
+#include "aero/sim/closed_loop.h"
 
 namespace aero {
 

@@ -1,16 +1,16 @@
-#include "control/factory.h"
+#include "aero/config/controller_loader.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <stdexcept>
 
-#include "config/plant_loader.h"
-#include "config/text_proto.h"
-#include "control/cascade.h"
-#include "control/lqr.h"
-#include "control/mpc.h"
-#include "control/mrac.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/control/cascade.h"
+#include "aero/control/lqr.h"
+#include "aero/control/mpc.h"
+#include "aero/control/mrac.h"
 
 namespace aero {
 namespace {

@@ -3,7 +3,7 @@
 // command never reaches them (safe output 0 V) and every voltage is clamped to the limit.
 #include <cmath>
 
-#include "model/types.h"
+#include "aero/model/types.h"
 
 namespace aero {
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "model/types.h"
+#include "aero/model/types.h"
 
 namespace aero::plant {
 

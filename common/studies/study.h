@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "estimation/evaluation.h"
+#include "aero/studies/evaluation.h"
 
 namespace aero {
 

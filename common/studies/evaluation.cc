@@ -1,4 +1,4 @@
-#include "estimation/evaluation.h"
+#include "aero/studies/evaluation.h"
 
 #include <algorithm>
 #include <cmath>

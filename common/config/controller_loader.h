@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "aero_config.pb.h"
-#include "control/controller.h"
+#include "aero/config/aero_config.pb.h"
+#include "aero/control/controller.h"
 
 namespace aero {
 

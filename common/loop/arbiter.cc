@@ -1,10 +1,10 @@
-#include "plant/arbiter.h"
+#include "aero/loop/arbiter.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-#include "plant/actuation_gate.h"
+#include "aero/loop/actuation_gate.h"
 
 namespace aero::plant {
 namespace {

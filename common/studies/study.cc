@@ -1,14 +1,14 @@
-#include "estimation/study.h"
+#include "aero/studies/study.h"
 
 #include <algorithm>
 #include <stdexcept>
 
-#include "config/estimator_loader.h"
-#include "config/plant_loader.h"
-#include "config/scenario_loader.h"
-#include "config/sensor_loader.h"
-#include "control/factory.h"
-#include "estimation/kalman.h"
+#include "aero/config/estimator_loader.h"
+#include "aero/config/plant_loader.h"
+#include "aero/config/scenario_loader.h"
+#include "aero/config/sensor_loader.h"
+#include "aero/config/controller_loader.h"
+#include "aero/estimation/kalman.h"
 
 namespace aero {
 

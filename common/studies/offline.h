@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "estimation/estimator.h"
-#include "util/csv.h"
+#include "aero/estimation/estimator.h"
+#include "aero/util/csv.h"
 
 namespace aero {
 
