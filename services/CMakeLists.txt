@@ -2,7 +2,7 @@
 # services/common is the shell they share (options, signals, logging, the run watch), seen as
 # aero/service/.
 aero_layer(service DIR ${CMAKE_CURRENT_SOURCE_DIR}/common SOURCES common/cli.cc
-           DEPENDS aero_dds spdlog::spdlog)
+           DEPENDS aero_dds aero_config spdlog::spdlog)
 target_compile_definitions(aero_service PRIVATE
   AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 

@@ -1,6 +1,55 @@
 #include "aero/dds/convert.h"
 
+#include <stdexcept>
+
 namespace aero::dds {
+namespace {
+
+// The core's kinds and the wire's are the same list: a kind added to one and not the other,
+// or out of order, is a compile error here.
+template <class Core, class Wire>
+constexpr bool same_value(Core core, Wire wire) {
+  return static_cast<int>(core) == static_cast<int>(wire);
+}
+static_assert(same_value(loop::EventKind::kHeartbeat, msg::EVENT_HEARTBEAT));
+static_assert(same_value(loop::EventKind::kStarted, msg::EVENT_STARTED));
+static_assert(same_value(loop::EventKind::kFinished, msg::EVENT_FINISHED));
+static_assert(same_value(loop::EventKind::kStopped, msg::EVENT_STOPPED));
+static_assert(same_value(loop::EventKind::kFailover, msg::EVENT_FAILOVER));
+static_assert(same_value(loop::EventKind::kStoppedAnswering, msg::EVENT_STOPPED_ANSWERING));
+static_assert(same_value(loop::EventKind::kSelectApplied, msg::EVENT_SELECT_APPLIED));
+static_assert(same_value(loop::EventKind::kSelectDeferred, msg::EVENT_SELECT_DEFERRED));
+static_assert(same_value(loop::EventKind::kSelectRefused, msg::EVENT_SELECT_REFUSED));
+static_assert(same_value(loop::EventKind::kCommandRejected, msg::EVENT_COMMAND_REJECTED));
+static_assert(same_value(loop::EventReason::kNone, msg::REASON_NONE));
+static_assert(same_value(loop::EventReason::kMissedPeriod, msg::REASON_MISSED_PERIOD));
+static_assert(same_value(loop::EventReason::kMissedDeadline, msg::REASON_MISSED_DEADLINE));
+static_assert(same_value(loop::EventReason::kNonFinite, msg::REASON_NON_FINITE));
+static_assert(same_value(loop::EventReason::kOutOfRange, msg::REASON_OUT_OF_RANGE));
+static_assert(same_value(loop::EventReason::kNotInStep, msg::REASON_NOT_IN_STEP));
+static_assert(same_value(loop::EventReason::kUnknownController, msg::REASON_UNKNOWN_CONTROLLER));
+static_assert(same_value(loop::EventReason::kEmptyOrder, msg::REASON_EMPTY_ORDER));
+static_assert(same_value(loop::EventReason::kDuplicate, msg::REASON_DUPLICATE));
+static_assert(same_value(loop::EventReason::kFuturePeriod, msg::REASON_FUTURE_PERIOD));
+static_assert(same_value(loop::EventReason::kSignal, msg::REASON_SIGNAL));
+static_assert(same_value(loop::EventReason::kPeersMissing, msg::REASON_PEERS_MISSING));
+static_assert(same_value(loop::EventReason::kRecorderSilent, msg::REASON_RECORDER_SILENT));
+static_assert(same_value(ControlStatus::kOk, msg::CONTROL_OK));
+static_assert(same_value(ControlStatus::kSaturated, msg::CONTROL_SATURATED));
+static_assert(same_value(ControlStatus::kInvalidInput, msg::CONTROL_INVALID_INPUT));
+
+msg::EstimatorMode to_wire(EstimatorMode mode) {
+  switch (mode) {
+    case EstimatorMode::kPassthrough: return msg::ESTIMATOR_PASSTHROUGH;
+    case EstimatorMode::kKalman: return msg::ESTIMATOR_KALMAN;
+    case EstimatorMode::kEncoderOnly: return msg::ESTIMATOR_ENCODER_ONLY;
+    case EstimatorMode::kFiniteDifference: return msg::ESTIMATOR_FINITE_DIFFERENCE;
+    case EstimatorMode::kInvalid: break;
+  }
+  throw std::invalid_argument("an invalid estimate is never published");
+}
+
+}  // namespace
 
 msg::Sensors to_msg(const SensorReading& r, const std::optional<StateVector>& truth) {
   msg::Sensors m;
@@ -51,7 +100,7 @@ msg::State to_msg(const Estimate& e) {
   m.pitch_rate_rad_s(e.x[kPitchRate]);
   m.yaw_rate_rad_s(e.x[kYawRate]);
   m.quality(e.quality);
-  m.estimator_mode(static_cast<std::uint8_t>(e.mode));
+  m.estimator_mode(to_wire(e.mode));
   return m;
 }
 
@@ -71,6 +120,54 @@ msg::Setpoint to_msg(const SetpointStep& step, std::uint32_t index, std::uint32_
 
 SetpointStep from_msg(const msg::Setpoint& m) {
   return {m.t_from_ns(), {m.pitch_ref_rad(), m.yaw_ref_rad()}};
+}
+
+loop::TimedState timed_state(const msg::State& m) { return {m.k(), m.t_ns(), state_vector(m)}; }
+
+msg::ControlStatus to_wire(ControlStatus status) {
+  return static_cast<msg::ControlStatus>(static_cast<int>(status));
+}
+
+msg::LoopEvent to_msg(const loop::LoopEvent& e) {
+  msg::LoopEvent m;
+  m.kind(static_cast<msg::EventKind>(static_cast<int>(e.kind)));
+  m.reason(static_cast<msg::EventReason>(static_cast<int>(e.reason)));
+  m.k(e.k);
+  m.controller(e.controller.substr(0, 32));
+  m.next(e.next.substr(0, 32));
+  m.request_id(e.request_id);
+  m.newest_k(e.newest_k);
+  return m;
+}
+
+loop::LoopEvent from_msg(const msg::LoopEvent& m) {
+  loop::LoopEvent e;
+  // A kind or reason past the known ones (a newer or hostile writer) reads as a heartbeat.
+  const auto kind = static_cast<int>(m.kind());
+  const auto reason = static_cast<int>(m.reason());
+  if (kind <= static_cast<int>(loop::EventKind::kCommandRejected)) {
+    e.kind = static_cast<loop::EventKind>(kind);
+  }
+  if (reason <= static_cast<int>(loop::EventReason::kRecorderSilent)) {
+    e.reason = static_cast<loop::EventReason>(reason);
+  }
+  e.k = m.k();
+  e.controller = m.controller().to_string();
+  e.next = m.next().to_string();
+  e.request_id = m.request_id();
+  e.newest_k = m.newest_k();
+  return e;
+}
+
+const char* to_string(msg::PlantMode mode) {
+  switch (mode) {
+    case msg::PLANT_STARTING: return "starting";
+    case msg::PLANT_RUNNING: return "running";
+    case msg::PLANT_SAFE: return "safe output";
+    case msg::PLANT_FINISHED: return "finished";
+    case msg::PLANT_FAILED: return "failed";
+  }
+  return "?";
 }
 
 InputVector voltages(const msg::Command& m) { return {m.v0_v(), m.v1_v()}; }

@@ -5,6 +5,8 @@
 #include "aero/msg/aero.h"
 #include "aero/control/controller.h"
 #include "aero/estimation/estimator.h"
+#include "aero/loop/loop_event.h"
+#include "aero/loop/step_pairing.h"
 #include "aero/scenario/setpoint_schedule.h"
 
 namespace aero::dds {
@@ -13,8 +15,16 @@ msg::Sensors to_msg(const SensorReading& r, const std::optional<StateVector>& tr
 SensorReading from_msg(const msg::Sensors& m);
 std::optional<StateVector> truth_of(const msg::Sensors& m);
 
+// Throws std::invalid_argument for an estimate that is not valid (never published).
 msg::State to_msg(const Estimate& e);
 StateVector state_vector(const msg::State& m);
+loop::TimedState timed_state(const msg::State& m);
+
+msg::ControlStatus to_wire(ControlStatus status);
+
+msg::LoopEvent to_msg(const loop::LoopEvent& e);
+loop::LoopEvent from_msg(const msg::LoopEvent& m);
+const char* to_string(msg::PlantMode mode);
 
 msg::Setpoint to_msg(const SetpointStep& step, std::uint32_t index, std::uint32_t count);
 SetpointStep from_msg(const msg::Setpoint& m);

@@ -19,6 +19,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "aero/dds/topics.h"
+
 namespace aero::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -30,6 +32,13 @@ class DdsError : public std::runtime_error {
 
 // Domain id from AERO_DOMAIN_ID, checked to be within [0, 232].
 int domain_id_from_env();
+
+inline eprosima::fastrtps::Duration_t to_duration(double seconds) {
+  if (!(seconds > 0)) return eprosima::fastrtps::Duration_t(0, 0);
+  const auto ns = static_cast<std::int64_t>(seconds * 1e9);
+  return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(ns / 1000000000),
+                                        static_cast<std::uint32_t>(ns % 1000000000));
+}
 
 class Participant {
  public:
@@ -55,40 +64,54 @@ class Participant {
   std::map<std::string, fdds::Topic*> topics_;
 };
 
-template <class T, class PubSubType>
+// A writer of one topic of dds/topics.h: its name, type and QoS come from the trait.
+template <class Topic>
 class Writer {
  public:
-  Writer(Participant& p, const std::string& topic, const fdds::DataWriterQos& qos)
-      : writer_(p.publisher()->create_datawriter(p.topic(topic, fdds::TypeSupport(new PubSubType)),
-                                                 qos)),
+  using T = typename Topic::Type;
+  explicit Writer(Participant& p, const LoopTiming& timing = {})
+      : Writer(p, writer_qos<Topic>(timing)) {}
+  Writer(Participant& p, const fdds::DataWriterQos& qos)
+      : writer_(p.publisher()->create_datawriter(
+            p.topic(Topic::kName, fdds::TypeSupport(new typename Topic::PubSub)), qos)),
         publisher_(p.publisher()) {
-    if (writer_ == nullptr) throw DdsError("cannot create the writer of " + topic);
+    if (writer_ == nullptr) throw DdsError(std::string("cannot create the writer of ") + Topic::kName);
   }
   ~Writer() { publisher_->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
   bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
-  int matched_readers() const {
+  std::uint32_t matched_readers() const {
     fdds::PublicationMatchedStatus s;
     writer_->get_publication_matched_status(s);
-    return s.current_count;
+    return static_cast<std::uint32_t>(s.current_count);
+  }
+  // Waits (at most timeout_s) until every matched reader has acknowledged every sample.
+  bool wait_acknowledged(double timeout_s) {
+    return writer_->wait_for_acknowledgments(to_duration(timeout_s)) == ReturnCode_t::RETCODE_OK;
   }
   fdds::DataWriter* raw() { return writer_; }
 
  private:
+  using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
   fdds::DataWriter* writer_;
   fdds::Publisher* publisher_;
 };
 
-template <class T, class PubSubType>
+// A reader of one topic of dds/topics.h: its name, type and QoS come from the trait.
+template <class Topic>
 class Reader {
  public:
-  Reader(Participant& p, const std::string& topic, const fdds::DataReaderQos& qos)
+  using T = typename Topic::Type;
+  explicit Reader(Participant& p, const LoopTiming& timing = {},
+                  ReaderRole role = ReaderRole::kLoop)
+      : Reader(p, reader_qos<Topic>(timing, role)) {}
+  Reader(Participant& p, const fdds::DataReaderQos& qos)
       : reader_(p.subscriber()->create_datareader(
-            p.topic(topic, fdds::TypeSupport(new PubSubType)), qos)),
+            p.topic(Topic::kName, fdds::TypeSupport(new typename Topic::PubSub)), qos)),
         subscriber_(p.subscriber()) {
-    if (reader_ == nullptr) throw DdsError("cannot create the reader of " + topic);
+    if (reader_ == nullptr) throw DdsError(std::string("cannot create the reader of ") + Topic::kName);
     reader_->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
   }
   ~Reader() {
@@ -102,20 +125,19 @@ class Reader {
   template <class F>
   int take_all(F&& f) {
     int n = 0;
-    T sample;
     fdds::SampleInfo info;
-    while (reader_->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    while (reader_->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
       if (info.valid_data) {
-        f(sample, info);
+        f(sample_, info);
         ++n;
       }
     }
     return n;
   }
-  int matched_writers() const {
+  std::uint32_t matched_writers() const {
     fdds::SubscriptionMatchedStatus s;
     reader_->get_subscription_matched_status(s);
-    return s.current_count;
+    return static_cast<std::uint32_t>(s.current_count);
   }
   fdds::Condition& condition() { return reader_->get_statuscondition(); }
   fdds::DataReader* raw() { return reader_; }
@@ -124,6 +146,7 @@ class Reader {
   using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
   fdds::DataReader* reader_;
   fdds::Subscriber* subscriber_;
+  T sample_;  // reused: taking a sample allocates nothing per call
 };
 
 }  // namespace aero::dds

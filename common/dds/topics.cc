@@ -9,8 +9,6 @@ namespace {
 
 namespace fdds = eprosima::fastdds::dds;
 
-constexpr int kLockstepDepth = 256;
-
 eprosima::fastrtps::Duration_t duration_from_ns(double ns) {
   const auto total = static_cast<std::int64_t>(std::llround(ns));
   return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(total / 1000000000),
@@ -18,77 +16,76 @@ eprosima::fastrtps::Duration_t duration_from_ns(double ns) {
 }
 
 template <class Qos>
-void configure_loop(Qos& qos, TimingMode mode, std::int64_t period_ns, double deadline_periods) {
+void set(Qos& qos, fdds::ReliabilityQosPolicyKind reliability,
+         fdds::DurabilityQosPolicyKind durability, int depth) {
   // Data sharing notifies readers through a lock in their shared segment: a reader that is
   // stopped (SIGSTOP, a debugger) could stall the plant's writes. The SHM transport does not.
   qos.data_sharing().off();
-  if (mode == TimingMode::kLockstep) {
-    qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-    qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-    qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    qos.history().depth = kLockstepDepth;
-  } else {
-    qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-    qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-    qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    qos.history().depth = 1;
-    qos.deadline().period = duration_from_ns(deadline_periods * period_ns);
-  }
-}
-
-template <class Qos>
-void configure_state(Qos& qos, int depth) {
-  qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  qos.reliability().kind = reliability;
+  qos.durability().kind = durability;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = depth;
 }
 
 }  // namespace
 
-fdds::DataWriterQos loop_writer_qos(TimingMode mode, std::int64_t period_ns,
-                                    double deadline_periods) {
+fdds::DataWriterQos writer_qos(TopicKind kind, int depth, const LoopTiming& timing) {
   fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
-  configure_loop(qos, mode, period_ns, deadline_periods);
-  if (mode == TimingMode::kLockstep) {
-    qos.reliable_writer_qos().times.heartbeatPeriod = duration_from_ns(50e6);
+  // A reader that lost a sample asks for it on the next heartbeat (Fast DDS's default, 3 s,
+  // would leave a late reader without the schedule and the recorder without its repairs).
+  const double heartbeat_ns = kind == TopicKind::kLoop ? 50e6 : 100e6;
+  qos.reliable_writer_qos().times.heartbeatPeriod = duration_from_ns(heartbeat_ns);
+  if (kind == TopicKind::kRequest) {
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, depth);
+  } else if (kind == TopicKind::kRun) {
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS, depth);
+  } else if (timing.mode == TimingMode::kLockstep) {
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS, depth);
+  } else {
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, kRealtimeRepairDepth);
+    qos.deadline().period = duration_from_ns(timing.deadline_periods * timing.period_ns);
   }
   return qos;
 }
 
-fdds::DataReaderQos loop_reader_qos(TimingMode mode, std::int64_t period_ns,
-                                    double deadline_periods) {
+fdds::DataReaderQos reader_qos(TopicKind kind, int depth, const LoopTiming& timing,
+                               ReaderRole role) {
   fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
-  configure_loop(qos, mode, period_ns, deadline_periods);
-  // A reader that falls a few samples behind (the recorder) must not lose them in its own
-  // history; controllers still answer only the newest.
-  if (mode == TimingMode::kRealtime) qos.history().depth = 64;
-  return qos;
-}
-
-fdds::DataReaderQos recorder_reader_qos(TimingMode mode, std::int64_t period_ns) {
-  constexpr int kDepth = 4096;
-  fdds::DataReaderQos qos = loop_reader_qos(mode, period_ns);
-  constexpr int kInstances = 16;  // aero/command is keyed by controller id: up to 8, and rogues
-  qos.history().depth = kDepth;
-  qos.resource_limits().max_instances = kInstances;
-  qos.resource_limits().max_samples_per_instance = kDepth;
-  qos.resource_limits().max_samples = kDepth * kInstances;
-  return qos;
-}
-
-fdds::DataWriterQos state_writer_qos(int depth) {
-  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
-  configure_state(qos, depth);
-  // A reader that matches after the samples went out asks for them on the next heartbeat:
-  // Fast DDS's default of 3 s would leave a late reader (the recorder) without the schedule.
-  qos.reliable_writer_qos().times.heartbeatPeriod = duration_from_ns(100e6);
-  return qos;
-}
-
-fdds::DataReaderQos state_reader_qos(int depth) {
-  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
-  configure_state(qos, depth);
+  if (kind == TopicKind::kRequest) {
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, depth);
+    return qos;
+  }
+  if (kind == TopicKind::kRun) {
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS, depth);
+    qos.resource_limits().max_instances = kMaxPeers;
+    qos.resource_limits().max_samples_per_instance = depth;
+    qos.resource_limits().max_samples = depth * kMaxPeers;
+    return qos;
+  }
+  const bool lockstep = timing.mode == TimingMode::kLockstep;
+  if (lockstep) {
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS, depth);
+  } else if (role == ReaderRole::kRecorder) {
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, depth);
+  } else {
+    // Controllers answer only the newest; a few samples of slack for a reader held up.
+    set(qos, fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, 64);
+  }
+  if (!lockstep) qos.deadline().period = duration_from_ns(timing.deadline_periods * timing.period_ns);
+  if (role == ReaderRole::kRecorder) {
+    // The DDS receive thread keeps taking and acknowledging samples while the recorder's own
+    // thread is held up (its vCPU taken away); every instance of aero/command is kept.
+    qos.history().depth = kRecorderDepth;
+    qos.resource_limits().max_instances = kMaxCommandInstances;
+    qos.resource_limits().max_samples_per_instance = kRecorderDepth;
+    qos.resource_limits().max_samples = kRecorderDepth * kMaxCommandInstances;
+  } else {
+    // Fast DDS rejects limits where max_samples < max_instances * max_samples_per_instance.
+    const int depth_now = qos.history().depth;
+    qos.resource_limits().max_instances = kMaxCommandInstances;
+    qos.resource_limits().max_samples_per_instance = depth_now;
+    qos.resource_limits().max_samples = depth_now * kMaxCommandInstances;
+  }
   return qos;
 }
 

@@ -1,40 +1,83 @@
 #pragma once
-// Topic names and QoS of the loop (ARCHITECTURE.md, "Topics"). One place for both.
+// Every topic of the loop in one place: its name, its type and its QoS, bound once per topic
+// (as PX4's ORB_ID binds a uORB topic), so no endpoint pairs them by hand. Writer<SensorsTopic>
+// and Reader<SensorsTopic> (dds/participant.h) take all three from here.
+//
+// QoS per mode (docs/DESIGN.md, "QoS per mode"):
+//   lockstep, loop topics: reliable, transient local, keep last kLockstepDepth. The plant waits
+//     for every live controller each period and stays within kRecorderWindow periods of the
+//     recorder (loop/recorder_window.h), so no writer ever drops a sample a reader still needs.
+//   real time, loop topics: the writers are reliable, volatile, keep last kRealtimeRepairDepth;
+//     the loop's readers (estimator, controllers, plant) are best effort, so nothing in the loop
+//     waits for a repair; the recorder's readers are reliable, so a sample it lost is repaired
+//     while the writer still holds it: the recorder loses nothing unless it falls more than
+//     kRealtimeRepairDepth periods behind.
+//   run topics (setpoint, status, peers): reliable, transient local, so a late reader gets them.
+//   select: reliable, volatile: a request, answered once; a plant that starts later must not
+//     obey an old one.
 #include <cstdint>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
-#include <string>
+
+#include "aero/msg/aeroPubSubTypes.h"
 
 namespace aero::dds {
 
-inline const std::string kSensorsTopic = "aero/sensors";
-inline const std::string kStateTopic = "aero/state";
-inline const std::string kSetpointTopic = "aero/setpoint";
-inline const std::string kCommandTopic = "aero/command";
-inline const std::string kAppliedTopic = "aero/applied";
-inline const std::string kSelectTopic = "aero/select";
-inline const std::string kStatusTopic = "aero/status";
-
 enum class TimingMode { kLockstep, kRealtime };
 
-// The per-period loop topics (sensors, state, command, applied).
-//   lockstep: reliable, transient local, keep last 256. The plant advances only when the
-//     controller in charge has answered, so at most a few samples are ever in flight; transient
-//     local hands a late-matching reader what it missed; reliable makes the handshake exact.
-//   realtime: best effort, volatile, keep last 1, with a deadline of `deadline_periods`
-//     periods: a late sample is worth nothing, a missed one is noticed per instance.
-eprosima::fastdds::dds::DataWriterQos loop_writer_qos(TimingMode mode, std::int64_t period_ns,
-                                                      double deadline_periods = 2.0);
-eprosima::fastdds::dds::DataReaderQos loop_reader_qos(TimingMode mode, std::int64_t period_ns,
-                                                      double deadline_periods = 2.0);
-// The recorder's readers of the loop topics: as loop_reader_qos, with a history deep enough
-// (4096 samples) that the DDS receive thread keeps taking and acknowledging samples while the
-// recorder's own thread is held up (its vCPU taken away, the plant not waiting for it).
-eprosima::fastdds::dds::DataReaderQos recorder_reader_qos(TimingMode mode, std::int64_t period_ns);
+struct LoopTiming {
+  TimingMode mode = TimingMode::kLockstep;
+  std::int64_t period_ns = 2'000'000;
+  double deadline_periods = 2.0;  // real time: DEADLINE QoS of the loop topics
+};
 
-// Samples that describe the run rather than a period (setpoint, select, status): reliable,
-// transient local, keep last `depth`, so a process that joins late gets them.
-eprosima::fastdds::dds::DataWriterQos state_writer_qos(int depth);
-eprosima::fastdds::dds::DataReaderQos state_reader_qos(int depth);
+// The recorder reads deeper than anyone, and keeps every instance of the keyed command topic.
+enum class ReaderRole { kLoop, kRecorder };
+
+constexpr int kLockstepDepth = 256;
+constexpr int kRecorderWindow = 128;      // lockstep: periods the plant may run ahead of it
+constexpr int kRecorderReportEvery = 32;  // the recorder says its progress this often
+static_assert(kRecorderWindow + 2 * kRecorderReportEvery < kLockstepDepth,
+              "a writer's history must hold everything the recorder may not have yet");
+constexpr int kRealtimeRepairDepth = 1024;  // real time: what a writer keeps for repairs
+constexpr int kRecorderDepth = 4096;
+constexpr int kMaxCommandInstances = 32;  // 8 controllers, and room to see rogue ids
+constexpr int kMaxPeers = 32;
+
+enum class TopicKind { kLoop, kRun, kRequest };
+
+#define AERO_TOPIC(Trait, MsgType, topic_name, topic_kind, history_depth) \
+  struct Trait {                                                          \
+    using Type = msg::MsgType;                                            \
+    using PubSub = msg::MsgType##PubSubType;                              \
+    static constexpr const char* kName = topic_name;                      \
+    static constexpr TopicKind kKind = TopicKind::topic_kind;             \
+    static constexpr int kDepth = history_depth;                          \
+  }
+
+AERO_TOPIC(SensorsTopic, Sensors, "aero/sensors", kLoop, kLockstepDepth);
+AERO_TOPIC(StateTopic, State, "aero/state", kLoop, kLockstepDepth);
+AERO_TOPIC(CommandTopic, Command, "aero/command", kLoop, kLockstepDepth);
+AERO_TOPIC(AppliedTopic, Applied, "aero/applied", kLoop, kLockstepDepth);
+AERO_TOPIC(SetpointTopic, Setpoint, "aero/setpoint", kRun, 1024);  // steps of a schedule
+AERO_TOPIC(StatusTopic, Status, "aero/status", kRun, 256);         // events and heartbeats
+AERO_TOPIC(PeersTopic, PeerReport, "aero/peers", kRun, 1);          // per process
+AERO_TOPIC(SelectTopic, Select, "aero/select", kRequest, 8);
+#undef AERO_TOPIC
+
+eprosima::fastdds::dds::DataWriterQos writer_qos(TopicKind kind, int depth,
+                                                 const LoopTiming& timing);
+eprosima::fastdds::dds::DataReaderQos reader_qos(TopicKind kind, int depth,
+                                                 const LoopTiming& timing, ReaderRole role);
+
+template <class Topic>
+eprosima::fastdds::dds::DataWriterQos writer_qos(const LoopTiming& timing = {}) {
+  return writer_qos(Topic::kKind, Topic::kDepth, timing);
+}
+template <class Topic>
+eprosima::fastdds::dds::DataReaderQos reader_qos(const LoopTiming& timing = {},
+                                                 ReaderRole role = ReaderRole::kLoop) {
+  return reader_qos(Topic::kKind, Topic::kDepth, timing, role);
+}
 
 }  // namespace aero::dds

@@ -68,10 +68,4 @@ ReadResult read_run_log(const std::string& path,
   return result;
 }
 
-std::string Fnv1a64::hex() const {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(hash_));
-  return buf;
-}
-
 }  // namespace aero::log

@@ -39,23 +39,4 @@ struct ReadResult {
 ReadResult read_run_log(const std::string& path,
                         const std::function<void(const Sample&)>& on_sample);
 
-// FNV-1a, 64 bit: the run digest. Not cryptographic; it only has to tell runs apart.
-class Fnv1a64 {
- public:
-  void add(const void* data, std::size_t size) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < size; ++i) {
-      hash_ ^= p[i];
-      hash_ *= 0x100000001b3ULL;
-    }
-  }
-  void add(const std::string& s) { add(s.data(), s.size()); }
-  void add_u64(std::uint64_t v) { add(&v, sizeof v); }
-  std::uint64_t value() const { return hash_; }
-  std::string hex() const;
-
- private:
-  std::uint64_t hash_ = 0xcbf29ce484222325ULL;
-};
-
 }  // namespace aero::log

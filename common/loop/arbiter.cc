@@ -6,46 +6,81 @@
 
 #include "aero/loop/actuation_gate.h"
 
-namespace aero::plant {
+namespace aero::loop {
 namespace {
 const std::string kNone;
 }
 
-Arbiter::Arbiter(std::vector<std::string> known, std::vector<std::string> order, double limit_v,
-                 double out_of_range_v)
-    : known_(std::move(known)), limit_v_(limit_v), out_of_range_v_(out_of_range_v) {
-  if (known_.empty()) throw std::invalid_argument("arbiter: no controller");
-  std::string why;
-  if (!select(order, &why)) throw std::invalid_argument("arbiter: " + why);
+Arbiter::Arbiter(ArbiterConfig config) : config_(std::move(config)) {
+  if (config_.known.empty()) throw std::invalid_argument("arbiter: no controller");
+  if (config_.known.size() > kMaxControllers) {
+    throw std::invalid_argument("arbiter: more than " + std::to_string(kMaxControllers) +
+                                " controllers");
+  }
+  for (const auto& id : config_.known) {
+    if (id.empty()) throw std::invalid_argument("arbiter: an empty controller id");
+    if (std::count(config_.known.begin(), config_.known.end(), id) > 1) {
+      throw std::invalid_argument("arbiter: controller '" + id + "' given twice");
+    }
+  }
+  std::string culprit;
+  if (const auto why = invalid_order(config_.order, &culprit)) {
+    throw std::invalid_argument("arbiter: order " + std::string(to_string(*why)) +
+                                (culprit.empty() ? "" : " ('" + culprit + "')"));
+  }
+  order_ = config_.order;
+}
+
+std::uint32_t Arbiter::count(const std::map<std::string, std::uint32_t>& m,
+                             const std::string& id) {
+  const auto it = m.find(id);
+  return it == m.end() ? 0 : it->second;
 }
 
 bool Arbiter::is_known(const std::string& id) const {
-  return std::find(known_.begin(), known_.end(), id) != known_.end();
-}
-
-bool Arbiter::select(const std::vector<std::string>& order, std::string* why) {
-  for (const auto& id : order) {
-    if (!is_known(id)) {
-      if (why) *why = "unknown controller '" + id + "'";
-      return false;
-    }
-    if (std::count(order.begin(), order.end(), id) > 1) {
-      if (why) *why = "controller '" + id + "' appears twice";
-      return false;
-    }
-  }
-  order_ = order;
-  return true;
+  return std::find(config_.known.begin(), config_.known.end(), id) != config_.known.end();
 }
 
 const std::string& Arbiter::active() const { return order_.empty() ? kNone : order_.front(); }
 
-bool Arbiter::offer(const std::string& id, std::uint64_t k, const InputVector& u_v) {
-  if (!is_known(id)) return false;
-  Latest& l = latest_[id];
-  if (l.valid && k < l.k) return true;  // an old sample: keep the newest
-  l = {k, u_v, true};
-  return true;
+void Arbiter::begin_period(std::uint64_t k) { current_k_ = std::max(current_k_, k); }
+
+Offer Arbiter::offer(const std::string& id, std::uint64_t k, const InputVector& u_v) {
+  if (!is_known(id)) {
+    ++unknown_commands_;
+    return Offer::kUnknown;
+  }
+  if (k > current_k_) {
+    ++future_[id];
+    return Offer::kFuture;
+  }
+  if (k + config_.window_periods < current_k_) return Offer::kStale;
+  const auto it = latest_.find(id);
+  if (it != latest_.end() && k <= it->second.k) return Offer::kStale;  // a repeat, or older
+  latest_[id] = {k, u_v};
+  return Offer::kAccepted;
+}
+
+std::optional<EventReason> Arbiter::invalid_order(const std::vector<std::string>& order,
+                                                  std::string* culprit) const {
+  if (order.empty()) return EventReason::kEmptyOrder;
+  for (const auto& id : order) {
+    *culprit = id;
+    if (!is_known(id)) return EventReason::kUnknownController;
+    if (std::count(order.begin(), order.end(), id) > 1) return EventReason::kDuplicate;
+  }
+  culprit->clear();
+  return std::nullopt;
+}
+
+bool Arbiter::answered(const std::string& id, std::uint64_t k) const {
+  const auto it = latest_.find(id);
+  return it != latest_.end() && it->second.k == k;
+}
+
+std::uint64_t Arbiter::newest(const std::string& id) const {
+  const auto it = latest_.find(id);
+  return it == latest_.end() ? 0 : it->second.k;
 }
 
 bool Arbiter::live(const std::string& id) const {
@@ -53,63 +88,116 @@ bool Arbiter::live(const std::string& id) const {
   return it == stale_.end() || !it->second;
 }
 
-bool Arbiter::answered(const std::string& id, std::uint64_t k) const {
-  const auto it = latest_.find(id);
-  return it != latest_.end() && it->second.valid && it->second.k == k;
+// Answering the current period, or (the plant has not heard from it yet this period) the one
+// before, and waited for: it will answer this one.
+bool Arbiter::in_step(const std::string& id) const {
+  if (!latest_.count(id) || !live(id)) return false;
+  return newest(id) + 1 + config_.window_periods >= current_k_;
 }
 
-bool Arbiter::ready(std::uint64_t k) const {
-  for (const auto& id : known_) {
-    const bool in_charge = !order_.empty() && id == active();
-    if ((in_charge || (live(id) && latest_.count(id))) && !answered(id, k)) return false;
+LoopEvent Arbiter::select(const std::vector<std::string>& order, std::uint32_t request_id) {
+  LoopEvent e;
+  e.k = current_k_;
+  e.request_id = request_id;
+  if (const auto why = invalid_order(order, &e.controller)) {
+    e.kind = EventKind::kSelectRefused;
+    e.reason = *why;
+    return e;
   }
-  return true;
+  e.controller = order.front();
+  if (order.front() == active() || in_step(order.front())) {
+    order_ = order;
+    pending_.reset();
+    e.kind = EventKind::kSelectApplied;
+    return e;
+  }
+  pending_ = PendingSelect{order, request_id, current_k_};
+  e.kind = EventKind::kSelectDeferred;
+  e.reason = EventReason::kNotInStep;
+  e.newest_k = newest(order.front());
+  return e;
 }
 
-std::uint32_t Arbiter::deadline_misses(const std::string& id) const {
-  const auto it = misses_.find(id);
-  return it == misses_.end() ? 0 : it->second;
+void Arbiter::resolve_pending(std::uint64_t k, bool realtime, std::vector<LoopEvent>& events) {
+  if (!pending_) return;
+  LoopEvent e;
+  e.k = k;
+  e.request_id = pending_->request_id;
+  e.controller = pending_->order.front();
+  const bool fresh = realtime ? latest_.count(e.controller) &&
+                                    newest(e.controller) + config_.window_periods >= k
+                              : answered(e.controller, k);
+  if (fresh) {
+    order_ = pending_->order;
+    e.kind = EventKind::kSelectApplied;
+  } else if (k >= pending_->since_k + config_.select_patience_periods) {
+    e.kind = EventKind::kSelectRefused;
+    e.reason = EventReason::kNotInStep;
+    e.newest_k = newest(e.controller);
+  } else {
+    return;
+  }
+  pending_.reset();
+  events.push_back(e);
 }
 
-void Arbiter::fail_active(const std::string& why, std::vector<std::string>& events) {
-  const std::string failed = active();
+void Arbiter::fail_active(std::uint64_t k, EventReason why, std::vector<LoopEvent>& events) {
+  LoopEvent e;
+  e.kind = EventKind::kFailover;
+  e.reason = why;
+  e.k = k;
+  e.controller = active();
+  e.newest_k = newest(e.controller);
   order_.erase(order_.begin());
+  e.next = active();
   ++failovers_;
-  events.push_back("failover: " + failed + " " + why + "; " +
-                   (order_.empty() ? "no controller left, safe output 0 V"
-                                   : "now in charge: " + order_.front()));
+  events.push_back(e);
 }
 
 bool Arbiter::accept(std::uint64_t k, const InputVector& u, Decision& d) {
   if (!u.allFinite()) {
-    fail_active("sent a non-finite command at period " + std::to_string(k), d.events);
+    fail_active(k, EventReason::kNonFinite, d.events);
     return false;
   }
-  if (u.cwiseAbs().maxCoeff() > out_of_range_v_) {
-    fail_active("sent an out-of-range command at period " + std::to_string(k), d.events);
+  if (u.cwiseAbs().maxCoeff() > config_.out_of_range_v) {
+    fail_active(k, EventReason::kOutOfRange, d.events);
     return false;
   }
-  const GatedInput g = gate_command(u, limit_v_);
+  const GatedInput g = gate_command(u, config_.limit_v);
   d.u_v = g.u;
   d.saturated = g.saturated;
   d.from = active();
   return true;
 }
 
+bool Arbiter::ready(std::uint64_t k) const {
+  for (const auto& id : config_.known) {
+    const bool in_charge = !order_.empty() && id == active();
+    if ((in_charge || (live(id) && latest_.count(id))) && !answered(id, k)) return false;
+  }
+  return true;
+}
+
 Decision Arbiter::decide(std::uint64_t k, bool deadline_passed) {
   Decision d;
-  for (const auto& id : known_) {
+  for (const auto& id : config_.known) {
     const bool silent = !answered(id, k);
-    if (silent && deadline_passed && live(id) && latest_.count(id)) {
-      d.events.push_back("controller " + id + " stopped answering at period " + std::to_string(k));
+    if (silent && deadline_passed && live(id) && latest_.count(id) && id != active()) {
+      LoopEvent e;
+      e.kind = EventKind::kStoppedAnswering;
+      e.k = k;
+      e.controller = id;
+      e.newest_k = newest(id);
+      d.events.push_back(e);
     }
     stale_[id] = silent && (deadline_passed || !live(id));
   }
+  resolve_pending(k, false, d.events);
   while (!order_.empty()) {
     const std::string id = active();
     if (!answered(id, k)) {
       ++misses_[id];
-      fail_active("missed period " + std::to_string(k), d.events);
+      fail_active(k, EventReason::kMissedPeriod, d.events);
       continue;
     }
     if (accept(k, latest_[id].u_v, d)) return d;
@@ -117,20 +205,15 @@ Decision Arbiter::decide(std::uint64_t k, bool deadline_passed) {
   return d;
 }
 
-Decision Arbiter::decide_latest(std::uint64_t k, std::uint64_t max_age_periods) {
+Decision Arbiter::decide_latest(std::uint64_t k) {
   Decision d;
+  resolve_pending(k, true, d.events);
   while (!order_.empty()) {
     const std::string id = active();
     const auto it = latest_.find(id);
-    const bool fresh =
-        it != latest_.end() && it->second.valid && it->second.k + max_age_periods >= k;
-    if (!fresh) {
+    if (it == latest_.end() || it->second.k + config_.window_periods < k) {
       ++misses_[id];
-      fail_active("missed its deadline at period " + std::to_string(k) +
-                      (it == latest_.end()
-                           ? std::string(" (no command yet)")
-                           : " (newest command: period " + std::to_string(it->second.k) + ")"),
-                  d.events);
+      fail_active(k, EventReason::kMissedDeadline, d.events);
       continue;
     }
     if (accept(k, it->second.u_v, d)) return d;
@@ -138,4 +221,4 @@ Decision Arbiter::decide_latest(std::uint64_t k, std::uint64_t max_age_periods) 
   return d;
 }
 
-}  // namespace aero::plant
+}  // namespace aero::loop

@@ -1,39 +1,67 @@
 #pragma once
 // Who is in charge of the motors. The plant owns this decision (ARCHITECTURE.md, "Hot swap,
 // shadow, failover"): an ordered list of controller ids, the first in charge. When the one in
-// charge misses its step, or sends a non-finite or out-of-range command, it leaves the list
+// charge misses its period, or sends a non-finite or out-of-range command, it leaves the list
 // and the next takes over; with none left the output is the safe 0 V.
+//
+// Periods: the plant says which period it is waiting for (begin_period). A command counts
+// only for that period, in lockstep, or for one at most `window_periods` older, in real time;
+// a command for a later period is rejected and counted (it would otherwise become the
+// "newest" and hide every real one), an older one is dropped.
+//
+// Selects: an operator's order takes effect at once when its first controller is in step
+// (answering the current period); otherwise it is deferred until that controller answers the
+// current period, and refused with the reason after `select_patience_periods`. The motors are
+// never handed to a controller that would miss at once.
 //
 // Pure logic, no clock: the caller says when a period's deadline has passed.
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "aero/loop/loop_event.h"
 #include "aero/model/types.h"
 
-namespace aero::plant {
+namespace aero::loop {
 
 struct Decision {
   InputVector u_v = InputVector::Zero();  // what goes to the motors
   std::string from;                       // controller id, empty for the safe output
   bool saturated = false;
-  std::vector<std::string> events;        // failovers etc., in words
+  std::vector<LoopEvent> events;          // failovers, selects that took effect, ...
+};
+
+enum class Offer { kAccepted, kUnknown, kStale, kFuture };
+
+struct ArbiterConfig {
+  std::vector<std::string> known;  // every controller id of the run (at most 8)
+  std::vector<std::string> order;  // the failover order at start, first in charge
+  double limit_v = 24.0;           // commands are clamped to ±limit_v
+  double out_of_range_v = 36.0;    // a command past this fails its controller over
+  std::uint64_t window_periods = 0;            // real time: how old a command may be
+  std::uint64_t select_patience_periods = 500; // a deferred select waits this long
 };
 
 class Arbiter {
  public:
-  // `known` are every controller id of the run; `order` the failover order (a subset).
-  // Throws std::invalid_argument on an empty or unknown id.
-  Arbiter(std::vector<std::string> known, std::vector<std::string> order, double limit_v,
-          double out_of_range_v);
+  static constexpr std::size_t kMaxControllers = 8;
 
-  // The operator's choice; unknown ids are refused with the reason.
-  bool select(const std::vector<std::string>& order, std::string* why);
+  // Throws std::invalid_argument on no controller, too many, an empty, unknown or repeated id.
+  explicit Arbiter(ArbiterConfig config);
 
-  bool is_known(const std::string& id) const;
-  // A command of `id` for period k. Unknown ids are ignored (returns false).
-  bool offer(const std::string& id, std::uint64_t k, const InputVector& u_v);
+  // The plant now waits for period k (k never goes back).
+  void begin_period(std::uint64_t k);
+  std::uint64_t period() const { return current_k_; }
+
+  // A command of `id` for period k.
+  Offer offer(const std::string& id, std::uint64_t k, const InputVector& u_v);
+
+  // The operator's order; the answer is one of kSelectApplied, kSelectDeferred or
+  // kSelectRefused (with its reason), for request `request_id`.
+  LoopEvent select(const std::vector<std::string>& order, std::uint32_t request_id);
+
   // Lockstep: true when the controller in charge and every live shadow have answered period
   // k. Waiting for the shadows too keeps a slow shadow from falling behind the plant, so the
   // run stays deterministic with any number of them.
@@ -44,34 +72,51 @@ class Arbiter {
   // is failed over and silent shadows stop being waited for (until they answer again).
   Decision decide(std::uint64_t k, bool deadline_passed);
   // Real time: the newest command of the one in charge holds while it is at most
-  // `max_age_periods` old; older, the controller has missed its deadline and is failed over.
-  Decision decide_latest(std::uint64_t k, std::uint64_t max_age_periods);
+  // window_periods old; older, the controller has missed its deadline and is failed over.
+  Decision decide_latest(std::uint64_t k);
 
+  bool is_known(const std::string& id) const;
   const std::string& active() const;
   const std::vector<std::string>& order() const { return order_; }
+  bool select_pending() const { return pending_.has_value(); }
   std::uint32_t failovers() const { return failovers_; }
-  std::uint32_t deadline_misses(const std::string& id) const;
+  std::uint32_t deadline_misses(const std::string& id) const { return count(misses_, id); }
+  // Commands for a period the plant had not reached, per controller.
+  std::uint32_t future_commands(const std::string& id) const { return count(future_, id); }
+  std::uint64_t unknown_commands() const { return unknown_commands_; }
 
  private:
   struct Latest {
     std::uint64_t k = 0;
     InputVector u_v = InputVector::Zero();
-    bool valid = false;
   };
+  struct PendingSelect {
+    std::vector<std::string> order;
+    std::uint32_t request_id = 0;
+    std::uint64_t since_k = 0;
+  };
+  static std::uint32_t count(const std::map<std::string, std::uint32_t>& m,
+                             const std::string& id);
+  std::optional<EventReason> invalid_order(const std::vector<std::string>& order,
+                                           std::string* culprit) const;
   bool answered(const std::string& id, std::uint64_t k) const;
   bool live(const std::string& id) const;
-  void fail_active(const std::string& why, std::vector<std::string>& events);
+  bool in_step(const std::string& id) const;
+  std::uint64_t newest(const std::string& id) const;
+  void resolve_pending(std::uint64_t k, bool realtime, std::vector<LoopEvent>& events);
+  void fail_active(std::uint64_t k, EventReason why, std::vector<LoopEvent>& events);
   // Gates the in-charge controller's command; false (and a failover) when it is unusable.
   bool accept(std::uint64_t k, const InputVector& u, Decision& d);
 
-  std::vector<std::string> known_;
+  ArbiterConfig config_;
   std::vector<std::string> order_;
-  double limit_v_;
-  double out_of_range_v_;
+  std::uint64_t current_k_ = 0;
   std::map<std::string, Latest> latest_;
-  std::map<std::string, std::uint32_t> misses_;
+  std::map<std::string, std::uint32_t> misses_, future_;
   std::map<std::string, bool> stale_;  // stopped answering; not waited for until it answers
+  std::optional<PendingSelect> pending_;
   std::uint32_t failovers_ = 0;
+  std::uint64_t unknown_commands_ = 0;
 };
 
-}  // namespace aero::plant
+}  // namespace aero::loop

@@ -8,73 +8,148 @@
 namespace aero {
 
 std::uint64_t RunScore::lost() const {
-  std::uint64_t n = missing_sensors + missing_applied + missing_state;
-  for (const auto& [id, m] : missing_commands) n += m;
+  std::uint64_t n = 0;
+  for (const auto& s : streams) n += s.missing();
   return n;
 }
 
+RunScorer::RunScorer(std::uint64_t steps, std::vector<std::string> controllers)
+    : steps_(steps), controllers_(std::move(controllers)) {
+  for (Stream* s : {&sensors_, &state_, &applied_stream_}) s->seen.assign(steps_, false);
+  for (const auto& id : controllers_) command_streams_[id].seen.assign(steps_, false);
+}
+
+bool RunScorer::add(Stream& s, std::uint64_t k) {
+  if (k >= steps_) {
+    ++outside_run_;
+    return false;
+  }
+  if (s.seen[k]) {
+    ++repeats_;
+    return false;
+  }
+  s.seen[k] = true;
+  ++s.received;
+  s.newest = std::max(s.newest.value_or(0), k);
+  return true;
+}
+
+bool RunScorer::add_sensors(std::uint64_t k) { return add(sensors_, k); }
+
 void RunScorer::add_truth(std::uint64_t k, std::int64_t t_ns, double pitch_rad, double yaw_rad) {
-  truth_[k] = {t_ns, pitch_rad, yaw_rad};
+  if (k < steps_) truth_[k] = {t_ns, pitch_rad, yaw_rad};
 }
 
-void RunScorer::add_applied(std::uint64_t k, const std::string& from, const InputVector& u_v) {
+bool RunScorer::add_state(std::uint64_t k) { return add(state_, k); }
+
+bool RunScorer::add_applied(std::uint64_t k, const std::string& from, const InputVector& u_v) {
+  if (!add(applied_stream_, k)) return false;
   applied_[k] = {from, u_v};
+  return true;
 }
 
-void RunScorer::add_command(const std::string& id, std::uint64_t k, const InputVector& u_v) {
+bool RunScorer::add_command(const std::string& id, std::uint64_t k, const InputVector& u_v) {
+  const auto it = command_streams_.find(id);
+  if (it == command_streams_.end()) {
+    ++unknown_writers_[id];
+    return true;  // on the wire, so in the log; never scored
+  }
+  if (!add(it->second, k)) return false;
   commands_[id][k] = u_v;
+  return true;
+}
+
+void RunScorer::mark_silent(const std::string& id, std::uint64_t k) {
+  if (command_streams_.count(id)) silent_since_[id] = k;
+}
+
+bool RunScorer::silent(const std::string& id) const {
+  const auto it = silent_since_.find(id);
+  if (it == silent_since_.end()) return false;
+  const auto& newest = command_streams_.at(id).newest;
+  return !newest || *newest <= it->second;
+}
+
+bool RunScorer::complete(bool including_silent) const {
+  for (const Stream* s : {&sensors_, &state_, &applied_stream_}) {
+    if (s->received < steps_) return false;
+  }
+  for (const auto& [id, s] : command_streams_) {
+    if (s.received < steps_ && (including_silent || !silent(id))) return false;
+  }
+  return true;
+}
+
+std::optional<std::uint64_t> RunScorer::recorded_through() const {
+  std::optional<std::uint64_t> through;
+  const auto take = [&](const Stream& s) {
+    if (!s.newest) return false;
+    through = std::min(through.value_or(*s.newest), *s.newest);
+    return true;
+  };
+  if (!take(sensors_) || !take(state_) || !take(applied_stream_)) return std::nullopt;
+  for (const auto& [id, s] : command_streams_) {
+    if (!silent(id) && !take(s)) return std::nullopt;
+  }
+  return through;
+}
+
+StreamLoss RunScorer::loss(const std::string& topic, const std::string& writer,
+                           const Stream& s) const {
+  StreamLoss l{topic, writer, steps_, s.received, {}};
+  for (std::uint64_t k = 0; k < steps_; ++k) {
+    if (s.seen[k]) continue;
+    if (!l.gaps.empty() && l.gaps.back().second + 1 == k) {
+      l.gaps.back().second = k;
+    } else if (l.gaps.size() < kGapsReported) {
+      l.gaps.push_back({k, k});
+    }
+  }
+  return l;
 }
 
 RunScore RunScorer::score(const SetpointSchedule& schedule, double period_s) const {
   RunScore s;
   s.steps_expected = steps_;
-  const auto missing = [&](const std::map<std::uint64_t, bool>& m) {
-    std::uint64_t n = 0;
-    for (std::uint64_t k = 0; k < steps_; ++k) n += m.count(k) ? 0 : 1;
-    return n;
-  };
-  s.missing_sensors = missing(sensors_);
-  s.missing_state = states_.empty()
-                        ? steps_
-                        : (states_.rbegin()->first - states_.begin()->first + 1) - states_.size();
-  for (std::uint64_t k = 0; k < steps_; ++k) s.missing_applied += applied_.count(k) ? 0 : 1;
+  s.outside_run = outside_run_;
+  s.repeats = repeats_;
+  s.unknown_writers = unknown_writers_;
+  s.streams.push_back(loss("aero/sensors", "plant", sensors_));
+  s.streams.push_back(loss("aero/state", "estimator", state_));
+  s.streams.push_back(loss("aero/applied", "plant", applied_stream_));
+  for (const auto& id : controllers_) {
+    s.streams.push_back(loss("aero/command", id, command_streams_.at(id)));
+  }
 
   if (truth_.size() == steps_ && steps_ > 0) {
     PerformanceIndex pi;
+    double max_pitch = 0.0;
     for (const auto& [k, t] : truth_) {
       pi.add(schedule.at(t.t_ns), t.pitch_rad, t.yaw_rad, period_s);
-      s.max_abs_pitch_rad = std::max(s.max_abs_pitch_rad, std::abs(t.pitch_rad));
+      max_pitch = std::max(max_pitch, std::abs(t.pitch_rad));
     }
     s.performance_index = pi.value();
+    s.max_abs_pitch_rad = max_pitch;
   }
   for (const auto& [k, a] : applied_) s.safe_periods += a.from.empty() ? 1 : 0;
 
   for (const auto& id : controllers_) {
     ControllerScore c;
     const auto cmds = commands_.find(id);
-    std::uint64_t have = 0;
     double sum_sq = 0.0;
     for (const auto& [k, a] : applied_) {
       if (a.from == id) ++c.periods_in_charge;
-      if (cmds == commands_.end()) continue;
+      if (cmds == commands_.end() || a.from == id) continue;
       const auto it = cmds->second.find(k);
-      if (it == cmds->second.end() || a.from == id) continue;
+      if (it == cmds->second.end()) continue;
       const double diff = (it->second - a.u_v).cwiseAbs().maxCoeff();
       if (!std::isfinite(diff)) continue;
       sum_sq += (it->second - a.u_v).squaredNorm() / 2.0;
       c.cmd_max_diff_v = std::max(c.cmd_max_diff_v, diff);
       ++c.compared;
     }
-    // Lost = gaps in what the controller sent (by period index); a controller that was not
-    // running for a while sent nothing then, which is not a loss.
-    std::uint64_t span = 0;
-    if (cmds != commands_.end() && !cmds->second.empty()) {
-      c.commands = cmds->second.size();
-      have = c.commands;
-      span = cmds->second.rbegin()->first - cmds->second.begin()->first + 1;
-    }
-    c.cmd_rms_diff_v = c.compared ? std::sqrt(sum_sq / c.compared) : 0.0;
-    s.missing_commands[id] = span - have;
+    c.commands = command_streams_.at(id).received;
+    if (c.compared > 0) c.cmd_rms_diff_v = std::sqrt(sum_sq / c.compared);
     s.controllers[id] = c;
   }
   return s;

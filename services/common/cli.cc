@@ -3,6 +3,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "aero/config/text_proto.h"
+
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
@@ -136,6 +138,35 @@ std::string resolve_config(const std::string& name_or_path, const std::string& s
     return name_or_path;
   }
   return config_dir() + "/" + subdir + "/" + name_or_path + ".pbtxt";
+}
+
+dds::LoopTiming loop_timing(const Args& args) {
+  dds::LoopTiming t;
+  const std::string& mode = args.get("--mode");
+  if (mode != "lockstep" && mode != "realtime") {
+    std::cerr << "unknown --mode '" << mode << "'; valid: lockstep, realtime\n";
+    std::exit(2);
+  }
+  t.mode = mode == "lockstep" ? dds::TimingMode::kLockstep : dds::TimingMode::kRealtime;
+  const double period_s = args.number("--period");
+  if (!(period_s >= 1e-4 && period_s <= 0.1)) {
+    std::cerr << "--period " << period_s << " s is outside 0.0001..0.1\n";
+    std::exit(2);
+  }
+  t.period_ns = std::llround(period_s * 1e9);
+  return t;
+}
+
+int run_main(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const config::ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
 }
 
 }  // namespace aero::service

@@ -1,11 +1,15 @@
 #pragma once
 // The services' shared shell: command-line options with --help, signal handling, logging.
 #include <atomic>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include <fastdds/dds/core/condition/GuardCondition.hpp>
+#include <fastrtps/rtps/common/Time_t.h>
+
+#include "aero/dds/topics.h"
 
 namespace aero::service {
 
@@ -47,6 +51,20 @@ class StopSignal {
   std::atomic<bool> stop_{false};
   eprosima::fastdds::dds::GuardCondition guard_;
 };
+
+// The loop's timing from the options --mode (lockstep|realtime) and --period (s); exits 2
+// naming the option on a bad value.
+dds::LoopTiming loop_timing(const Args& args);
+
+// main()'s body: a configuration error (file, line, field) exits 2, any other error 1; each
+// is said once, by this process.
+int run_main(const std::function<int()>& body);
+
+// How long a process's waitset waits: briefly during the start handshake (a match does not
+// wake it, and its peer report should go out soon), longer once the run has begun.
+inline eprosima::fastrtps::Duration_t wait_period(bool started) {
+  return eprosima::fastrtps::Duration_t(0, started ? 200000000u : 20000000u);
+}
 
 // spdlog to stderr, one line per event, with the process name.
 void init_logging(const std::string& process_name, const std::string& level = "info");

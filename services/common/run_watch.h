@@ -1,36 +1,39 @@
 #pragma once
 // Follows aero/status so that a process ends with the run: when the plant reports the run
 // finished or failed, every other process finishes its work and exits by itself.
-#include <string>
-
-#include "aero/msg/aeroPubSubTypes.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
+#include "aero/msg/aeroPubSubTypes.h"
 
 namespace aero::service {
 
-enum PlantMode : std::uint8_t { kStarting = 0, kRunning = 1, kSafe = 2, kFinished = 3, kFailed = 4 };
-
 class RunWatch {
  public:
-  explicit RunWatch(dds::Participant& p)
-      : status_(p, dds::kStatusTopic, dds::state_reader_qos(16)) {}
+  explicit RunWatch(dds::Participant& p) : status_(p) {}
 
   // Takes new status samples; true once the plant said the run is over.
   bool over() {
     status_.take_all([&](const msg::Status& s, const auto&) {
       last_ = s;
-      if (s.mode() == kFinished || s.mode() == kFailed) over_ = true;
+      if (s.mode() != msg::PLANT_STARTING) started_ = true;
+      if (s.mode() == msg::PLANT_FINISHED || s.mode() == msg::PLANT_FAILED) over_ = true;
     });
     return over_;
   }
+  // True once period 0 has begun (the start handshake is over).
+  bool started() const { return started_; }
   const msg::Status& last() const { return last_; }
   eprosima::fastdds::dds::Condition& condition() { return status_.condition(); }
+  template <class Reporter>
+  void watched_by(Reporter& r) {
+    r.watch(status_);
+  }
 
  private:
-  dds::Reader<msg::Status, msg::StatusPubSubType> status_;
+  dds::Reader<dds::StatusTopic> status_;
   msg::Status last_;
   bool over_ = false;
+  bool started_ = false;
 };
 
 }  // namespace aero::service

@@ -21,27 +21,13 @@ int main(int argc, char** argv) {
        {"--inject-nan-from", "K", "-1", "fault injection for tests: NaN commands from period K"},
        {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("controller", args.get("--log-level"));
-  try {
+  return service::run_main([&] {
     auto loaded =
         load_controller_config(service::resolve_config(args.get("--controller"), "controllers"));
     if (!args.get("--id").empty()) loaded.id = args.get("--id");
     auto controller = make_controller(loaded, service::config_dir());
-    const std::string mode = args.get("--mode");
-    if (mode != "lockstep" && mode != "realtime") {
-      spdlog::error("unknown --mode '{}'; valid: lockstep, realtime", mode);
-      return 2;
-    }
-    controller::ControllerNode node(
-        loaded.id, std::move(controller),
-        mode == "lockstep" ? aero::dds::TimingMode::kLockstep : aero::dds::TimingMode::kRealtime,
-        std::llround(args.number("--period") * 1e9));
+    controller::ControllerNode node(loaded.id, std::move(controller), service::loop_timing(args));
     node.inject_nan_from(args.integer("--inject-nan-from"));
     return node.run();
-  } catch (const config::ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include "aero/service/cli.h"
+#include "aero/service/peer_reporter.h"
 #include "aero/service/run_watch.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/text_proto.h"
@@ -15,14 +16,16 @@ namespace {
 
 class EstimatorNode {
  public:
-  EstimatorNode(std::unique_ptr<StateEstimator> estimator, aero::dds::TimingMode mode,
-                std::int64_t period_ns)
+  EstimatorNode(std::unique_ptr<StateEstimator> estimator, const aero::dds::LoopTiming& timing)
       : estimator_(std::move(estimator)),
         participant_("aero_estimator"),
-        sensors_(participant_, aero::dds::kSensorsTopic,
-                 aero::dds::loop_reader_qos(mode, period_ns)),
-        state_(participant_, aero::dds::kStateTopic, aero::dds::loop_writer_qos(mode, period_ns)),
-        watch_(participant_) {
+        sensors_(participant_, timing),
+        state_(participant_, timing),
+        watch_(participant_),
+        peers_(participant_, "estimator", msg::ROLE_ESTIMATOR) {
+    peers_.watch(sensors_);
+    peers_.watch(state_);
+    watch_.watched_by(peers_);
     waitset_.attach_condition(sensors_.condition());
     waitset_.attach_condition(watch_.condition());
     waitset_.attach_condition(service::StopSignal::instance().condition());
@@ -31,11 +34,12 @@ class EstimatorNode {
   int run() {
     fdds::ConditionSeq active;
     while (!service::StopSignal::instance().requested()) {
-      waitset_.wait(active, eprosima::fastrtps::Duration_t(0, 200000000));
+      waitset_.wait(active, service::wait_period(watch_.started()));
       sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo&) { on_sensors(m); });
       if (watch_.over()) break;
+      if (!watch_.started()) peers_.update();
     }
-    state_.raw()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
+    state_.wait_acknowledged(5.0);
     if (invalid_ > 0) spdlog::warn("{} sensor samples gave no valid state", invalid_);
     const EstimatorCounters c = estimator_->counters();
     if (c.duplicates + c.out_of_order + c.non_finite > 0) {
@@ -74,9 +78,10 @@ class EstimatorNode {
 
   std::unique_ptr<StateEstimator> estimator_;
   aero::dds::Participant participant_;
-  aero::dds::Reader<msg::Sensors, msg::SensorsPubSubType> sensors_;
-  aero::dds::Writer<msg::State, msg::StatePubSubType> state_;
+  aero::dds::Reader<aero::dds::SensorsTopic> sensors_;
+  aero::dds::Writer<aero::dds::StateTopic> state_;
   service::RunWatch watch_;
+  service::PeerReporter peers_;
   fdds::WaitSet waitset_;
   std::uint64_t published_ = 0, invalid_ = 0;
   msg::State last_state_;
@@ -108,23 +113,9 @@ int main(int argc, char** argv) {
                       {"--period", "S", "0.002", "control period (for deadlines)"},
                       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("estimator", args.get("--log-level"));
-  try {
+  return service::run_main([&] {
     auto estimator = make_estimator(args.get("--estimator"), service::config_dir());
-    const std::string mode = args.get("--mode");
-    if (mode != "lockstep" && mode != "realtime") {
-      spdlog::error("unknown --mode '{}'; valid: lockstep, realtime", mode);
-      return 2;
-    }
-    EstimatorNode node(
-        std::move(estimator),
-        mode == "lockstep" ? aero::dds::TimingMode::kLockstep : aero::dds::TimingMode::kRealtime,
-        std::llround(args.number("--period") * 1e9));
+    EstimatorNode node(std::move(estimator), service::loop_timing(args));
     return node.run();
-  } catch (const config::ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -29,6 +29,9 @@ class PlantBackend {
   // The true state at the last read; only a simulator knows it.
   virtual std::optional<StateVector> truth() const { return std::nullopt; }
   virtual std::string name() const = 0;
+  // A simulation can wait between periods (for the recorder, in lockstep); a real rig moves on
+  // its own clock and cannot.
+  virtual bool can_pause() const { return false; }
 };
 
 }  // namespace aero::plant

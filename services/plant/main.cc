@@ -34,9 +34,11 @@ int main(int argc, char** argv) {
        {"--voltage-limit", "V", "24", "motor voltage limit"},
        {"--step-timeout", "S", "1.0", "lockstep: wall time given to the controller in charge"},
        {"--start-timeout", "S", "30", "wall time to wait for every process at start"},
+       {"--recorder-window", "PERIODS", "128",
+        "lockstep, simulated plant: run at most this far ahead of the recorder (0: off)"},
        {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("plant", args.get("--log-level"));
-  try {
+  return service::run_main([&] {
     const auto plant = config::load_plant(service::resolve_config(args.get("--plant"), "plant"));
     Scenario scenario =
         config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
@@ -54,13 +56,20 @@ int main(int argc, char** argv) {
       std::cerr << "aero_plant: unknown --mode '" << mode << "'; valid: lockstep, realtime\n";
       return 2;
     }
-    cfg.mode = mode == "lockstep" ? aero::dds::TimingMode::kLockstep
-                                  : aero::dds::TimingMode::kRealtime;
+    cfg.timing.mode = mode == "lockstep" ? aero::dds::TimingMode::kLockstep
+                                         : aero::dds::TimingMode::kRealtime;
     const double period_s = scenario.period_s;
-    cfg.period_ns = scenario.period_ns();
+    cfg.timing.period_ns = scenario.period_ns();
     cfg.steps = scenario.steps();
     cfg.selects = scenario.selects;
     cfg.deadline_periods = static_cast<std::uint64_t>(std::max(1, args.integer("--deadline")));
+    const int window = args.integer("--recorder-window");
+    if (window < 0 || window > aero::dds::kRecorderWindow) {
+      std::cerr << "aero_plant: --recorder-window must be within [0, " << aero::dds::kRecorderWindow
+                << "] (the writers' history holds no more)\n";
+      return 2;
+    }
+    cfg.recorder_window = static_cast<std::uint64_t>(window);
     cfg.latency_out = args.get("--latency-out");
     cfg.controllers = args.list("--controllers");
     cfg.order = cfg.controllers;
@@ -85,11 +94,5 @@ int main(int argc, char** argv) {
     }
     plant::PlantNode node(cfg, std::move(backend));
     return node.run();
-  } catch (const config::ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -4,34 +4,46 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <chrono>
 #include <fstream>
-#include <set>
 #include <thread>
 
-#include "aero/service/cli.h"
-#include "aero/service/run_watch.h"
 #include "aero/dds/convert.h"
+#include "aero/service/cli.h"
 
 namespace aero::plant {
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
-constexpr std::uint64_t kStatusEvery = 500;
-
-// The modes of aero/status, one definition for the plant and `aero ctl`.
-using service::kFailed;
-using service::kFinished;
-using service::kRunning;
-using service::kSafe;
-using service::kStarting;
+constexpr std::uint64_t kHeartbeatEvery = 500;  // periods between status heartbeats
 
 eprosima::fastrtps::Duration_t to_duration(Clock::duration d) {
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(d).count();
-  if (ns <= 0) return eprosima::fastrtps::Duration_t(0, 0);
-  return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(ns / 1000000000),
-                                        static_cast<std::uint32_t>(ns % 1000000000));
+  return dds::to_duration(std::chrono::duration<double>(d).count());
+}
+
+Clock::time_point after_s(double seconds) {
+  return Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(seconds));
+}
+
+loop::ArbiterConfig arbiter_config(const PlantNodeConfig& c) {
+  loop::ArbiterConfig a;
+  a.known = c.controllers;
+  a.order = c.order;
+  a.limit_v = c.voltage_limit_v;
+  a.out_of_range_v = 1.5 * c.voltage_limit_v;
+  a.window_periods =
+      c.timing.mode == dds::TimingMode::kRealtime ? std::max<std::uint64_t>(c.deadline_periods, 1) - 1 : 0;
+  return a;
+}
+
+loop::LoopEvent event_of(loop::EventKind kind, std::uint64_t k,
+                         loop::EventReason reason = loop::EventReason::kNone) {
+  loop::LoopEvent e;
+  e.kind = kind;
+  e.k = k;
+  e.reason = reason;
+  return e;
 }
 
 }  // namespace
@@ -39,85 +51,135 @@ eprosima::fastrtps::Duration_t to_duration(Clock::duration d) {
 PlantNode::PlantNode(PlantNodeConfig config, std::unique_ptr<PlantBackend> backend)
     : config_(std::move(config)),
       backend_(std::move(backend)),
-      arbiter_(config_.controllers, config_.order, config_.voltage_limit_v,
-               1.5 * config_.voltage_limit_v),
+      arbiter_(arbiter_config(config_)),
+      barrier_(loop::StartBarrier::for_loop(config_.controllers)),
+      recorder_(config_.timing.mode == dds::TimingMode::kLockstep && backend_->can_pause()
+                    ? config_.recorder_window
+                    : 0),
       participant_("aero_plant"),
-      sensors_(participant_, dds::kSensorsTopic,
-               dds::loop_writer_qos(config_.mode, config_.period_ns)),
-      applied_(participant_, dds::kAppliedTopic,
-               dds::loop_writer_qos(config_.mode, config_.period_ns)),
-      status_(participant_, dds::kStatusTopic, dds::state_writer_qos(16)),
-      commands_(participant_, dds::kCommandTopic,
-                dds::loop_reader_qos(config_.mode, config_.period_ns)),
-      select_(participant_, dds::kSelectTopic, dds::state_reader_qos(1)) {
+      sensors_(participant_, config_.timing),
+      applied_(participant_, config_.timing),
+      status_(participant_),
+      commands_(participant_, config_.timing),
+      select_(participant_),
+      peers_(participant_) {
   waitset_.attach_condition(commands_.condition());
   waitset_.attach_condition(select_.condition());
+  waitset_.attach_condition(peers_.condition());
   waitset_.attach_condition(service::StopSignal::instance().condition());
 }
 
-void PlantNode::publish_status(std::uint8_t mode, std::uint64_t k, const std::string& event) {
+void PlantNode::publish_status(msg::PlantMode mode, const loop::LoopEvent& event) {
+  mode_ = mode;
   msg::Status s;
   s.active(arbiter_.active());
   s.mode(mode);
-  s.k(k);
+  s.k(k_);
   std::uint32_t misses = 0;
   for (const auto& id : config_.controllers) misses += arbiter_.deadline_misses(id);
   s.deadline_misses(misses);
   s.failovers(arbiter_.failovers());
-  s.event(event.substr(0, 127));
+  for (const auto& id : arbiter_.order()) s.order().push_back(id);
+  s.event(dds::to_msg(event));
   status_.write(s);
 }
 
-// Every process of the run is there: the estimator and the recorder read the sensors, every
-// controller writes commands, the controllers and the recorder read what is applied.
-bool PlantNode::wait_for_peers() {
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(config_.start_timeout_s));
-  const int controllers = static_cast<int>(config_.controllers.size());
-  while (Clock::now() < deadline && !service::StopSignal::instance().requested()) {
-    if (sensors_.matched_readers() >= config_.expected_state_readers &&
-        commands_.matched_writers() >= controllers &&
-        applied_.matched_readers() >= controllers + 1 && status_.matched_readers() >= 1) {
-      return true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+// An event in the current mode (safe once nobody is in charge), logged once, here.
+void PlantNode::publish(const loop::LoopEvent& event) {
+  const bool quiet = event.kind == loop::EventKind::kHeartbeat;
+  if (!quiet) {
+    const bool bad = event.kind == loop::EventKind::kFailover ||
+                     event.kind == loop::EventKind::kSelectRefused ||
+                     event.kind == loop::EventKind::kCommandRejected ||
+                     event.kind == loop::EventKind::kStoppedAnswering;
+    if (bad) spdlog::warn("{}", loop::describe(event));
+    else spdlog::info("{}", loop::describe(event));
   }
-  spdlog::error(
-      "not every process is there after {:.0f} s: aero/sensors readers {}/{} (estimator, "
-      "recorder), aero/command writers {}/{} (controllers), aero/applied readers {}/{}",
-      config_.start_timeout_s, sensors_.matched_readers(), config_.expected_state_readers,
-      commands_.matched_writers(), controllers, applied_.matched_readers(), controllers + 1);
+  const bool running = mode_ == msg::PLANT_RUNNING || mode_ == msg::PLANT_SAFE;
+  publish_status(running ? (arbiter_.active().empty() ? msg::PLANT_SAFE : msg::PLANT_RUNNING)
+                         : mode_,
+                 event);
+}
+
+void PlantNode::take_peers() {
+  peers_.take_all([&](const msg::PeerReport& r, const fdds::SampleInfo&) {
+    const std::string process = r.process().to_string();
+    std::map<loop::EndpointKey, std::uint32_t> matched;
+    for (const auto& e : r.endpoints()) {
+      matched[{process, e.topic().to_string(), e.is_writer()}] = e.matched();
+    }
+    barrier_.report(process, matched);
+    if (r.role() == msg::ROLE_RECORDER && r.recording()) recorder_.report(r.recorded_k());
+  });
+}
+
+// Period 0 begins only when every process has matched every peer it needs, both ends of every
+// link (loop/start_barrier.h): a sample written before could reach its reader only by repair.
+bool PlantNode::wait_for_peers() {
+  const auto deadline = after_s(config_.start_timeout_s);
+  fdds::ConditionSeq active;
+  while (!service::StopSignal::instance().requested()) {
+    take_peers();
+    barrier_.report_one({"plant", dds::SensorsTopic::kName, true}, sensors_.matched_readers());
+    barrier_.report_one({"plant", dds::AppliedTopic::kName, true}, applied_.matched_readers());
+    barrier_.report_one({"plant", dds::StatusTopic::kName, true}, status_.matched_readers());
+    barrier_.report_one({"plant", dds::CommandTopic::kName, false}, commands_.matched_writers());
+    if (barrier_.ready()) return true;
+    if (Clock::now() >= deadline) break;
+    waitset_.wait(active, dds::to_duration(0.02));
+  }
+  if (service::StopSignal::instance().requested()) return false;
+  spdlog::error("not every process matched its peers within {:.0f} s:", config_.start_timeout_s);
+  for (const auto& m : barrier_.missing()) spdlog::error("  {}", m);
   return false;
+}
+
+// Lockstep flow control: the recorder must have every stream up to k - window.
+bool PlantNode::wait_for_recorder(std::uint64_t k) {
+  take_peers();
+  if (recorder_.may_begin(k)) return true;
+  const auto deadline = after_s(config_.start_timeout_s);
+  fdds::ConditionSeq active;
+  while (!recorder_.may_begin(k)) {
+    if (service::StopSignal::instance().requested()) return false;
+    if (Clock::now() >= deadline) {
+      spdlog::error("the recorder has not recorded period {} after {:.0f} s", k - recorder_.window(),
+                    config_.start_timeout_s);
+      return false;
+    }
+    waitset_.wait(active, dds::to_duration(0.05));
+    take_peers();
+  }
+  return true;
 }
 
 void PlantNode::take_commands(std::uint64_t k) {
   commands_.take_all([&](const msg::Command& c, const fdds::SampleInfo&) {
     const std::string id = c.controller_id().to_string();
-    if (!arbiter_.offer(id, c.k(), dds::voltages(c))) {
-      if (rogue_commands_++ == 0) {
-        spdlog::warn("ignoring commands from unknown controller '{}' (reported once)", id);
-        publish_status(kRunning, k, "ignored commands from unknown controller " + id);
-      }
-    }
+    const loop::Offer offer = arbiter_.offer(id, c.k(), dds::voltages(c));
+    if (offer != loop::Offer::kUnknown && offer != loop::Offer::kFuture) return;
+    // Said once per writer id; every one is counted (Arbiter::unknown_commands, future_commands).
+    if (std::find(rejected_.begin(), rejected_.end(), id) != rejected_.end()) return;
+    rejected_.push_back(id);
+    loop::LoopEvent e = event_of(loop::EventKind::kCommandRejected, k,
+                                 offer == loop::Offer::kUnknown
+                                     ? loop::EventReason::kUnknownController
+                                     : loop::EventReason::kFuturePeriod);
+    e.controller = id;
+    e.newest_k = c.k();
+    publish(e);
   });
 }
 
-void PlantNode::take_selects(std::uint64_t k) {
+void PlantNode::take_selects() {
   select_.take_all([&](const msg::Select& s, const fdds::SampleInfo&) {
-    std::string why;
     std::vector<std::string> order;
     for (const auto& id : s.order()) order.push_back(id.to_string());
-    if (arbiter_.select(order, &why)) {
-      spdlog::info("select: now in charge: {}", arbiter_.active());
-      publish_status(kRunning, k, "select: in charge " + arbiter_.active());
-    } else {
-      spdlog::warn("select refused: {}", why);
-      publish_status(kRunning, k, "select refused: " + why);
-    }
+    publish(arbiter_.select(order, s.request_id()));
   });
 }
 
-void PlantNode::apply(std::uint64_t k, std::int64_t t_ns, const Decision& d) {
+void PlantNode::apply(std::uint64_t k, std::int64_t t_ns, const loop::Decision& d) {
   backend_->write(d.u_v);
   msg::Applied a;
   a.k(k);
@@ -126,30 +188,18 @@ void PlantNode::apply(std::uint64_t k, std::int64_t t_ns, const Decision& d) {
   a.v0_v(d.u_v[kV0]);
   a.v1_v(d.u_v[kV1]);
   a.saturated(d.saturated);
-  a.mode(d.from.empty() ? kSafe : kRunning);
+  a.mode(d.from.empty() ? msg::PLANT_SAFE : msg::PLANT_RUNNING);
   applied_.write(a);
-  for (const auto& e : d.events) {
-    spdlog::warn("t={:.3f}s {}", t_ns * 1e-9, e);
-    publish_status(d.from.empty() ? kSafe : kRunning, k, e);
-  }
+  for (const auto& e : d.events) publish(e);
   // A heartbeat of the run's status once per second of plant time, for `aero ctl status`.
-  if (d.events.empty() && k % kStatusEvery == 0) {
-    publish_status(d.from.empty() ? kSafe : kRunning, k,
-                   d.from.empty() ? "safe output" : "running");
+  if (d.events.empty() && k % kHeartbeatEvery == 0) {
+    publish(event_of(loop::EventKind::kHeartbeat, k));
   }
 }
 
 void PlantNode::apply_scripted_selects(std::int64_t t_ns) {
   while (next_select_ < config_.selects.size() && config_.selects[next_select_].t_ns <= t_ns) {
-    const auto& sel = config_.selects[next_select_++];
-    std::string why;
-    if (arbiter_.select(sel.order, &why)) {
-      spdlog::info("t={:.3f}s scripted select: now in charge: {}", t_ns * 1e-9, arbiter_.active());
-      publish_status(kRunning, t_ns / config_.period_ns,
-                     "select (scripted): in charge " + arbiter_.active());
-    } else {
-      spdlog::warn("scripted select refused: {}", why);
-    }
+    publish(arbiter_.select(config_.selects[next_select_++].order, 0));
   }
 }
 
@@ -163,9 +213,9 @@ bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point u
   fdds::ConditionSeq active;
   bool measured = false;
   for (;;) {
-    take_selects(k);
+    take_selects();
     take_commands(k);
-    if (!measured && !arbiter_.active().empty() && arbiter_.ready_active(k)) {
+    if (!measured && arbiter_.ready_active(k)) {
       latency_ns_.push_back(
           std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - sensors_written_)
               .count());
@@ -177,8 +227,8 @@ bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point u
     if (service::StopSignal::instance().requested()) return true;
     const auto now = Clock::now();
     if (until <= now) return true;
-    // Best effort (real time): the first sample can go out before the reader has matched
-    // us; say it again until it is answered.
+    // Best effort (real time): a controller's reader may have lost the first sample; say it
+    // again until it is answered.
     if (resend && now >= next_resend) {
       sensors_.write(sample);
       next_resend = now + resend_every;
@@ -189,14 +239,18 @@ bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point u
 
 bool PlantNode::run_lockstep() {
   for (std::uint64_t k = 0; k < config_.steps; ++k) {
-    const std::int64_t t_ns = static_cast<std::int64_t>(k) * config_.period_ns;
+    k_ = k;
+    arbiter_.begin_period(k);
+    if (!wait_for_recorder(k)) {
+      publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, k,
+                                                 loop::EventReason::kRecorderSilent));
+      return false;
+    }
+    const std::int64_t t_ns = static_cast<std::int64_t>(k) * config_.timing.period_ns;
     apply_scripted_selects(t_ns);
-    // The first period also covers the processes' own start; later ones get step_timeout.
+    // The first period also covers the controllers' own start; later ones get step_timeout.
     const double timeout_s = k == 0 ? config_.start_timeout_s : config_.step_timeout_s;
-    const bool passed = exchange(k, t_ns,
-                                 Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                    std::chrono::duration<double>(timeout_s)),
-                                 true);
+    const bool passed = exchange(k, t_ns, after_s(timeout_s), true);
     if (service::StopSignal::instance().requested()) return false;
     if (passed) ++missed_steps_;
     apply(k, t_ns, arbiter_.decide(k, passed));
@@ -208,26 +262,26 @@ bool PlantNode::run_lockstep() {
 // controller in charge until 80% of the period to answer, and applies the newest command of
 // the one in charge; a command older than deadline_periods fails it over.
 bool PlantNode::run_realtime() {
-  const auto period = std::chrono::nanoseconds(config_.period_ns);
+  const auto period = std::chrono::nanoseconds(config_.timing.period_ns);
   // The first period is a handshake, as in lockstep: every controller is up and answering.
-  if (exchange(0, 0,
-               Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                  std::chrono::duration<double>(config_.start_timeout_s)),
-               true, std::chrono::milliseconds(50))) {
+  arbiter_.begin_period(0);
+  if (exchange(0, 0, after_s(config_.start_timeout_s), true, std::chrono::milliseconds(50))) {
     spdlog::error("the controllers did not answer the first period");
     return false;
   }
-  apply(0, 0, arbiter_.decide(0, false));
+  apply(0, 0, arbiter_.decide_latest(0));
   auto tick = Clock::now() + period;
   for (std::uint64_t k = 1; k < config_.steps; ++k) {
+    k_ = k;
     std::this_thread::sleep_until(tick);
-    const std::int64_t t_ns = static_cast<std::int64_t>(k) * config_.period_ns;
+    arbiter_.begin_period(k);
+    const std::int64_t t_ns = static_cast<std::int64_t>(k) * config_.timing.period_ns;
     apply_scripted_selects(t_ns);
     // A plant that woke late still gives the controllers their window: its lateness is
     // no controller's deadline miss.
     exchange(k, t_ns, std::max(tick, Clock::now()) + period * 8 / 10, false);
     if (service::StopSignal::instance().requested()) return false;
-    apply(k, t_ns, arbiter_.decide_latest(k, config_.deadline_periods - 1));
+    apply(k, t_ns, arbiter_.decide_latest(k));
     tick += period;
     if (Clock::now() > tick + period) {
       ++overruns_;
@@ -258,29 +312,44 @@ void PlantNode::write_latency_report() const {
 }
 
 int PlantNode::run() {
-  publish_status(kStarting, 0, "starting " + backend_->name());
+  publish_status(msg::PLANT_STARTING, event_of(loop::EventKind::kHeartbeat, 0));
+  const auto started_waiting = Clock::now();
   if (!wait_for_peers()) {
-    publish_status(kFailed, 0, "peers missing at start");
+    publish_status(msg::PLANT_FAILED,
+                   event_of(loop::EventKind::kStopped, 0,
+                            service::StopSignal::instance().requested()
+                                ? loop::EventReason::kSignal
+                                : loop::EventReason::kPeersMissing));
     return 1;
   }
   backend_->start();
-  spdlog::info("running {} steps of {} ms, {} in charge, order [{}]", config_.steps,
-               config_.period_ns / 1e6, arbiter_.active(), fmt::join(arbiter_.order(), ","));
-  publish_status(kRunning, 0, "running");
+  spdlog::info("every process matched in {:.0f} ms; running {} steps of {} ms, {} in charge, "
+               "order [{}]",
+               std::chrono::duration<double, std::milli>(Clock::now() - started_waiting).count(),
+               config_.steps, config_.timing.period_ns / 1e6, arbiter_.active(),
+               fmt::join(arbiter_.order(), ","));
+  publish_status(msg::PLANT_RUNNING, event_of(loop::EventKind::kStarted, 0));
   bool ok = false;
   try {
-    ok = config_.mode == dds::TimingMode::kLockstep ? run_lockstep() : run_realtime();
+    ok = config_.timing.mode == dds::TimingMode::kLockstep ? run_lockstep() : run_realtime();
   } catch (...) {
     backend_->safe();
     throw;
   }
   backend_->safe();
-  publish_status(ok ? kFinished : kFailed, config_.steps,
-                 ok ? "finished" : "stopped before the end");
+  if (ok) {
+    k_ = config_.steps;
+    publish_status(msg::PLANT_FINISHED, event_of(loop::EventKind::kFinished, config_.steps));
+  } else if (mode_ != msg::PLANT_FAILED) {
+    publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, k_,
+                                               service::StopSignal::instance().requested()
+                                                   ? loop::EventReason::kSignal
+                                                   : loop::EventReason::kNone));
+  }
   // Reliable samples still in flight reach the recorder before the participant goes away.
-  sensors_.raw()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
-  applied_.raw()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
-  status_.raw()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
+  sensors_.wait_acknowledged(5.0);
+  applied_.wait_acknowledged(5.0);
+  status_.wait_acknowledged(5.0);
   if (missed_steps_ > 0) spdlog::warn("{} periods without an answer in time", missed_steps_);
   write_latency_report();
   service::log_cpu_usage();

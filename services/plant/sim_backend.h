@@ -29,6 +29,7 @@ class SimBackend final : public PlantBackend {
   void safe() override { applied_.setZero(); }
   std::optional<StateVector> truth() const override { return x_; }
   std::string name() const override { return "sim:" + sim_.model().name(); }
+  bool can_pause() const override { return true; }
 
  private:
   PlantSimulator sim_;

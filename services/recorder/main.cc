@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
         "time, where a lost sample never comes)"},
        {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("recorder", args.get("--log-level"));
-  try {
+  return service::run_main([&] {
     recorder::RecorderConfig cfg;
     cfg.out_dir = args.get("--out");
     std::filesystem::create_directories(cfg.out_dir);
@@ -56,11 +56,5 @@ int main(int argc, char** argv) {
                                                                          : 10.0;
     recorder::RecorderNode node(cfg);
     return node.run();
-  } catch (const config::ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

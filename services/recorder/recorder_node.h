@@ -1,22 +1,23 @@
 #pragma once
-// The recorder: every sample of every topic to the run log, the run digest, the performance
-// index of the run and the scores of every controller, DIR/summary.json at the end.
+// The recorder: every sample of every topic to the run log, once each; what every stream lost;
+// its progress for the plant's lockstep window (aero/peers); and at the end the run's summary
+// (common/scoring/run_summary.h) and the shadows' predicted indices. The counting, the digest
+// and the summary are the pure classes of common/scoring; this is the shell that feeds them.
 #include <chrono>
-#include <map>
 #include <memory>
 #include <string>
-#include <unordered_set>
 #include <vector>
 
-#include "aero/service/run_watch.h"
-#include "aero/service/setpoint_collector.h"
-#include "aero/msg/aeroPubSubTypes.h"
+#include "aero/config/summary.pb.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/log/run_log.h"
+#include "aero/msg/aeroPubSubTypes.h"
 #include "aero/scenario/setpoint_schedule.h"
+#include "aero/scoring/run_digest.h"
 #include "aero/scoring/run_scorer.h"
-#include "aero/config/summary.pb.h"
+#include "aero/service/peer_reporter.h"
+#include "aero/service/setpoint_collector.h"
 
 namespace aero::recorder {
 
@@ -43,38 +44,30 @@ class RecorderNode {
   int run();
 
  private:
-  template <class T, class PST>
-  void record(const std::string& topic, const std::string& writer, std::uint64_t k,
-              std::int64_t t_ns, const T& sample, const T& for_digest);
+  template <class Topic>
+  void record(const std::string& writer, std::uint64_t k, std::int64_t t_ns,
+              const typename Topic::Type& sample, const typename Topic::Type& for_digest);
   void take_all();
+  void take_status(const msg::Status& m);
+  void report_progress();
   bool complete() const;
-  report::Summary summarize(const RunScore& score, double wall_s) const;
-  // predicted_pi of every controller not in charge at the end (common/scoring/shadow_predictor).
+  // predicted_pi of every controller not in charge at the end (common/sim/shadow_predictor).
   void predict_shadows(report::Summary& summary) const;
 
   RecorderConfig config_;
+  dds::LoopTiming timing_;
   dds::Participant participant_;
-  dds::Reader<msg::Sensors, msg::SensorsPubSubType> sensors_;
-  dds::Reader<msg::State, msg::StatePubSubType> state_;
-  dds::Reader<msg::Command, msg::CommandPubSubType> command_;
-  dds::Reader<msg::Applied, msg::AppliedPubSubType> applied_;
-  dds::Reader<msg::Setpoint, msg::SetpointPubSubType> setpoint_;
-  dds::Reader<msg::Status, msg::StatusPubSubType> status_;
-  dds::Reader<msg::Select, msg::SelectPubSubType> select_;
+  dds::Reader<dds::SensorsTopic> sensors_;
+  dds::Reader<dds::StateTopic> state_;
+  dds::Reader<dds::CommandTopic> command_;
+  dds::Reader<dds::AppliedTopic> applied_;
+  dds::Reader<dds::SetpointTopic> setpoint_;
+  dds::Reader<dds::StatusTopic> status_;
+  service::PeerReporter peers_;
   eprosima::fastdds::dds::WaitSet waitset_;
   std::unique_ptr<log::RunLogWriter> log_;
   RunScorer scorer_;
-  // (topic, writer, k, hash of the sample): sorted at the end into the order-free digest.
-  struct DigestEntry {
-    std::string topic, writer;
-    std::uint64_t k;
-    std::uint64_t hash;
-  };
-  std::vector<DigestEntry> digest_entries_;
-  bool first_time(const std::string& topic, const std::string& writer, std::uint64_t k);
-  std::map<std::string, std::unordered_set<std::uint64_t>> seen_;  // by "topic/writer": k
-  std::uint64_t duplicates_ = 0;
-  report::SampleCounts counts_;
+  RunDigest digest_;
   // The index is scored against the schedule: a run is not complete without all of it.
   service::SetpointCollector setpoints_;
   struct Measured {
@@ -85,10 +78,11 @@ class RecorderNode {
   };
   std::map<std::uint64_t, Measured> measured_;
   std::vector<std::string> events_;
-  bool finished_ = false;
+  bool started_ = false, finished_ = false;
   std::uint64_t final_k_ = 0;
-  std::uint64_t failovers_ = 0;
+  std::uint32_t failovers_ = 0;
   std::string last_active_;
+  std::optional<std::uint64_t> reported_k_;
   std::chrono::steady_clock::time_point first_sample_{}, finished_at_{};
   bool got_first_ = false;
   bool any_truth_ = false;

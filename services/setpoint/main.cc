@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "aero/service/cli.h"
+#include "aero/service/peer_reporter.h"
 #include "aero/service/run_watch.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/text_proto.h"
@@ -20,15 +21,21 @@ int main(int argc, char** argv) {
                      {{"--scenario", "NAME|FILE", "test1", "deploy/config/scenarios/NAME.pbtxt"},
                       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("setpoint", args.get("--log-level"));
-  try {
+  return service::run_main([&] {
     const Scenario scenario =
         config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
     const auto& steps = scenario.schedule.steps();
     aero::dds::Participant participant("aero_setpoint");
-    aero::dds::Writer<msg::Setpoint, msg::SetpointPubSubType> writer(
-        participant, aero::dds::kSetpointTopic,
-        aero::dds::state_writer_qos(static_cast<int>(std::max<std::size_t>(steps.size(), 1))));
+    if (steps.size() > static_cast<std::size_t>(aero::dds::SetpointTopic::kDepth)) {
+      spdlog::error("scenario {}: {} steps, at most {}", scenario.name, steps.size(),
+                    aero::dds::SetpointTopic::kDepth);
+      return 2;
+    }
+    aero::dds::Writer<aero::dds::SetpointTopic> writer(participant);
     service::RunWatch watch(participant);
+    service::PeerReporter peers(participant, "setpoint", msg::ROLE_SETPOINT);
+    peers.watch(writer);
+    watch.watched_by(peers);
     const auto publish = [&] {
       for (std::size_t i = 0; i < steps.size(); ++i) {
         writer.write(aero::dds::to_msg(steps[i], i, steps.size()));
@@ -45,18 +52,13 @@ int main(int argc, char** argv) {
     fdds::ConditionSeq active;
     auto next = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
     while (!service::StopSignal::instance().requested() && !watch.over()) {
-      waitset.wait(active, eprosima::fastrtps::Duration_t(0, 200000000));
+      waitset.wait(active, service::wait_period(watch.started()));
+      if (!watch.started()) peers.update();
       if (std::chrono::steady_clock::now() >= next) {
         publish();
         next += std::chrono::milliseconds(500);
       }
     }
     return 0;
-  } catch (const config::ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

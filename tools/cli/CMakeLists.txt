@@ -10,7 +10,7 @@ foreach(src ${CLI_SRCS})
   target_compile_definitions(${target} PRIVATE AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 endforeach()
 # What each tool uses beyond the configuration.
-target_link_libraries(tool_bench_core PRIVATE aero_sim aero_loop aero_studies)
+target_link_libraries(tool_bench_core PRIVATE aero_sim aero_loop aero_studies aero_sysid)
 target_link_libraries(tool_design PRIVATE aero_control)
 target_link_libraries(tool_estimate PRIVATE aero_studies)
 target_link_libraries(tool_export PRIVATE aero_msgs aero_log aero_util)

@@ -19,33 +19,27 @@ using namespace aero;
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
-int main(int argc, char** argv) {
-  std::string role, out;
-  int count = 5000;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help") {
-      std::cout << "usage: aero_pingpong --role ping|pong [--count N] [--out FILE.json]\n"
-                   "Start pong first; ping sends N samples, each after the previous echo.\n";
-      return 0;
-    }
-    if (i + 1 >= argc) return 2;
-    if (a == "--role") role = argv[++i];
-    else if (a == "--count") count = std::atoi(argv[++i]);
-    else if (a == "--out") out = argv[++i];
-  }
-  if (role != "ping" && role != "pong") {
-    std::cerr << "aero_pingpong: --role ping|pong\n";
-    return 2;
-  }
-  const auto qos_w = aero::dds::loop_writer_qos(aero::dds::TimingMode::kRealtime, 1'000'000'000);
-  const auto qos_r = aero::dds::loop_reader_qos(aero::dds::TimingMode::kRealtime, 1'000'000'000);
+struct PingTopic {
+  using Type = msg::Sensors;
+  using PubSub = msg::SensorsPubSubType;
+  static constexpr const char* kName = "bench/ping";
+  static constexpr aero::dds::TopicKind kKind = aero::dds::TopicKind::kLoop;
+  static constexpr int kDepth = 1;
+};
+struct PongTopic : PingTopic {
+  static constexpr const char* kName = "bench/pong";
+};
+
+// One end of the hop: writes OutTopic, reads InTopic (ping writes bench/ping, reads bench/pong).
+template <class OutTopic, class InTopic>
+int hop(bool ping, int count, const std::string& out, const std::string& role) {
+  // The bare hop: the loop's real-time QoS, best effort on both ends (nothing repaired).
+  const aero::dds::LoopTiming timing{aero::dds::TimingMode::kRealtime, 1'000'000'000};
+  auto qos_w = aero::dds::writer_qos<OutTopic>(timing);
+  qos_w.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
   aero::dds::Participant p("aero_pingpong_" + role);
-  const bool ping = role == "ping";
-  aero::dds::Writer<msg::Sensors, msg::SensorsPubSubType> w(p, ping ? "bench/ping" : "bench/pong",
-                                                            qos_w);
-  aero::dds::Reader<msg::Sensors, msg::SensorsPubSubType> r(p, ping ? "bench/pong" : "bench/ping",
-                                                            qos_r);
+  aero::dds::Writer<OutTopic> w(p, qos_w);
+  aero::dds::Reader<InTopic> r(p, aero::dds::reader_qos<InTopic>(timing));
   fdds::WaitSet ws;
   ws.attach_condition(r.condition());
   fdds::ConditionSeq active;
@@ -96,4 +90,27 @@ int main(int argc, char** argv) {
   std::cout << buf;
   if (!out.empty()) std::ofstream(out) << buf;
   return 0;
+}
+
+int main(int argc, char** argv) {
+  std::string role, out;
+  int count = 5000;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help") {
+      std::cout << "usage: aero_pingpong --role ping|pong [--count N] [--out FILE.json]\n"
+                   "Start pong first; ping sends N samples, each after the previous echo.\n";
+      return 0;
+    }
+    if (i + 1 >= argc) return 2;
+    if (a == "--role") role = argv[++i];
+    else if (a == "--count") count = std::atoi(argv[++i]);
+    else if (a == "--out") out = argv[++i];
+  }
+  if (role != "ping" && role != "pong") {
+    std::cerr << "aero_pingpong: --role ping|pong\n";
+    return 2;
+  }
+  return role == "ping" ? hop<PingTopic, PongTopic>(true, count, out, role)
+                        : hop<PongTopic, PingTopic>(false, count, out, role);
 }

@@ -1,0 +1,63 @@
+#pragma once
+// What the plant decides, as typed events: the same kinds as the wire's EventKind and
+// EventReason (idl/aero.idl; common/dds/convert.cc checks the values match at compile time).
+// Processes exchange these fields, never words; describe() gives the words for people.
+#include <cstdint>
+#include <string>
+
+namespace aero::loop {
+
+enum class EventKind : std::uint8_t {
+  kHeartbeat,
+  kStarted,
+  kFinished,
+  kStopped,
+  kFailover,
+  kStoppedAnswering,
+  kSelectApplied,
+  kSelectDeferred,
+  kSelectRefused,
+  kCommandRejected,
+};
+
+enum class EventReason : std::uint8_t {
+  kNone,
+  kMissedPeriod,
+  kMissedDeadline,
+  kNonFinite,
+  kOutOfRange,
+  kNotInStep,
+  kUnknownController,
+  kEmptyOrder,
+  kDuplicate,
+  kFuturePeriod,
+  kSignal,
+  kPeersMissing,
+  kRecorderSilent,
+};
+
+struct LoopEvent {
+  EventKind kind = EventKind::kHeartbeat;
+  EventReason reason = EventReason::kNone;
+  std::uint64_t k = 0;          // the period it happened at
+  std::string controller;       // whom it is about
+  std::string next;             // failover: who is in charge now ("": the safe output)
+  std::uint32_t request_id = 0; // select: the request answered (0: scripted)
+  std::uint64_t newest_k = 0;   // the newest period `controller` answered, where it matters
+
+  bool operator==(const LoopEvent& o) const {
+    return kind == o.kind && reason == o.reason && k == o.k && controller == o.controller &&
+           next == o.next && request_id == o.request_id && newest_k == o.newest_k;
+  }
+};
+
+const char* to_string(EventKind kind);
+const char* to_string(EventReason reason);
+
+// One line for people: "k=812: failover: cascade missed period 812; now in charge: lqr".
+std::string describe(const LoopEvent& e);
+
+// True for the events a run's summary lists (everything but heartbeats and the start).
+bool is_notable(EventKind kind);
+
+}  // namespace aero::loop

@@ -1,0 +1,77 @@
+#pragma once
+// This process's part of the start handshake (loop/start_barrier.h): it says on aero/peers
+// how many peers each of its endpoints has matched, again whenever a count changes, until
+// the run has begun. The recorder also says there how far it has recorded.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "aero/dds/participant.h"
+#include "aero/dds/topics.h"
+#include "aero/msg/aeroPubSubTypes.h"
+
+namespace aero::service {
+
+class PeerReporter {
+ public:
+  PeerReporter(dds::Participant& p, std::string process, msg::ProcessRole role)
+      : writer_(p), process_(std::move(process)), role_(role) {}
+
+  template <class Topic>
+  void watch(dds::Writer<Topic>& w) {
+    endpoints_.push_back({Topic::kName, true, [&w] { return w.matched_readers(); }, ~0u});
+  }
+  template <class Topic>
+  void watch(dds::Reader<Topic>& r) {
+    endpoints_.push_back({Topic::kName, false, [&r] { return r.matched_writers(); }, ~0u});
+  }
+
+  // Publishes a report if a count changed since the last one.
+  void update() {
+    bool changed = false;
+    for (auto& e : endpoints_) {
+      const std::uint32_t now = e.matched();
+      changed |= now != e.last;
+      e.last = now;
+    }
+    if (changed) publish();
+  }
+  // The recorder: every expected stream is in through period k.
+  void recorded(std::uint64_t k) {
+    recording_ = true;
+    recorded_k_ = k;
+    publish();
+  }
+
+ private:
+  struct Endpoint {
+    const char* topic;
+    bool is_writer;
+    std::function<std::uint32_t()> matched;
+    std::uint32_t last;
+  };
+  void publish() {
+    msg::PeerReport r;
+    r.process(process_);
+    r.role(role_);
+    for (const auto& e : endpoints_) {
+      msg::EndpointMatch m;
+      m.topic(e.topic);
+      m.is_writer(e.is_writer);
+      m.matched(e.last == ~0u ? 0 : e.last);
+      r.endpoints().push_back(m);
+    }
+    r.recording(recording_);
+    r.recorded_k(recorded_k_);
+    writer_.write(r);
+  }
+
+  dds::Writer<dds::PeersTopic> writer_;
+  std::string process_;
+  msg::ProcessRole role_;
+  std::vector<Endpoint> endpoints_;
+  bool recording_ = false;
+  std::uint64_t recorded_k_ = 0;
+};
+
+}  // namespace aero::service
