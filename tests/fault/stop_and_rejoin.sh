@@ -1,36 +1,28 @@
 #!/usr/bin/env bash
-# Real time: SIGSTOP the controller in charge for 50 ms, then SIGCONT. The plant fails over to
+# Real time: SIGSTOP the controller in charge for 500 ms, then SIGCONT. The plant fails over to
 # the next; the stopped one rejoins as a shadow and can be selected again.
 source "$(dirname "$0")/lib.sh"
-
-hover "$TMP/hover10.pbtxt" 10.0  # stop at 4 s, select at 6 s, 4 s back in charge
-
-attempt() {
-  local out="$1"
-  # A 24 ms deadline: the fault (50 ms) is twice past it; the VM's own stalls, when its vCPU
-  # is taken away (cyclictest: 1 in 60 000 wake-ups past 10 ms, docs/DESIGN.md), seldom are.
-  start_run "$out" --scenario "$TMP/hover10.pbtxt" --realtime --deadline 12 --active cascade --shadow lqr
-  sleep 4
-  local pid; pid=$(pid_of "$out" 'aero_controller --controller cascade')
-  kill -STOP "$pid"; sleep 0.05; kill -CONT "$pid"
-  sleep 2
-  in_run "$out" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl" \
-    select cascade,lqr > "$out.select" || { echo "select refused: $(cat "$out.select")"; return 1; }
-  wait_run
-  s="$out/summary.json"
-  if disturbed "$s" lqr; then return 3; fi
-}
-try_runs attempt
-s="$RUN/summary.json"
-json "$s" '.events[]' | grep -q "failover: cascade missed its deadline" || fail "no failover: $(json "$s" .events)"
-json "$s" '.events[]' | grep -q "select: in charge cascade" || fail "no select event"
-# Back in charge after the select: longer in charge than before the stop. (Not "in charge at
-# the end": on a loaded VM a late period can fail it over to lqr once more, which is right.)
-k_fail=$(json "$s" '.events[0]' | sed 's/k=\([0-9]*\).*/\1/')
-[[ $(json "$s" ".controllers.cascade.periods_in_charge > $k_fail + 500") == true ]] ||
-  fail "cascade not back in charge: $(json "$s" .controllers.cascade.periods_in_charge) periods"
+hover "$TMP/hover12.pbtxt" 12.0  # stop at 4 s, select at 6 s, 6 s back in charge
+run="$TMP/run"
+# A 200 ms deadline: the stop (500 ms) is well past it, and every stall this machine has shown
+# (cyclictest max 26.6 ms, docs/DESIGN.md) well below it, so only the stopped controller misses.
+start_run "$run" --scenario "$TMP/hover12.pbtxt" --realtime --deadline 100 --active cascade --shadow lqr
+sleep 4
+pid=$(pid_of "$run" 'aero_controller --controller cascade')
+kill -STOP "$pid"; sleep 0.5; kill -CONT "$pid"
+sleep 2
+sel=0
+in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl" \
+  select cascade > "$TMP/select.txt" 2>&1 || sel=$?
+wait_run
+s="$run/summary.json"
+((sel == 0)) || fail "select exit $sel: $(cat "$TMP/select.txt"); events: $(events "$s")"
+json "$s" '.events[]' | grep -q "failover: cascade missed its deadline" || fail "no failover: $(events "$s")"
+json "$s" '.events[]' | grep -q "select (request [0-9]*): in charge cascade" || fail "no select event: $(events "$s")"
+[[ $(json "$s" .failovers) == 1 ]] || fail "failovers $(json "$s" .failovers): $(events "$s")"
+[[ $(json "$s" .controllers.cascade.role) == active ]] || fail "cascade not in charge at the end: $(events "$s")"
 [[ $(json "$s" '.controllers.lqr.periods_in_charge > 0') == true ]] || fail "lqr never took over"
-export_applied "$RUN" "$TMP/applied.csv"
+export_applied "$run" "$TMP/applied.csv"
 safe=$(awk -F, 'NR > 1 && $6 == 1' "$TMP/applied.csv" | wc -l)
 [[ $safe == 0 ]] || fail "$safe periods without a controller"
-pass "stopped 50 ms: failover to lqr, cascade rejoined and took charge again (attempt $TRIES, exit $RC)"
+pass "stopped 500 ms: failover to lqr, cascade rejoined and took charge again ($(head -n1 "$TMP/select.txt"))"

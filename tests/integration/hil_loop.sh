@@ -8,18 +8,16 @@ emulator="$AERO_BUILD_DIR/tests/hil/libaero_hil_emulator.so"
 sed -e "s|^library: .*|library: \"$emulator\"|" -e 's|^error_library: .*||' \
   "$AERO_CONFIG_DIR/hil/aero.pbtxt" > "$TMP/emulated.pbtxt"
 
-# The board's buffer gives the controllers 20 ms a period: a VM stall longer than that fails
-# cascade over (disturbed), and the run is tried again.
-attempt() {
-  local out="$1" rc=0
-  aero_run --plant hil --hil-config "$TMP/emulated.pbtxt" --scenario short --estimator kalman \
-    --shadow lqr --out "$out" >"$out.txt" 2>&1 || rc=$?
-  [[ $rc == 0 ]] || { cat "$out.txt" "$out/logs/plant.log" >&2; echo "hil run exit $rc"; return 1; }
-  if disturbed "$out/summary.json" cascade; then return 3; fi
-}
-try_runs attempt
+# 80 ms a period for the controllers (the emulated board's buffer holds 50 periods, 100 ms):
+# past the machine's stalls, so the one in charge never misses by luck.
+rc=0
+aero_run --plant hil --hil-config "$TMP/emulated.pbtxt" --scenario short --estimator kalman \
+  --shadow lqr --step-timeout 0.08 --out "$TMP/run" >"$TMP/run.txt" 2>&1 || rc=$?
+[[ $rc == 0 ]] || { cat "$TMP/run.txt" "$TMP/run/logs/plant.log" >&2; fail "hil run exit $rc"; }
+RUN="$TMP/run"
 s="$RUN/summary.json"
-[[ $(json "$s" .ok) == true ]] || fail "summary not ok"
+[[ $(json "$s" .ok) == true ]] || fail "summary not ok: $(problems "$s" | tr '\n' ';')"
+[[ $(json "$s" .failovers) == 0 ]] || fail "failovers: $(events "$s")"
 [[ $(json "$s" .plant) == hil ]] || fail "summary does not say the plant is hil"
 periods=$(json "$s" .steps)
 [[ $periods == 3000 ]] || fail "expected 3000 periods of the short scenario, got $periods"
@@ -32,7 +30,7 @@ awk -v p="$pitch_end" 'BEGIN { exit !(p > 15 && p < 25) }' ||
 [[ $(json "$s" .controllers.lqr.role) == shadow ]] ||
   fail "lqr is not a shadow in the summary: $(json "$s" '.events | join("; ")')"
 [[ $(json "$s" .controllers.lqr.predicted_pi) != null ]] || fail "no shadow prediction on the hil run"
-pass "aero run --plant hil on the emulated board: $periods periods, pitch at the end $pitch_end deg (attempt $TRIES)"
+pass "aero run --plant hil on the emulated board: $periods periods, pitch at the end $pitch_end deg"
 
 rc=0
 aero_run --plant hil --scenario short --out "$TMP/nosdk" >"$TMP/out2" 2>&1 || rc=$?
