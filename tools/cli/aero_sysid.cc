@@ -1,22 +1,48 @@
 // aero_sysid: identification with residual analysis (issue 6, docs/SYSID.md).
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "config/plant_loader.h"
 #include "config/text_proto.h"
 #include "control/factory.h"
 #include "sysid/experiment.h"
+#include "sysid/greybox_experiment.h"
+#include "sysid/greybox_report.h"
 #include "sysid/identify.h"
 #include "sysid/report.h"
 #include "util/csv.h"
 
 namespace {
 
-const char* const kUsage = R"(usage: aero_sysid --input CSV --out DIR [options]
+const char* const kUsage = R"(usage: aero_sysid --record CSV[:hold=AXIS] [--record CSV ...] --out DIR [options]
+       aero_sysid --input CSV --out DIR [options]   (the equation-error effect search)
+
+Grey-box (docs/SYSID.md, issue 14): fits the thesis' nonlinear model Eq. 18-19 with its
+values as priors to several records of one rig at once, tries the effect library (motor
+lag, rotor reaction, thrust inflow, input delay), keeps the result only if it is no worse
+on held-out data than the model as given, and scores it beside hold and constant velocity.
+
+  --record CSV        columns t,v0,v1 and any of pitch,yaw,pitch_rate,yaw_rate,
+                      rotor0_speed,rotor1_speed; a file with t and rotor speeds only is
+                      merged into the record with its time base. The first record is the
+                      primary one (its held-out part is the claim); :hold=pitch says that
+                      joint was locked (otherwise a missing axis is chosen held or free by
+                      the declared model's fit, and said)
+  --prior-weight W    a 1-sigma move from a prior costs an NRMSE^2 of W (default 0.01)
+  --est-fraction F    estimation share of the primary record (default 0.6; moved by
+                      excitation, see the report)
+  --max-steps N       at most N effects added (default 6)
+  --generate-open-loop CSV  instead: write a synthetic open-loop record (the grey-box
+                      model at its priors with rotor reaction on both motors, 2048/4096-count
+                      encoders) of --duration S for tools/aero bench
+
+Effect search (the method of issue 6):
 
 Fits the declared model to measured data, tests its residuals, traces what is left to a
 library of candidate effects, adds the significant ones and reports the error before/after.
@@ -61,10 +87,75 @@ double number(const char* flag, const char* value) {
   return v;
 }
 
+int run_greybox(const std::vector<std::string>& specs, const std::string& out,
+                const std::string& config_dir, aero::sysid::GreyOptions opt,
+                const std::string& command_line) {
+  try {
+    std::vector<std::string> paths;
+    std::vector<std::string> holds;
+    for (const auto& s : specs) {
+      const auto colon = s.rfind(":hold=");
+      paths.push_back(colon == std::string::npos ? s : s.substr(0, colon));
+      holds.push_back(colon == std::string::npos ? "" : s.substr(colon + 6));
+      if (!holds.back().empty() && holds.back() != "pitch" && holds.back() != "yaw")
+        usage_error("--record " + s + ": hold= must be pitch or yaw");
+    }
+    std::fprintf(stderr, "aero_sysid: reading %zu files\n", paths.size());
+    std::vector<aero::sysid::Record> records = aero::sysid::load_records(paths);
+    for (std::size_t i = 0; i < paths.size(); ++i) {
+      for (auto& r : records) {
+        if (r.path != paths[i] || holds[i].empty()) continue;
+        (holds[i] == "pitch" ? r.held.pitch : r.held.yaw) = true;
+        r.notes.push_back(holds[i] + " held (locked) as the command line says");
+      }
+    }
+    const auto declared = aero::config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
+    opt.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+    opt.fit.progress = opt.progress;
+    const aero::sysid::GreyResult r =
+        aero::sysid::identify_greybox(records, *declared.nonlinear, opt);
+    aero::sysid::write_greybox_report(r, records, out, command_line);
+    const auto& p = r.records.front();
+    const auto show = [](double v) {
+      char b[32];
+      if (!std::isfinite(v)) return std::string("n/a");
+      std::snprintf(b, sizeof b, "%.3f", v);
+      return std::string(b);
+    };
+    std::printf("%s, held-out free-run NRMSE (pitch / yaw) from %s s:\n", p.name.c_str(),
+                show(p.t_split_s).c_str());
+    for (const auto& row : p.rows) {
+      std::printf("  %-18s %s / %s\n", row.name.c_str(), show(row.free_run.pitch).c_str(),
+                  show(row.free_run.yaw).c_str());
+    }
+    std::printf("effects added:");
+    if (r.effects.empty()) std::printf(" none");
+    for (const auto& e : r.effects) std::printf(" %s;", e.c_str());
+    std::printf("\n%s\n", r.kept_why.c_str());
+    for (const auto& u : r.unexplained) std::printf("unexplained: %s\n", u.text.c_str());
+    for (const auto& rec : r.records) {
+      if (rec.change.detected)
+        std::printf("plant change in %s: %s at %.2f s\n", rec.name.c_str(),
+                    rec.change.axis.c_str(), rec.change.t_s);
+    }
+    std::printf("analysis %.2f s; report in %s/report.md, model in %s/model.pbtxt\n", r.seconds,
+                out.c_str(), out.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "aero_sysid: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string input, out, model = "linear", config_dir = AERO_CONFIG_DIR, generate, truth;
+  std::string generate_open_loop;
+  std::vector<std::string> records;
+  aero::sysid::GreyOptions grey;
+  std::string command_line = "tools/aero sysid";
+  for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
   aero::sysid::ExperimentConfig exp;
   exp.duration_s = 120.0;
   exp.pitch_range_rad = 0.8;
@@ -89,13 +180,20 @@ int main(int argc, char** argv) {
         "--input",      "--out",          "--model",         "--config-dir",
         "--resample",   "--est-fraction", "--smooth-window", "--sim-horizon",
         "--oe-horizon", "--alpha",        "--max-steps",     "--generate",
-        "--truth",      "--duration",     "--seed",          "--pitch-range"};
+        "--truth",      "--duration",     "--seed",          "--pitch-range",
+        "--record",     "--prior-weight", "--generate-open-loop"};
     bool known = false;
     for (const char* k : kValued) known = known || a == k;
     if (!known) usage_error("unknown option " + a);
     if (i + 1 >= argc) usage_error(a + " needs a value");
     const char* v = argv[++i];
-    if (a == "--input")
+    if (a == "--record")
+      records.push_back(v);
+    else if (a == "--prior-weight")
+      grey.fit.prior_weight = number("--prior-weight", v);
+    else if (a == "--generate-open-loop")
+      generate_open_loop = v;
+    else if (a == "--input")
       input = v;
     else if (a == "--out")
       out = v;
@@ -129,6 +227,37 @@ int main(int argc, char** argv) {
       opt.max_steps = static_cast<int>(number("--max-steps", v));
     else
       usage_error("unknown option " + a);
+  }
+  if (!generate_open_loop.empty()) {
+    try {
+      const auto lp = aero::config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
+      aero::sysid::GreyBoxParams truth_p = aero::sysid::thesis_prior(*lp.nonlinear);
+      aero::sysid::add_effect(truth_p, {"rotor_reaction", 0});
+      aero::sysid::add_effect(truth_p, {"rotor_reaction", 1});
+      aero::sysid::OpenLoopConfig c;
+      c.duration_s = exp.duration_s;
+      c.seed = exp.seed;
+      const aero::sysid::Record d = aero::sysid::generate_open_loop(truth_p, c);
+      std::vector<std::vector<double>> rows(d.size());
+      for (std::size_t i = 0; i < d.size(); ++i)
+        rows[i] = {d.t_s[i], d.v0_v[i], d.v1_v[i], d.pitch_rad[i], d.yaw_rad[i]};
+      aero::write_csv(generate_open_loop, {"t", "v0", "v1", "pitch", "yaw"}, rows);
+      std::printf("wrote %s (%zu samples)\n", generate_open_loop.c_str(), d.size());
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "aero_sysid: %s\n", e.what());
+      return 1;
+    }
+  }
+  if (!records.empty()) {
+    if (out.empty()) usage_error("--out is required");
+    if (!input.empty()) usage_error("--record and --input do not mix");
+    grey.est_fraction = opt.est_fraction;
+    grey.max_steps = opt.max_steps;
+    if (!(grey.fit.prior_weight > 0.0)) usage_error("--prior-weight must be > 0");
+    if (!(grey.est_fraction > 0.1 && grey.est_fraction < 0.95))
+      usage_error("--est-fraction must be in (0.1, 0.95)");
+    return run_greybox(records, out, config_dir, grey, command_line);
   }
   if (!generate.empty()) {
     try {
