@@ -212,10 +212,13 @@ PlantChange detect_plant_change(const KStepResidual& res, double horizon_s, doub
     for (std::size_t c = min_side; c + min_side <= n; ++c) {
       const double n1 = static_cast<double>(c), n2 = static_cast<double>(n - c);
       const double m1 = cum[c] / n1, m2 = (cum[n] - cum[c]) / n2;
-      const double ss = (cum2[c] - n1 * m1 * m1) + (cum2[n] - cum2[c] - n2 * m2 * m2);
-      const double var = std::max(1e-18, ss / (n1 + n2 - 2.0));
-      // Welch-type t² with the samples thinned by the overlap.
-      const double t2 = (m1 - m2) * (m1 - m2) / (var * overlap * (1.0 / n1 + 1.0 / n2));
+      // Mean square on each side (a changed plant makes the residual larger, not biased:
+      // a stiffer pendulum errs both ways). Likelihood ratio of one Gaussian against two,
+      // with the samples thinned by the overlap.
+      const double ms1 = std::max(1e-18, cum2[c] / n1);
+      const double ms2 = std::max(1e-18, (cum2[n] - cum2[c]) / n2);
+      const double ms = std::max(1e-18, cum2[n] / (n1 + n2));
+      const double t2 = (n * std::log(ms) - n1 * std::log(ms1) - n2 * std::log(ms2)) / overlap;
       if (t2 > best.statistic) {
         best.statistic = t2;
         best.axis = a == 0 ? "pitch" : "yaw";
@@ -224,8 +227,9 @@ PlantChange detect_plant_change(const KStepResidual& res, double horizon_s, doub
       }
     }
   }
-  // A persistent step in the mean: t² well above what a scan over a record gives by chance
-  // (the scan's maximum of χ²(1) over ~10-100 effective positions stays below ≈ 15).
+  // A persistent step in the residual's size: the ratio well above what a scan over a
+  // record gives by chance (the maximum of χ²(1) over ~10-100 effective positions stays
+  // below ≈ 15).
   best.detected = best.statistic > 40.0;
   return best;
 }
@@ -241,11 +245,15 @@ void say(const GreyOptions& o, const std::string& s) {
   if (o.progress) o.progress(s);
 }
 
-// Σ_c n_eff,c ln(mse_c) (twice the negative log-likelihood up to constants).
+// Σ_c n_eff,c ln(mse_c) (twice the negative log-likelihood up to constants). n_eff of each
+// channel is that of the current model's residual, the same for every model compared
+// (a better fit whitens its residual; counting that as more data would punish it).
 double neg2ll(const GreyBoxParams& p, const std::vector<FitSet>& sets, const FitOptions& fo,
-              double* n_total) {
+              std::vector<double>* neff_fixed, double* n_total) {
   std::vector<double> mse, neff;
   data_cost(p, sets, false, fo, &mse, &neff);
+  if (neff_fixed->empty()) *neff_fixed = neff;
+  neff = *neff_fixed;
   double s = 0.0;
   *n_total = 0.0;
   for (std::size_t i = 0; i < mse.size(); ++i) {
@@ -346,7 +354,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   FitResult cur = fit_greybox(res.declared, sets, fo);
   res.est_cost_declared_fit = cur.data_cost;
   double n_total = 0.0;
-  double cur_ll = neg2ll(cur.params, sets, quiet, &n_total);
+  std::vector<double> neff;
+  double cur_ll = neg2ll(cur.params, sets, quiet, &neff, &n_total);
   double cur_val = data_cost(cur.params, sets, true, quiet);
 
   // 2. The library, one effect at a time.
@@ -381,9 +390,17 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       }
       FitOptions short_fit = quiet;
       short_fit.max_iterations = 5;
-      const FitResult f = fit_greybox(start, sets, short_fit);
+      FitResult f = fit_greybox(start, sets, short_fit);
+      for (int pass = 0; pass < 3 && e.name == "input_delay"; ++pass) {
+        // The declared fit absorbed part of the delay into other values: search again with
+        // the refitted ones, then refit, until the delay stays.
+        GreyBoxParams again = f.params;
+        again.rotor[e.motor].delay_periods = best_delay(again, e.motor, sets, quiet, max_delay);
+        if (again.rotor[e.motor].delay_periods == f.params.rotor[e.motor].delay_periods) break;
+        f = fit_greybox(again, sets, short_fit);
+      }
       double n2 = 0.0;
-      const double ll = neg2ll(f.params, sets, quiet, &n2);
+      const double ll = neg2ll(f.params, sets, quiet, &neff, &n2);
       const double dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
       const double val = data_cost(f.params, sets, true, quiet);
       EffectDecision d{effect_label(e), round, f.data_cost, val, dbic, false, ""};
@@ -417,7 +434,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     }
     res.effects.push_back(effect_label(e));
     cur = fit_greybox(best_fit.params, sets, fo);
-    cur_ll = neg2ll(cur.params, sets, quiet, &n_total);
+    neff.clear();
+    cur_ll = neg2ll(cur.params, sets, quiet, &neff, &n_total);
     cur_val = data_cost(cur.params, sets, true, quiet);
     (void)best_val, (void)best_ll;
   }

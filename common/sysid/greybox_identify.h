@@ -63,7 +63,8 @@ struct Split {
 };
 Split validation_split(const Record& r, double fraction);
 
-// A change of the plant within a record: a step in the mean of the k-step residual.
+// A change of the plant within a record: a step in the mean square of the k-step residual
+// (likelihood ratio of one variance against two, thinned by the horizons' overlap).
 struct PlantChange {
   bool detected = false;
   std::string axis;
@@ -88,7 +89,7 @@ struct GreyOptions {
   std::vector<double> horizons_s = {0.1, 0.5, 1.0, 2.0};
   double k_step_every_s = 0.1;
   int max_steps = 6;
-  double unexplained_nrmse = 0.15;  // k-step (0.5 s) residual share above which it is said
+  double unexplained_nrmse = 0.05;  // k-step (0.5 s) residual share above which it is said
   std::function<void(const std::string&)> progress;
 };
 

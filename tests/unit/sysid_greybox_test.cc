@@ -1,0 +1,173 @@
+// Grey-box identification (issue 14, docs/SYSID.md): records with missing columns, the
+// model's physics, excitation-chosen validation, and the fit on synthetic records with one
+// undeclared effect each and on the real AERO.
+#include "sysid/greybox_identify.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <string>
+
+#include "config/plant_loader.h"
+#include "sysid/greybox_experiment.h"
+
+namespace aero::sysid {
+namespace {
+
+const std::string kReal = std::string(AERO_DATA_DIR) + "/real-aero/";
+
+NonlinearParams thesis() {
+  return *config::load_plant(std::string(AERO_CONFIG_DIR) + "/plant/nonlinear.pbtxt").nonlinear;
+}
+
+std::string temp_csv(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+bool has(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+TEST(GreyRecords, MissingColumnsStayMissingAndRotorSpeedsMergeByTimeBase) {
+  const std::vector<Record> recs =
+      load_records({kReal + "model_verification.csv", kReal + "model_verification_rotor_speeds.csv",
+                    kReal + "yaw_impulse.csv"});
+  ASSERT_EQ(recs.size(), 2u);
+  EXPECT_TRUE(recs[0].has_rotor(0) && recs[0].has_rotor(1));
+  EXPECT_NEAR(recs[0].rotor_rad_s[0][static_cast<std::size_t>(10.0 / 0.002)], 183.0, 3.0);
+  EXPECT_FALSE(recs[1].has_angle(0));  // the yaw impulse has no pitch: empty, not zeros
+  EXPECT_TRUE(recs[1].pitch_rad.empty());
+  EXPECT_TRUE(recs[1].has_angle(1));
+}
+
+TEST(GreyRecords, MalformedCellNamesItsRow) {
+  const std::string path =
+      temp_csv("bad.csv", "t,v0,v1,pitch\n0,0,0,0\n0.002,0,0,0\n0.004,0,x,0\n0.006,0,0,0\n");
+  try {
+    load_record(path);
+    FAIL() << "no error";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(":4:"), std::string::npos) << e.what();
+  }
+}
+
+TEST(GreyRecords, CompanionWithoutMatchingTimeBaseIsAnError) {
+  std::string text = "t,rotor0_speed,rotor1_speed\n";
+  for (int i = 0; i < 20; ++i) text += std::to_string(i * 0.01) + ",1,1\n";
+  const std::string path = temp_csv("rotor.csv", text);
+  EXPECT_THROW(load_records({kReal + "yaw_impulse.csv", path}), std::runtime_error);
+}
+
+TEST(GreyRecords, RawEncoderAnglesAreOnTheirCountGridAndFilteredOnesAreNot) {
+  const Record r = load_record(kReal + "model_verification.csv");
+  EXPECT_EQ(count_grid(r.pitch_rad).counts_per_rev, 2048);
+  EXPECT_EQ(count_grid(r.yaw_rad).counts_per_rev, 4096);
+  std::vector<double> filtered(r.pitch_rad.size());
+  for (std::size_t i = 1; i < filtered.size(); ++i)
+    filtered[i] = 0.9 * filtered[i - 1] + 0.1 * r.pitch_rad[i];
+  EXPECT_FALSE(count_grid(filtered).on_grid);
+}
+
+TEST(GreyModel, TailRotorSpinDownKicksThePitchDownAndRotorSettlesAtGainTimesVoltage) {
+  GreyBoxParams p = thesis_prior(thesis());
+  add_effect(p, {"rotor_reaction", 1});
+  p.rotor[1].inertia_kg_m2 = 3e-5;
+  const GreyBoxModel m(p);
+  GreyState x = GreyState::Zero();
+  for (int i = 0; i < 1500; ++i) x = m.advance(x, 0.0, 10.0, 0.002, 1);  // 3 s at 10 V
+  EXPECT_NEAR(x[kGRotor1], p.rotor[1].speed_gain_rad_s_v * 10.0, 1.0);
+  GreyBoxParams no_reaction = p;
+  no_reaction.rotor[1].reaction = false;
+  const GreyBoxModel m0(no_reaction);
+  GreyState a = x, b = x;
+  for (int i = 0; i < 50; ++i) a = m.advance(a, 0.0, 0.0, 0.002, 1), b = m0.advance(b, 0.0, 0.0, 0.002, 1);
+  // J_r ω̇ with ω̇ < 0 acts like the cross-torque of V1 < 0: the pitch rate drops further.
+  EXPECT_LT(a[kGPitchRate], b[kGPitchRate] - 0.05);
+}
+
+TEST(GreySplit, ValidationThatWouldBeAStaticHoldMovesBackToTheLastInputChange) {
+  Record r = load_record(kReal + "yaw_impulse.csv");  // still after 6.2 s: 60% = 6 s
+  const Split s = validation_split(r, 0.7);           // 7 s: the yaw is at rest
+  EXPECT_NEAR(r.t_s[s.index], 2.0, 0.01) << s.why;
+  const Record ol = load_record(kReal + "model_verification.csv");
+  EXPECT_NEAR(ol.t_s[validation_split(ol, 0.6).index], 21.0, 0.01);  // the yaw still spins
+}
+
+TEST(GreyChange, MassAddedMidRecordIsFoundFromTheResidualWithItsTime) {
+  GreyBoxParams truth = thesis_prior(thesis());
+  OpenLoopConfig c;
+  c.duration_s = 100.0;
+  c.change_t_s = 55.0;
+  c.changed = truth;
+  c.changed.body.mass_moment_kg_m *= 1.5;
+  const Record changed = generate_open_loop(truth, c);
+  const PlantChange ch = detect_plant_change(k_step_residual(changed, 1.0, 0.25, truth), 1.0, 0.25);
+  EXPECT_TRUE(ch.detected) << ch.statistic;
+  EXPECT_EQ(ch.axis, "pitch");
+  EXPECT_NEAR(ch.t_s, 55.0, 3.0);
+  c.change_t_s = -1.0;
+  const Record same = generate_open_loop(truth, c);
+  const PlantChange none = detect_plant_change(k_step_residual(same, 1.0, 0.25, truth), 1.0, 0.25);
+  EXPECT_FALSE(none.detected) << none.axis << " at " << none.t_s << ", t² " << none.statistic;
+}
+
+GreyOptions fast_options() {
+  GreyOptions o;
+  o.max_steps = 2;
+  o.fit.max_iterations = 8;
+  return o;
+}
+
+TEST(GreyIdentify, FindsA30msInputDelayAndNamesNothingElse) {
+  GreyBoxParams truth = thesis_prior(thesis());
+  truth.rotor[0].delay_periods = 15;  // 30 ms on v0
+  OpenLoopConfig c;
+  c.duration_s = 60.0;
+  std::vector<Record> recs = {generate_open_loop(truth, c)};
+  const GreyResult r = identify_greybox(recs, thesis(), fast_options());
+  EXPECT_TRUE(has(r.effects, "input_delay v0"));
+  EXPECT_EQ(r.effects.size(), 1u);
+  EXPECT_NEAR(r.identified.rotor[0].delay_periods * 0.002, 0.030, 0.004);
+}
+
+TEST(GreyIdentify, EffectOutsideTheLibraryIsReportedUnexplainedNotNamed) {
+  GreyBoxParams truth = thesis_prior(thesis());
+  OpenLoopConfig c;
+  c.duration_s = 60.0;
+  // A 0.35 Hz periodic pitch moment: nothing in the library makes one.
+  c.extra_moment_n_m = [](double t, const GreyState&) {
+    return Eigen::Vector2d(0.004 * std::sin(2.0 * kPi * 0.35 * t), 0.0);
+  };
+  std::vector<Record> recs = {generate_open_loop(truth, c)};
+  const GreyResult r = identify_greybox(recs, thesis(), fast_options());
+  EXPECT_TRUE(r.effects.empty()) << r.effects.front();
+  bool pitch = false;
+  for (const auto& u : r.unexplained) pitch |= u.axis == "pitch";
+  EXPECT_TRUE(pitch);
+}
+
+// The issue's targets are pitch <= 0.35 and yaw <= 0.20 and both <= the model as given; the
+// yaw targets are not met yet (docs/SYSID.md): what holds is pinned here.
+TEST(GreyIdentify, RealRigBeatsTheThesisModelOnPitchAndExtrapolationOnYaw) {
+  std::vector<Record> recs =
+      load_records({kReal + "model_verification.csv", kReal + "model_verification_rotor_speeds.csv",
+                    kReal + "pitch_impulse.csv", kReal + "yaw_impulse.csv"});
+  GreyOptions o;
+  const GreyResult r = identify_greybox(recs, thesis(), o);
+  const RecordReport& p = r.records.front();
+  EXPECT_NEAR(p.t_split_s, 21.0, 0.01);
+  const AxisScore fit = p.rows[0].free_run, given = p.rows[1].free_run;
+  EXPECT_LE(fit.pitch, 0.35);
+  EXPECT_LT(fit.pitch, given.pitch);
+  EXPECT_LT(fit.yaw, p.rows[3].free_run.yaw) << "constant velocity";
+  EXPECT_LT(r.val_cost, r.val_cost_as_given) << "held-out cost of all records";
+  EXPECT_TRUE(has(r.effects, "rotor_reaction v1")) << "the largest effect the library lacked";
+  for (const ParamReport& q : r.params) EXPECT_TRUE(q.plausible) << q.name << " = " << q.value;
+}
+
+}  // namespace
+}  // namespace aero::sysid
