@@ -89,8 +89,8 @@ GreyState GreyBoxModel::derivative(const GreyState& x, double v0_v, double v1_v)
   if (held_.pitch) pitch_acc = 0.0;
   if (held_.yaw) yaw_acc = 0.0;
   GreyState dx;
-  dx << (held_.pitch ? 0.0 : x[kGPitchRate]), (held_.yaw ? 0.0 : x[kGYawRate]), pitch_acc,
-      yaw_acc, dw0, dw1;
+  dx << (held_.pitch ? 0.0 : x[kGPitchRate]), (held_.yaw ? 0.0 : x[kGYawRate]), pitch_acc, yaw_acc,
+      dw0, dw1;
   return dx;
 }
 
@@ -148,32 +148,32 @@ const std::array<ParamInfo, kParamCount>& param_table() {
        "Eq. 141 (cross-torque read off the thrust curve: ±50%)"},
       {Param::kCrossGainV1, "cross_torque_gain_v1", "1", 1.0, 0.5, 0.0, 3.0, 0.2, 2.0, "",
        "Eq. 141 (±50%)"},
-      {Param::kMassMoment, "mass_moment_kg_m", "kg m", 0.0031, 0.0006, 0.0005, 0.02, 0.0015,
-       0.006, "", "Eq. 139 (weights test: ±20%)"},
-      {Param::kCoulombPitch, "coulomb_pitch_n_m", "N m", 3.72e-4, 3.72e-4, 0.0, 0.01, 0.0,
-       0.003, "", "sec. 6.2.1, M_rp, tuned by hand (±100%)"},
-      {Param::kCoulombYaw, "coulomb_yaw_n_m", "N m", 0.00538, 0.0027, 0.0, 0.05, 0.001, 0.02,
-       "", "Eq. 142, coast-down (±50%)"},
-      {Param::kDampingPitch, "damping_pitch_n_m_s", "N m s", 0.0023, 0.0023, 0.0, 0.05, 0.0,
-       0.015, "", "sec. 6.2.1, M_Dp, tuned by hand (±100%)"},
-      {Param::kDampingYaw, "damping_yaw_n_m_s", "N m s", 9.43e-4, 9.43e-4, 0.0, 0.05, 0.0,
-       0.015, "", "Eq. 143 linear term (±100%)"},
-      {Param::kDampingYawQuad, "damping_yaw_quad_n_m_s2", "N m s2", 3.99e-5, 4e-5, 0.0, 2e-3,
-       0.0, 5e-4, "", "Eq. 143 quadratic term (±100%)"},
-      {Param::kCentrifugal, "centrifugal_kg_m2", "kg m2", 0.018, 0.009, 0.0, 0.2, 0.004, 0.04,
-       "", "sec. 6.2.1, M_s, tuned by hand (±50%; ≈ J_p for a beam: c/J_p ≈ 1)"},
+      {Param::kMassMoment, "mass_moment_kg_m", "kg m", 0.0031, 0.0006, 0.0005, 0.02, 0.0015, 0.006,
+       "", "Eq. 139 (weights test: ±20%)"},
+      {Param::kCoulombPitch, "coulomb_pitch_n_m", "N m", 3.72e-4, 3.72e-4, 0.0, 0.01, 0.0, 0.003,
+       "", "sec. 6.2.1, M_rp, tuned by hand (±100%)"},
+      {Param::kCoulombYaw, "coulomb_yaw_n_m", "N m", 0.00538, 0.0027, 0.0, 0.05, 0.001, 0.02, "",
+       "Eq. 142, coast-down (±50%)"},
+      {Param::kDampingPitch, "damping_pitch_n_m_s", "N m s", 0.0023, 0.0023, 0.0, 0.05, 0.0, 0.015,
+       "", "sec. 6.2.1, M_Dp, tuned by hand (±100%)"},
+      {Param::kDampingYaw, "damping_yaw_n_m_s", "N m s", 9.43e-4, 9.43e-4, 0.0, 0.05, 0.0, 0.015,
+       "", "Eq. 143 linear term (±100%)"},
+      {Param::kDampingYawQuad, "damping_yaw_quad_n_m_s2", "N m s2", 3.99e-5, 4e-5, 0.0, 2e-3, 0.0,
+       5e-4, "", "Eq. 143 quadratic term (±100%)"},
+      {Param::kCentrifugal, "centrifugal_kg_m2", "kg m2", 0.018, 0.009, 0.0, 0.2, 0.004, 0.04, "",
+       "sec. 6.2.1, M_s, tuned by hand (±50%; ≈ J_p for a beam: c/J_p ≈ 1)"},
       {Param::kTimeConstantV0, "time_constant_v0_s", "s", 0.1, 0.1, 0.005, 1.0, 0.02, 0.5,
        "motor_lag", "DC motor with propeller: 0.05-0.3 s"},
       {Param::kTimeConstantV1, "time_constant_v1_s", "s", 0.1, 0.1, 0.005, 1.0, 0.02, 0.5,
        "motor_lag", "DC motor with propeller: 0.05-0.3 s"},
-      {Param::kSpeedGainV0, "speed_gain_v0_rad_s_v", "rad/s/V", 18.0, 9.0, 1.0, 100.0, 5.0,
-       60.0, "motor_lag", "≈ 180 rad/s at 10 V (README of data/real-aero; ±50%)"},
-      {Param::kSpeedGainV1, "speed_gain_v1_rad_s_v", "rad/s/V", 18.0, 9.0, 1.0, 100.0, 5.0,
-       60.0, "motor_lag", "as v0"},
-      {Param::kRotorInertiaV0, "rotor_inertia_v0_kg_m2", "kg m2", 2e-5, 2e-5, 0.0, 5e-4, 2e-6,
-       1e-4, "rotor_reaction", "a 20 cm two-blade propeller of ~6 g and the motor's rotor"},
-      {Param::kRotorInertiaV1, "rotor_inertia_v1_kg_m2", "kg m2", 2e-5, 2e-5, 0.0, 5e-4, 2e-6,
-       1e-4, "rotor_reaction", "as v0"},
+      {Param::kSpeedGainV0, "speed_gain_v0_rad_s_v", "rad/s/V", 18.0, 9.0, 1.0, 100.0, 5.0, 60.0,
+       "motor_lag", "≈ 180 rad/s at 10 V (README of data/real-aero; ±50%)"},
+      {Param::kSpeedGainV1, "speed_gain_v1_rad_s_v", "rad/s/V", 18.0, 9.0, 1.0, 100.0, 5.0, 60.0,
+       "motor_lag", "as v0"},
+      {Param::kRotorInertiaV0, "rotor_inertia_v0_kg_m2", "kg m2", 2e-5, 2e-5, 0.0, 5e-4, 2e-6, 1e-4,
+       "rotor_reaction", "a 20 cm two-blade propeller of ~6 g and the motor's rotor"},
+      {Param::kRotorInertiaV1, "rotor_inertia_v1_kg_m2", "kg m2", 2e-5, 2e-5, 0.0, 5e-4, 2e-6, 1e-4,
+       "rotor_reaction", "as v0"},
       {Param::kInflowV0, "inflow_v0_s_rad", "s/rad", 0.15, 0.15, 0.0, 1.0, 0.0, 0.5,
        "thrust_inflow", "rotor at D = 0.158 m, induced velocity ≈ 0.9 m/s: ≈ 0.15 per rad/s"},
       {Param::kInflowV1, "inflow_v1_s_rad", "s/rad", 0.15, 0.15, 0.0, 1.0, 0.0, 0.5,
@@ -187,26 +187,46 @@ const ParamInfo& param_info(Param id) { return param_table()[static_cast<int>(id
 double get_param(const GreyBoxParams& p, Param id) {
   const NonlinearParams& b = p.body;
   switch (id) {
-    case Param::kThrustGainV0: return b.pitch_motor.thrust_positive;
-    case Param::kThrustGainV1: return b.yaw_motor.thrust_positive;
-    case Param::kCrossGainV0: return b.pitch_motor.cross_torque;
-    case Param::kCrossGainV1: return b.yaw_motor.cross_torque;
-    case Param::kMassMoment: return b.mass_moment_kg_m;
-    case Param::kCoulombPitch: return b.coulomb_pitch_n_m;
-    case Param::kCoulombYaw: return b.coulomb_yaw_n_m;
-    case Param::kDampingPitch: return b.damping_pitch_n_m_s;
-    case Param::kDampingYaw: return b.damping_yaw_n_m_s;
-    case Param::kDampingYawQuad: return b.damping_yaw_quad_n_m_s2;
-    case Param::kCentrifugal: return b.centrifugal_kg_m2;
-    case Param::kTimeConstantV0: return p.rotor[0].time_constant_s;
-    case Param::kTimeConstantV1: return p.rotor[1].time_constant_s;
-    case Param::kSpeedGainV0: return p.rotor[0].speed_gain_rad_s_v;
-    case Param::kSpeedGainV1: return p.rotor[1].speed_gain_rad_s_v;
-    case Param::kRotorInertiaV0: return p.rotor[0].inertia_kg_m2;
-    case Param::kRotorInertiaV1: return p.rotor[1].inertia_kg_m2;
-    case Param::kInflowV0: return p.rotor[0].inflow_s_rad;
-    case Param::kInflowV1: return p.rotor[1].inflow_s_rad;
-    case Param::kCount: break;
+    case Param::kThrustGainV0:
+      return b.pitch_motor.thrust_positive;
+    case Param::kThrustGainV1:
+      return b.yaw_motor.thrust_positive;
+    case Param::kCrossGainV0:
+      return b.pitch_motor.cross_torque;
+    case Param::kCrossGainV1:
+      return b.yaw_motor.cross_torque;
+    case Param::kMassMoment:
+      return b.mass_moment_kg_m;
+    case Param::kCoulombPitch:
+      return b.coulomb_pitch_n_m;
+    case Param::kCoulombYaw:
+      return b.coulomb_yaw_n_m;
+    case Param::kDampingPitch:
+      return b.damping_pitch_n_m_s;
+    case Param::kDampingYaw:
+      return b.damping_yaw_n_m_s;
+    case Param::kDampingYawQuad:
+      return b.damping_yaw_quad_n_m_s2;
+    case Param::kCentrifugal:
+      return b.centrifugal_kg_m2;
+    case Param::kTimeConstantV0:
+      return p.rotor[0].time_constant_s;
+    case Param::kTimeConstantV1:
+      return p.rotor[1].time_constant_s;
+    case Param::kSpeedGainV0:
+      return p.rotor[0].speed_gain_rad_s_v;
+    case Param::kSpeedGainV1:
+      return p.rotor[1].speed_gain_rad_s_v;
+    case Param::kRotorInertiaV0:
+      return p.rotor[0].inertia_kg_m2;
+    case Param::kRotorInertiaV1:
+      return p.rotor[1].inertia_kg_m2;
+    case Param::kInflowV0:
+      return p.rotor[0].inflow_s_rad;
+    case Param::kInflowV1:
+      return p.rotor[1].inflow_s_rad;
+    case Param::kCount:
+      break;
   }
   throw std::invalid_argument("get_param: bad id");
 }
@@ -214,33 +234,70 @@ double get_param(const GreyBoxParams& p, Param id) {
 void set_param(GreyBoxParams& p, Param id, double v) {
   NonlinearParams& b = p.body;
   switch (id) {
-    case Param::kThrustGainV0: b.pitch_motor.thrust_positive = b.pitch_motor.thrust_negative = v; return;
-    case Param::kThrustGainV1: b.yaw_motor.thrust_positive = b.yaw_motor.thrust_negative = v; return;
-    case Param::kCrossGainV0: b.pitch_motor.cross_torque = v; return;
-    case Param::kCrossGainV1: b.yaw_motor.cross_torque = v; return;
-    case Param::kMassMoment: b.mass_moment_kg_m = v; return;
-    case Param::kCoulombPitch: b.coulomb_pitch_n_m = v; return;
-    case Param::kCoulombYaw: b.coulomb_yaw_n_m = v; return;
-    case Param::kDampingPitch: b.damping_pitch_n_m_s = v; return;
-    case Param::kDampingYaw: b.damping_yaw_n_m_s = v; return;
-    case Param::kDampingYawQuad: b.damping_yaw_quad_n_m_s2 = v; return;
-    case Param::kCentrifugal: b.centrifugal_kg_m2 = v; return;
-    case Param::kTimeConstantV0: p.rotor[0].time_constant_s = v; return;
-    case Param::kTimeConstantV1: p.rotor[1].time_constant_s = v; return;
-    case Param::kSpeedGainV0: p.rotor[0].speed_gain_rad_s_v = v; return;
-    case Param::kSpeedGainV1: p.rotor[1].speed_gain_rad_s_v = v; return;
-    case Param::kRotorInertiaV0: p.rotor[0].inertia_kg_m2 = v; return;
-    case Param::kRotorInertiaV1: p.rotor[1].inertia_kg_m2 = v; return;
-    case Param::kInflowV0: p.rotor[0].inflow_s_rad = v; return;
-    case Param::kInflowV1: p.rotor[1].inflow_s_rad = v; return;
-    case Param::kCount: break;
+    case Param::kThrustGainV0:
+      b.pitch_motor.thrust_positive = b.pitch_motor.thrust_negative = v;
+      return;
+    case Param::kThrustGainV1:
+      b.yaw_motor.thrust_positive = b.yaw_motor.thrust_negative = v;
+      return;
+    case Param::kCrossGainV0:
+      b.pitch_motor.cross_torque = v;
+      return;
+    case Param::kCrossGainV1:
+      b.yaw_motor.cross_torque = v;
+      return;
+    case Param::kMassMoment:
+      b.mass_moment_kg_m = v;
+      return;
+    case Param::kCoulombPitch:
+      b.coulomb_pitch_n_m = v;
+      return;
+    case Param::kCoulombYaw:
+      b.coulomb_yaw_n_m = v;
+      return;
+    case Param::kDampingPitch:
+      b.damping_pitch_n_m_s = v;
+      return;
+    case Param::kDampingYaw:
+      b.damping_yaw_n_m_s = v;
+      return;
+    case Param::kDampingYawQuad:
+      b.damping_yaw_quad_n_m_s2 = v;
+      return;
+    case Param::kCentrifugal:
+      b.centrifugal_kg_m2 = v;
+      return;
+    case Param::kTimeConstantV0:
+      p.rotor[0].time_constant_s = v;
+      return;
+    case Param::kTimeConstantV1:
+      p.rotor[1].time_constant_s = v;
+      return;
+    case Param::kSpeedGainV0:
+      p.rotor[0].speed_gain_rad_s_v = v;
+      return;
+    case Param::kSpeedGainV1:
+      p.rotor[1].speed_gain_rad_s_v = v;
+      return;
+    case Param::kRotorInertiaV0:
+      p.rotor[0].inertia_kg_m2 = v;
+      return;
+    case Param::kRotorInertiaV1:
+      p.rotor[1].inertia_kg_m2 = v;
+      return;
+    case Param::kInflowV0:
+      p.rotor[0].inflow_s_rad = v;
+      return;
+    case Param::kInflowV1:
+      p.rotor[1].inflow_s_rad = v;
+      return;
+    case Param::kCount:
+      break;
   }
   throw std::invalid_argument("set_param: bad id");
 }
 
-std::string effect_label(const GreyEffect& e) {
-  return e.name + (e.motor == 0 ? " v0" : " v1");
-}
+std::string effect_label(const GreyEffect& e) { return e.name + (e.motor == 0 ? " v0" : " v1"); }
 
 bool has_effect(const GreyBoxParams& p, const GreyEffect& e) {
   const RotorParams& r = p.rotor[e.motor];
@@ -322,8 +379,8 @@ std::string greybox_pbtxt(const GreyBoxParams& p, double period_s, const std::st
   q("pitch_limit_rad", b.pitch_limit_rad, "sec. 4: ±60°");
   const auto gains = [&](const char* field, const PropellerGains& g) {
     o << "  " << field << " { thrust_gain_positive: " << g.thrust_positive
-      << " thrust_gain_negative: " << g.thrust_negative
-      << " cross_torque_gain: " << g.cross_torque << " }\n";
+      << " thrust_gain_negative: " << g.thrust_negative << " cross_torque_gain: " << g.cross_torque
+      << " }\n";
   };
   gains("pitch_motor_change", b.pitch_motor);
   gains("yaw_motor_change", b.yaw_motor);
@@ -334,8 +391,7 @@ std::string greybox_pbtxt(const GreyBoxParams& p, double period_s, const std::st
     if (r.lag) {
       o << "effects { name: \"motor_lag\" axis: \"" << axis
         << "\" params { key: \"time_constant_s\" value: " << r.time_constant_s
-        << " } params { key: \"speed_gain_rad_s_v\" value: " << r.speed_gain_rad_s_v
-        << " } }\n";
+        << " } params { key: \"speed_gain_rad_s_v\" value: " << r.speed_gain_rad_s_v << " } }\n";
     }
     if (r.reaction) {
       o << "effects { name: \"rotor_reaction\" axis: \"" << axis
@@ -385,8 +441,9 @@ GreyBoxParams load_greybox(const std::string& path, double period_s) {
     } else if (e.name() == "input_delay") {
       r.delay_periods = static_cast<int>(std::lround(param("delay_s") / period_s));
     } else {
-      throw config::ConfigError(where +
-                                ": not a grey-box effect (motor_lag, rotor_reaction, thrust_inflow, input_delay)");
+      throw config::ConfigError(
+          where +
+          ": not a grey-box effect (motor_lag, rotor_reaction, thrust_inflow, input_delay)");
     }
   }
   try {

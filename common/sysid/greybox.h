@@ -34,17 +34,24 @@
 namespace aero::sysid {
 
 using GreyState = Eigen::Matrix<double, 6, 1>;
-enum GreyIndex { kGPitch = 0, kGYaw = 1, kGPitchRate = 2, kGYawRate = 3, kGRotor0 = 4, kGRotor1 = 5 };
+enum GreyIndex {
+  kGPitch = 0,
+  kGYaw = 1,
+  kGPitchRate = 2,
+  kGYawRate = 3,
+  kGRotor0 = 4,
+  kGRotor1 = 5
+};
 
 struct RotorParams {
-  bool lag = false;                 // motor_lag: ω_m is a state
-  double time_constant_s = 0.1;     // τ_m
-  double speed_gain_rad_s_v = 18.3; // k_m: steady rotor speed per volt
-  bool reaction = false;            // rotor_reaction (needs the lag)
-  double inertia_kg_m2 = 0.0;       // J_r,m: rotor, shaft and propeller
-  int delay_periods = 0;            // input_delay δ_m
-  bool inflow = false;              // thrust_inflow
-  double inflow_s_rad = 0.0;        // κ_m: thrust lost per rad/s of axial motion
+  bool lag = false;                  // motor_lag: ω_m is a state
+  double time_constant_s = 0.1;      // τ_m
+  double speed_gain_rad_s_v = 18.3;  // k_m: steady rotor speed per volt
+  bool reaction = false;             // rotor_reaction (needs the lag)
+  double inertia_kg_m2 = 0.0;        // J_r,m: rotor, shaft and propeller
+  int delay_periods = 0;             // input_delay δ_m
+  bool inflow = false;               // thrust_inflow
+  double inflow_s_rad = 0.0;         // κ_m: thrust lost per rad/s of axial motion
 };
 
 struct GreyBoxParams {
@@ -64,8 +71,7 @@ class GreyBoxModel {
   // ẋ for the delayed input v (before the lag).
   GreyState derivative(const GreyState& x, double v0_v, double v1_v) const;
   // One period of dt_s with v held, in substeps of RK4; stop and stiction after each.
-  GreyState advance(const GreyState& x, double v0_v, double v1_v, double dt_s,
-                    int substeps) const;
+  GreyState advance(const GreyState& x, double v0_v, double v1_v, double dt_s, int substeps) const;
   // Rotor speed the model outputs (the state with the lag, k_m v_m without).
   double rotor_speed(const GreyState& x, int motor, double v_v) const;
   const GreyBoxParams& params() const { return p_; }
@@ -74,8 +80,7 @@ class GreyBoxModel {
   struct Moments {
     double pitch_n_m, yaw_n_m;
   };
-  Moments driving(const GreyState& x, double v0_v, double v1_v, double* dw0,
-                  double* dw1) const;
+  Moments driving(const GreyState& x, double v0_v, double v1_v, double* dw0, double* dw1) const;
   void constrain(GreyState& x, double v0_v, double v1_v) const;
   GreyBoxParams p_;
   NonlinearModel thrust_;  // Eq. 140 with its dead zone

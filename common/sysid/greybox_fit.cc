@@ -44,8 +44,8 @@ std::vector<GreyState> own_states(const GreyBoxModel& model, const Record& r, st
   return out;
 }
 
-Trajectory simulate(const GreyBoxModel& model, const Record& r, std::size_t start,
-                    std::size_t end, const GreyState& x0) {
+Trajectory simulate(const GreyBoxModel& model, const Record& r, std::size_t start, std::size_t end,
+                    const GreyState& x0) {
   Trajectory t;
   const std::size_t n = end > start ? end - start : 0;
   t.pitch.reserve(n), t.yaw.reserve(n), t.rotor[0].reserve(n), t.rotor[1].reserve(n);
@@ -70,8 +70,8 @@ GreyState measured_state(const Record& r, std::size_t i, const GreyState& own) {
   const std::size_t n = r.size();
   for (int a = 0; a < 2; ++a) {
     if (!r.has_angle(a) || (a == 0 ? r.held.pitch : r.held.yaw)) continue;
-    const std::size_t c =
-        std::clamp<std::size_t>(i, static_cast<std::size_t>(m), n - 1 - static_cast<std::size_t>(m));
+    const std::size_t c = std::clamp<std::size_t>(i, static_cast<std::size_t>(m),
+                                                  n - 1 - static_cast<std::size_t>(m));
     const SgResult sg = savitzky_golay(r.angle(a), m, r.period_s, {c});
     // Centre moved off i near the ends: extrapolate the cubic's value with its slope.
     const double dt = (static_cast<double>(i) - static_cast<double>(c)) * r.period_s;
@@ -147,7 +147,8 @@ void residuals(const GreyBoxParams& p, const std::vector<FitSet>& sets, bool val
       const auto& y = channel_data(c);
       const auto& h = channel_sim(c, t);
       std::vector<double> e;
-      for (std::size_t i = start; i < end; i += stride) e.push_back((h[i - start] - y[i]) / c.scale);
+      for (std::size_t i = start; i < end; i += stride)
+        e.push_back((h[i - start] - y[i]) / c.scale);
       if (e.empty()) continue;
       const double w = std::sqrt(c.weight / static_cast<double>(e.size()));
       double ss = 0.0, lag1 = 0.0;

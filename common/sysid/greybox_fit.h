@@ -31,8 +31,8 @@ int substeps_for(double period_s);  // RK4 steps of at most 2 ms per period
 // speeds), all states kept (index i: the state at sample i).
 std::vector<GreyState> own_states(const GreyBoxModel& model, const Record& r, std::size_t end);
 // Free run over [start, end) from x0.
-Trajectory simulate(const GreyBoxModel& model, const Record& r, std::size_t start,
-                    std::size_t end, const GreyState& x0);
+Trajectory simulate(const GreyBoxModel& model, const Record& r, std::size_t start, std::size_t end,
+                    const GreyState& x0);
 // The state at sample i as measured where it is logged (angles, their rates from a cubic
 // Savitzky-Golay fit over ±0.1 s, rotor speeds) and the model's own elsewhere.
 GreyState measured_state(const Record& r, std::size_t i, const GreyState& own);
@@ -57,7 +57,7 @@ struct FitResult {
   // Posterior standard deviation (Laplace, each channel's residual counted as n_eff
   // independent samples with its own variance); the prior's where the data say nothing.
   std::vector<double> posterior_sd;
-  double n_eff = 0.0;  // effective independent samples of the data term
+  double n_eff = 0.0;               // effective independent samples of the data term
   std::vector<double> channel_mse;  // mean square normalised error per channel (estimation)
   int iterations = 0;
 };

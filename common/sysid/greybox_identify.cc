@@ -79,8 +79,8 @@ struct KStep {
   std::vector<double> t0, e[2], dy[2];
 };
 
-KStep k_step(const Record& r, std::size_t start, std::size_t end, double horizon_s,
-             double every_s, Predictor kind, const GreyBoxParams* params) {
+KStep k_step(const Record& r, std::size_t start, std::size_t end, double horizon_s, double every_s,
+             Predictor kind, const GreyBoxParams* params) {
   KStep k;
   const std::size_t hn = static_cast<std::size_t>(std::lround(horizon_s / r.period_s));
   const std::size_t step =
@@ -208,7 +208,8 @@ PlantChange detect_plant_change(const KStepResidual& res, double horizon_s, doub
     const std::size_t min_side = static_cast<std::size_t>(std::ceil(4.0 * overlap * 2.0));
     if (n < 2 * min_side + 2) continue;
     std::vector<double> cum(n + 1, 0.0), cum2(n + 1, 0.0);
-    for (std::size_t i = 0; i < n; ++i) cum[i + 1] = cum[i] + e[i], cum2[i + 1] = cum2[i] + e[i] * e[i];
+    for (std::size_t i = 0; i < n; ++i)
+      cum[i + 1] = cum[i] + e[i], cum2[i + 1] = cum2[i] + e[i] * e[i];
     for (std::size_t c = min_side; c + min_side <= n; ++c) {
       const double n1 = static_cast<double>(c), n2 = static_cast<double>(n - c);
       const double m1 = cum[c] / n1, m2 = (cum[n] - cum[c]) / n2;
@@ -263,8 +264,8 @@ double neg2ll(const GreyBoxParams& p, const std::vector<FitSet>& sets, const Fit
   return s;
 }
 
-int best_delay(GreyBoxParams p, int motor, const std::vector<FitSet>& sets,
-               const FitOptions& fo, int max_periods) {
+int best_delay(GreyBoxParams p, int motor, const std::vector<FitSet>& sets, const FitOptions& fo,
+               int max_periods) {
   int best = 0;
   double best_cost = INFINITY;
   for (int d = 0; d <= max_periods; ++d) {
@@ -278,7 +279,8 @@ int best_delay(GreyBoxParams p, int motor, const std::vector<FitSet>& sets,
 std::string grid_text(const Record& r, int a) {
   if (!r.has_angle(a)) return "not logged";
   const CountGrid g = count_grid(r.angle(a));
-  if (g.on_grid) return "raw encoder readings (" + std::to_string(g.counts_per_rev) + " counts/rev)";
+  if (g.on_grid)
+    return "raw encoder readings (" + std::to_string(g.counts_per_rev) + " counts/rev)";
   std::ostringstream o;
   o.precision(3);
   o << "not on a count grid (" << g.off_grid_share * 100.0
@@ -366,7 +368,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     library.push_back({"thrust_inflow", m});
     library.push_back({"input_delay", m});
   }
-  const int max_delay = std::max(1, static_cast<int>(std::lround(o.max_delay_s / records[0].period_s)));
+  const int max_delay =
+      std::max(1, static_cast<int>(std::lround(o.max_delay_s / records[0].period_s)));
   for (int round = 1; round <= o.max_steps; ++round) {
     double best_bic = 0.0;
     int best_i = -1;
@@ -383,8 +386,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
         start.rotor[e.motor].delay_periods = best_delay(start, e.motor, sets, quiet, max_delay);
         added = 1;
         if (start.rotor[e.motor].delay_periods == 0) {
-          res.decisions.push_back({effect_label(e), round, cur.data_cost, cur_val, 0.0, false,
-                                   "the best delay is 0"});
+          res.decisions.push_back(
+              {effect_label(e), round, cur.data_cost, cur_val, 0.0, false, "the best delay is 0"});
           continue;
         }
       }
@@ -420,9 +423,10 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       } else if (!implausible.empty()) {
         d.why = "implausible: " + implausible.front();
       } else {
-        d.why = "candidate (ΔBIC " + fmt(dbic) + ", held-out " + fmt(cur_val) + " → " + fmt(val) + ")";
-        if (dbic < best_bic) best_bic = dbic, best_i = static_cast<int>(i), best_fit = f,
-                             best_val = val, best_ll = ll;
+        d.why =
+            "candidate (ΔBIC " + fmt(dbic) + ", held-out " + fmt(cur_val) + " → " + fmt(val) + ")";
+        if (dbic < best_bic)
+          best_bic = dbic, best_i = static_cast<int>(i), best_fit = f, best_val = val, best_ll = ll;
       }
       res.decisions.push_back(d);
     }
@@ -430,7 +434,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     const GreyEffect& e = library[static_cast<std::size_t>(best_i)];
     say(o, "sysid: adding " + effect_label(e) + ", refitting");
     for (auto& d : res.decisions) {
-      if (d.round == round && d.effect == effect_label(e)) d.accepted = true, d.why = "added: " + d.why;
+      if (d.round == round && d.effect == effect_label(e))
+        d.accepted = true, d.why = "added: " + d.why;
     }
     res.effects.push_back(effect_label(e));
     cur = fit_greybox(best_fit.params, sets, fo);
@@ -447,19 +452,36 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   // Parameters against their physical ranges.
   for (std::size_t j = 0; j < cur.free.size(); ++j) {
     const ParamInfo& info = param_info(cur.free[j]);
-    ParamReport p{info.name, info.unit, info.effect, info.source, info.prior, info.prior_sd,
-                  get_param(cur.params, cur.free[j]), cur.posterior_sd[j], info.phys_lo,
-                  info.phys_hi, true, true};
+    ParamReport p{info.name,
+                  info.unit,
+                  info.effect,
+                  info.source,
+                  info.prior,
+                  info.prior_sd,
+                  get_param(cur.params, cur.free[j]),
+                  cur.posterior_sd[j],
+                  info.phys_lo,
+                  info.phys_hi,
+                  true,
+                  true};
     p.plausible = p.value >= info.phys_lo && p.value <= info.phys_hi;
     p.identified = p.posterior_sd < 0.7 * p.prior_sd;
     res.params.push_back(p);
   }
   for (int m = 0; m < 2; ++m) {
     if (cur.params.rotor[m].delay_periods > 0) {
-      ParamReport p{std::string("delay_v") + (m == 0 ? "0" : "1") + "_s", "s", "input_delay",
-                    "grid over whole periods", 0.0, kNotComputed,
-                    cur.params.rotor[m].delay_periods * records[0].period_s, kNotComputed, 0.0,
-                    0.1, true, true};
+      ParamReport p{std::string("delay_v") + (m == 0 ? "0" : "1") + "_s",
+                    "s",
+                    "input_delay",
+                    "grid over whole periods",
+                    0.0,
+                    kNotComputed,
+                    cur.params.rotor[m].delay_periods * records[0].period_s,
+                    kNotComputed,
+                    0.0,
+                    0.1,
+                    true,
+                    true};
       res.params.push_back(p);
     }
   }
@@ -520,7 +542,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       sr.t0_s = r.t_s[seg.begin];
       sr.t1_s = r.t_s[seg.end - 1];
       sr.held_out = k == 0 && seg.begin >= sets[0].est_end;
-      for (const auto& pr : preds) sr.free_run.push_back(free_run_nrmse(r, seg.begin, seg.end, pr.kind, pr.p));
+      for (const auto& pr : preds)
+        sr.free_run.push_back(free_run_nrmse(r, seg.begin, seg.end, pr.kind, pr.p));
       rep.segments.push_back(sr);
     }
     // Plain verdicts: the identified model against extrapolation.
@@ -531,7 +554,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       if (!std::isfinite(get(m.free_run))) continue;
       for (std::size_t h = 0; h < o.horizons_s.size(); ++h) {
         const double model = get(m.k_step[h]);
-        const double best_trivial = std::min(get(rep.rows[2].k_step[h]), get(rep.rows[3].k_step[h]));
+        const double best_trivial =
+            std::min(get(rep.rows[2].k_step[h]), get(rep.rows[3].k_step[h]));
         if (std::isfinite(model) && model >= best_trivial) {
           rep.verdicts.push_back(std::string(axis) + ", " + fmt(o.horizons_s[h]) +
                                  " s ahead: the identified model (" + fmt(model) +
@@ -541,8 +565,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       const double fr = get(m.free_run);
       const double trivial = std::min(get(rep.rows[2].free_run), get(rep.rows[3].free_run));
       rep.verdicts.push_back(std::string(axis) + " free run: " + fmt(fr) +
-                             (fr < trivial ? " beats" : " is no better than") +
-                             " extrapolating (" + fmt(trivial) + ")");
+                             (fr < trivial ? " beats" : " is no better than") + " extrapolating (" +
+                             fmt(trivial) + ")");
     }
     // Plant change and what is left, from the 1 s and 0.5 s k-step residuals.
     const KStepResidual res1 = k_step_residual(r, 1.0, 0.25, res.identified);
@@ -553,8 +577,9 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       Unexplained u;
       u.record = r.name;
       u.axis = a == 0 ? "pitch" : "yaw";
-      u.nrmse = a == 0 ? k_step_nrmse(r, 0, r.size(), 0.5, 0.1, Predictor::kModel, &res.identified).pitch
-                       : k_step_nrmse(r, 0, r.size(), 0.5, 0.1, Predictor::kModel, &res.identified).yaw;
+      u.nrmse =
+          a == 0 ? k_step_nrmse(r, 0, r.size(), 0.5, 0.1, Predictor::kModel, &res.identified).pitch
+                 : k_step_nrmse(r, 0, r.size(), 0.5, 0.1, Predictor::kModel, &res.identified).yaw;
       if (!(u.nrmse > o.unexplained_nrmse)) continue;
       // Signals at the residual's start times.
       const std::vector<double>& e = res05.e[a];
@@ -600,7 +625,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       }
       txt << "; largest at";
       for (std::size_t w = 0; w < u.windows_s.size() && w < 6; ++w) {
-        txt << (w ? "," : "") << " " << fmt(u.windows_s[w].first) << "-" << fmt(u.windows_s[w].second) << " s";
+        txt << (w ? "," : "") << " " << fmt(u.windows_s[w].first) << "-"
+            << fmt(u.windows_s[w].second) << " s";
       }
       if (u.windows_s.size() > 6) txt << " and " << u.windows_s.size() - 6 << " more";
       txt << ". No effect in the library explains it.";

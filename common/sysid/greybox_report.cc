@@ -66,28 +66,31 @@ std::string greybox_json(const GreyResult& r, const std::string& cmd) {
   o << "  \"effects\": " << list(r.effects, str) << ",\n";
   o << "  \"decisions\": " << list(r.decisions, [](const EffectDecision& d) {
     return "{\"effect\": " + str(d.effect) + ", \"round\": " + std::to_string(d.round) +
-           ", \"accepted\": " + (d.accepted ? "true" : "false") + ", \"delta_bic\": " +
-           num(d.delta_bic) + ", \"estimation_cost\": " + num(d.est_cost) +
+           ", \"accepted\": " + (d.accepted ? "true" : "false") +
+           ", \"delta_bic\": " + num(d.delta_bic) + ", \"estimation_cost\": " + num(d.est_cost) +
            ", \"held_out_cost\": " + num(d.val_cost) + ", \"why\": " + str(d.why) + "}";
   }) << ",\n";
   o << "  \"parameters\": " << list(r.params, [](const ParamReport& p) {
-    return "{\"name\": " + str(p.name) + ", \"unit\": " + str(p.unit) + ", \"effect\": " +
-           str(p.effect.empty() ? "Eq. 18-19" : p.effect) + ", \"value\": " + num(p.value) +
-           ", \"posterior_sd\": " + num(p.posterior_sd) + ", \"prior\": " + num(p.prior) +
-           ", \"prior_sd\": " + num(p.prior_sd) + ", \"physical_range\": [" + num(p.phys_lo) +
-           ", " + num(p.phys_hi) + "], \"plausible\": " + (p.plausible ? "true" : "false") +
+    return "{\"name\": " + str(p.name) + ", \"unit\": " + str(p.unit) +
+           ", \"effect\": " + str(p.effect.empty() ? "Eq. 18-19" : p.effect) +
+           ", \"value\": " + num(p.value) + ", \"posterior_sd\": " + num(p.posterior_sd) +
+           ", \"prior\": " + num(p.prior) + ", \"prior_sd\": " + num(p.prior_sd) +
+           ", \"physical_range\": [" + num(p.phys_lo) + ", " + num(p.phys_hi) +
+           "], \"plausible\": " + (p.plausible ? "true" : "false") +
            ", \"identified_by_data\": " + (p.identified ? "true" : "false") +
            ", \"prior_source\": " + str(p.source) + "}";
   }) << ",\n";
   o << "  \"unexplained\": " << list(r.unexplained, [](const Unexplained& u) {
     return "{\"record\": " + str(u.record) + ", \"axis\": " + str(u.axis) +
-           ", \"k_step_0_5s_nrmse\": " + num(u.nrmse) + ", \"signal\": " +
-           (u.signal.empty() ? std::string("null") : str(u.signal)) + ", \"correlation\": " +
-           num(u.signal.empty() ? NAN : u.correlation) + ", \"lag_s\": " +
-           num(u.signal.empty() ? NAN : u.lag_s) + ", \"windows_s\": " +
-           list(u.windows_s, [](const std::pair<double, double>& w) {
-             return "[" + num(w.first) + ", " + num(w.second) + "]";
-           }) + ", \"text\": " + str(u.text) + "}";
+           ", \"k_step_0_5s_nrmse\": " + num(u.nrmse) +
+           ", \"signal\": " + (u.signal.empty() ? std::string("null") : str(u.signal)) +
+           ", \"correlation\": " + num(u.signal.empty() ? NAN : u.correlation) +
+           ", \"lag_s\": " + num(u.signal.empty() ? NAN : u.lag_s) + ", \"windows_s\": " +
+           list(u.windows_s,
+                [](const std::pair<double, double>& w) {
+                  return "[" + num(w.first) + ", " + num(w.second) + "]";
+                }) +
+           ", \"text\": " + str(u.text) + "}";
   }) << ",\n";
   o << "  \"records\": [\n";
   for (std::size_t k = 0; k < r.records.size(); ++k) {
@@ -97,23 +100,30 @@ std::string greybox_json(const GreyResult& r, const std::string& cmd) {
       << ", \"t_split_s\": " << num(rep.t_split_s) << ", \"split_why\": " << str(rep.split_why)
       << ",\n     \"angles\": {\"pitch\": " << str(rep.grid[0]) << ", \"yaw\": " << str(rep.grid[1])
       << "}, \"held\": {\"pitch\": " << (rep.held.pitch ? "true" : "false")
-      << ", \"yaw\": " << (rep.held.yaw ? "true" : "false") << "},\n     \"notes\": "
-      << list(rep.notes, str) << ",\n     \"predictors\": "
-      << list(rep.rows, [](const PredictorRow& p) {
-           return "{\"name\": " + str(p.name) + ", \"free_run_nrmse\": " + axis_json(p.free_run) +
-                  ", \"k_step_nrmse\": " + list(p.k_step, axis_json) + "}";
-         })
-      << ",\n     \"segments\": " << list(rep.segments, [](const SegmentRow& s) {
-           return "{\"t0_s\": " + num(s.t0_s) + ", \"t1_s\": " + num(s.t1_s) + ", \"held_out\": " +
-                  (s.held_out ? "true" : "false") + ", \"identified\": " + axis_json(s.free_run[0]) +
-                  ", \"as_given\": " + axis_json(s.free_run[1]) + ", \"hold\": " +
-                  axis_json(s.free_run[2]) + ", \"constant_velocity\": " + axis_json(s.free_run[3]) + "}";
-         })
+      << ", \"yaw\": " << (rep.held.yaw ? "true" : "false")
+      << "},\n     \"notes\": " << list(rep.notes, str) << ",\n     \"predictors\": "
+      << list(rep.rows,
+              [](const PredictorRow& p) {
+                return "{\"name\": " + str(p.name) +
+                       ", \"free_run_nrmse\": " + axis_json(p.free_run) +
+                       ", \"k_step_nrmse\": " + list(p.k_step, axis_json) + "}";
+              })
+      << ",\n     \"segments\": "
+      << list(rep.segments,
+              [](const SegmentRow& s) {
+                return "{\"t0_s\": " + num(s.t0_s) + ", \"t1_s\": " + num(s.t1_s) +
+                       ", \"held_out\": " + (s.held_out ? "true" : "false") +
+                       ", \"identified\": " + axis_json(s.free_run[0]) +
+                       ", \"as_given\": " + axis_json(s.free_run[1]) +
+                       ", \"hold\": " + axis_json(s.free_run[2]) +
+                       ", \"constant_velocity\": " + axis_json(s.free_run[3]) + "}";
+              })
       << ",\n     \"plant_change\": {\"detected\": " << (rep.change.detected ? "true" : "false")
       << ", \"axis\": " << (rep.change.axis.empty() ? std::string("null") : str(rep.change.axis))
       << ", \"t_s\": " << num(rep.change.detected ? rep.change.t_s : NAN)
-      << ", \"statistic\": " << num(rep.change.statistic) << "},\n     \"verdicts\": "
-      << list(rep.verdicts, str) << "}" << (k + 1 < r.records.size() ? "," : "") << "\n";
+      << ", \"statistic\": " << num(rep.change.statistic)
+      << "},\n     \"verdicts\": " << list(rep.verdicts, str) << "}"
+      << (k + 1 < r.records.size() ? "," : "") << "\n";
   }
   o << "  ]\n}\n";
   return o.str();
@@ -124,16 +134,17 @@ std::string greybox_markdown(const GreyResult& r, const std::string& cmd) {
   o << "# Grey-box identification (docs/SYSID.md)\n\n`" << cmd << "`\n\n";
   o << "Declared: the thesis' nonlinear model, Eq. 18-19, its values as priors. Analysis took "
     << txt(r.seconds) << " s.\n\n**" << r.kept_why << ".**\n\n";
-  o << "Effects added: " << (r.effects.empty() ? std::string("none") : "") ;
+  o << "Effects added: " << (r.effects.empty() ? std::string("none") : "");
   for (std::size_t i = 0; i < r.effects.size(); ++i) o << (i ? ", " : "") << r.effects[i];
   o << ".\n\n";
   for (const RecordReport& rep : r.records) {
     o << "## " << rep.name << (rep.primary ? " (primary: the held-out claim)" : "") << "\n\n";
-    o << "- " << rep.samples << " samples at " << txt(rep.period_s) << " s; split: "
-      << rep.split_why << "\n";
+    o << "- " << rep.samples << " samples at " << txt(rep.period_s)
+      << " s; split: " << rep.split_why << "\n";
     o << "- pitch: " << rep.grid[0] << "; yaw: " << rep.grid[1] << "\n";
     for (const auto& n : rep.notes) o << "- " << n << "\n";
-    o << "\n" << (rep.primary ? "Held-out part" : "Whole record (fitted on: not a held-out claim)")
+    o << "\n"
+      << (rep.primary ? "Held-out part" : "Whole record (fitted on: not a held-out claim)")
       << ", NRMSE pitch / yaw (free run: ‖y − ŷ‖/‖y − ȳ‖; k-step: against the motion over the "
          "horizon, so hold ≈ 1):\n\n| predictor | free run |";
     for (double h : r.horizons_s) o << " " << txt(h) << " s ahead |";
@@ -156,9 +167,10 @@ std::string greybox_markdown(const GreyResult& r, const std::string& cmd) {
       o << " |\n";
     }
     o << "\nPlant change within the record: "
-      << (rep.change.detected ? "**detected** on " + rep.change.axis + " at " + txt(rep.change.t_s, 4) +
-                                    " s (t² = " + txt(rep.change.statistic) + ")"
-                              : "none detected (largest t² " + txt(rep.change.statistic) + ", threshold 40)")
+      << (rep.change.detected
+              ? "**detected** on " + rep.change.axis + " at " + txt(rep.change.t_s, 4) +
+                    " s (t² = " + txt(rep.change.statistic) + ")"
+              : "none detected (largest t² " + txt(rep.change.statistic) + ", threshold 40)")
       << "\n\n";
   }
   o << "## Parameters\n\n| name | value | ± (posterior σ) | prior ± σ | physical range | note |\n"
@@ -170,7 +182,8 @@ std::string greybox_markdown(const GreyResult& r, const std::string& cmd) {
       << (p.plausible ? "" : "**implausible** ") << (p.identified ? "" : "held by the prior")
       << " |\n";
   }
-  o << "\n## Effects tried\n\n| round | effect | ΔBIC | held-out cost | decision |\n|---|---|---|---|---|\n";
+  o << "\n## Effects tried\n\n| round | effect | ΔBIC | held-out cost | decision "
+       "|\n|---|---|---|---|---|\n";
   for (const EffectDecision& d : r.decisions) {
     o << "| " << d.round << " | " << d.effect << " | " << txt(d.delta_bic) << " | "
       << txt(d.val_cost) << " | " << d.why << " |\n";

@@ -22,14 +22,14 @@ std::string base_name(const std::string& path) {
 
 Record load_record(const std::string& path) {
   const CsvTable table = read_csv(path);  // names row and column of a malformed cell
-  static const std::vector<std::string> known = {"t",         "v0",         "v1",
-                                                 "pitch",     "yaw",        "pitch_rate",
-                                                 "yaw_rate",  "rotor0_speed", "rotor1_speed"};
+  static const std::vector<std::string> known = {
+      "t", "v0", "v1", "pitch", "yaw", "pitch_rate", "yaw_rate", "rotor0_speed", "rotor1_speed"};
   for (const auto& c : table.columns) {
     if (std::find(known.begin(), known.end(), c) == known.end()) {
-      fail(path, 1, "unknown column '" + c +
-                        "' (known: t, v0, v1, pitch, yaw, pitch_rate, yaw_rate, rotor0_speed, "
-                        "rotor1_speed)");
+      fail(path, 1,
+           "unknown column '" + c +
+               "' (known: t, v0, v1, pitch, yaw, pitch_rate, yaw_rate, rotor0_speed, "
+               "rotor1_speed)");
     }
   }
   if (!table.has_column("t")) fail(path, 1, "no 't' column");
@@ -75,14 +75,15 @@ Record load_record(const std::string& path) {
   }
   for (int a = 0; a < 2; ++a) {
     if (!r.has_angle(a)) {
-      r.notes.push_back(std::string(a == 0 ? "pitch" : "yaw") +
-                        " not logged: the model's own " + (a == 0 ? "pitch" : "yaw") +
+      r.notes.push_back(std::string(a == 0 ? "pitch" : "yaw") + " not logged: the model's own " +
+                        (a == 0 ? "pitch" : "yaw") +
                         " is used where the other axis needs it, never zeros");
     }
   }
   if (r.has_inputs() && (!r.pitch_rate_rad_s.empty() || !r.yaw_rate_rad_s.empty())) {
-    r.notes.push_back("rate columns are not used in the fit (on the AERO records they were "
-                      "derived from the encoders by the logger's filter)");
+    r.notes.push_back(
+        "rate columns are not used in the fit (on the AERO records they were "
+        "derived from the encoders by the logger's filter)");
   }
   return r;
 }
@@ -103,20 +104,21 @@ std::vector<Record> load_records(const std::vector<std::string>& paths) {
       }
       if (!same) continue;
       if (match) {
-        throw std::runtime_error(c.path + ": its time base matches both " + match->name +
-                                 " and " + m.name + ": give one of them only");
+        throw std::runtime_error(c.path + ": its time base matches both " + match->name + " and " +
+                                 m.name + ": give one of them only");
       }
       match = &m;
     }
     if (!match) {
-      throw std::runtime_error(c.path + ": has no inputs and its time base matches no record "
-                                        "given (same length and times needed to merge it)");
+      throw std::runtime_error(c.path +
+                               ": has no inputs and its time base matches no record "
+                               "given (same length and times needed to merge it)");
     }
     for (int k = 0; k < 2; ++k) {
       if (!c.has_rotor(k)) continue;
       if (match->has_rotor(k)) {
-        throw std::runtime_error(c.path + ": rotor" + std::to_string(k) +
-                                 "_speed is already in " + match->name);
+        throw std::runtime_error(c.path + ": rotor" + std::to_string(k) + "_speed is already in " +
+                                 match->name);
       }
       match->rotor_rad_s[k] = c.rotor_rad_s[k];
     }

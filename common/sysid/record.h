@@ -16,9 +16,9 @@ struct Record {
   std::string name, path;  // name: the file's base name
   double period_s = 0.0;
   std::vector<double> t_s, v0_v, v1_v;
-  std::vector<double> pitch_rad, yaw_rad;                 // empty: not logged
-  std::vector<double> pitch_rate_rad_s, yaw_rate_rad_s;   // empty: not logged
-  std::vector<double> rotor_rad_s[2];                     // empty: not logged
+  std::vector<double> pitch_rad, yaw_rad;                // empty: not logged
+  std::vector<double> pitch_rate_rad_s, yaw_rate_rad_s;  // empty: not logged
+  std::vector<double> rotor_rad_s[2];                    // empty: not logged
   HeldAxes held;  // a joint locked in the test (set by the caller: not in a CSV)
   std::vector<std::string> notes;
   std::size_t size() const { return t_s.size(); }
@@ -41,7 +41,7 @@ std::vector<Record> load_records(const std::vector<std::string>& paths);
 // 512..16384 (within 2e-6 rad, the CSV's six decimals).
 struct CountGrid {
   bool on_grid = false;
-  int counts_per_rev = 0;     // the smallest N that fits (0: none)
+  int counts_per_rev = 0;       // the smallest N that fits (0: none)
   double off_grid_share = 1.0;  // share of samples off the finest grid tried
 };
 CountGrid count_grid(const std::vector<double>& angle_rad);

@@ -1,8 +1,6 @@
 // Grey-box identification (issue 14, docs/SYSID.md): records with missing columns, the
 // model's physics, excitation-chosen validation, and the fit on synthetic records with one
 // undeclared effect each and on the real AERO.
-#include "sysid/greybox_identify.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,6 +10,7 @@
 
 #include "config/plant_loader.h"
 #include "sysid/greybox_experiment.h"
+#include "sysid/greybox_identify.h"
 
 namespace aero::sysid {
 namespace {
@@ -84,7 +83,8 @@ TEST(GreyModel, TailRotorSpinDownKicksThePitchDownAndRotorSettlesAtGainTimesVolt
   no_reaction.rotor[1].reaction = false;
   const GreyBoxModel m0(no_reaction);
   GreyState a = x, b = x;
-  for (int i = 0; i < 50; ++i) a = m.advance(a, 0.0, 0.0, 0.002, 1), b = m0.advance(b, 0.0, 0.0, 0.002, 1);
+  for (int i = 0; i < 50; ++i)
+    a = m.advance(a, 0.0, 0.0, 0.002, 1), b = m0.advance(b, 0.0, 0.0, 0.002, 1);
   // J_r ω̇ with ω̇ < 0 acts like the cross-torque of V1 < 0: the pitch rate drops further.
   EXPECT_LT(a[kGPitchRate], b[kGPitchRate] - 0.05);
 }

@@ -30,6 +30,8 @@
 #include "sim/closed_loop.h"
 #include "sysid/dataset.h"
 #include "sysid/experiment.h"
+#include "sysid/greybox_experiment.h"
+#include "sysid/greybox_identify.h"
 #include "sysid/identify.h"
 #include "sysid/report.h"
 #include "util/csv.h"
@@ -304,6 +306,29 @@ int main(int argc, char** argv) {
          << ", \"generate_s\": " << num(generate_s) << ", \"read_csv_s\": " << num(load_s)
          << ", \"identify_s\": " << num(identify_s) << ", \"report_s\": " << num(report_s)
          << ", \"analysis_s\": " << num(total_s) << ", \"plots\": false}";
+
+      // The grey-box analysis (issue 14) of a 120 s open-loop record like the AERO's own:
+      // the thesis model with rotor reaction on both motors, 2048/4096-count encoders.
+      {
+        const auto lp = config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
+        sysid::GreyBoxParams truth = sysid::thesis_prior(*lp.nonlinear);
+        sysid::add_effect(truth, {"rotor_reaction", 0});
+        sysid::add_effect(truth, {"rotor_reaction", 1});
+        sysid::OpenLoopConfig oc;
+        oc.duration_s = sysid_duration_s;
+        std::vector<sysid::Record> recs = {sysid::generate_open_loop(truth, oc)};
+        std::cerr << "aero_bench_core: grey-box identification of a " << num(oc.duration_s, 0)
+                  << " s open-loop record ...\n";
+        const auto tg = Clock::now();
+        const sysid::GreyResult g = sysid::identify_greybox(recs, *lp.nonlinear, {});
+        const double grey_s = seconds_since(tg);
+        std::cerr << "aero_bench_core: grey-box " << num(grey_s, 2) << " s, " << g.effects.size()
+                  << " effects added\n";
+        js << ",\n  \"sysid_greybox\": {\"log_duration_s\": " << num(oc.duration_s, 1)
+           << ", \"rate_hz\": 500, \"samples\": " << recs[0].size()
+           << ", \"declared\": \"nonlinear\", \"effects_added\": " << g.effects.size()
+           << ", \"analysis_s\": " << num(grey_s) << ", \"target_s\": 10}";
+      }
     }
     js << "\n}\n";
   } catch (const std::exception& e) {

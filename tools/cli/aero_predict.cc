@@ -71,7 +71,8 @@ struct PlantRunner final : Runner {
   PlantRunner(const LoadedIdentified& m, const Record& r)
       : sim(m.model, integration_substeps(r.period_s)) {
     ActuatorStage act(m.params.effects, r.period_s);
-    for (std::size_t i = 0; i < r.size(); ++i) u.push_back(act.step(InputVector(r.v0_v[i], r.v1_v[i])));
+    for (std::size_t i = 0; i < r.size(); ++i)
+      u.push_back(act.step(InputVector(r.v0_v[i], r.v1_v[i])));
   }
   std::vector<GreyState> own(const Record& r) const override {
     std::vector<GreyState> out;
@@ -138,10 +139,10 @@ int main(int argc, char** argv) {
     } else {
       runner = std::make_unique<PlantRunner>(load_identified_plant(model_path), r);
     }
-    std::fprintf(stderr, "aero_predict: %s on %s (%zu samples), %s\n", model_path.c_str(),
-                 input.c_str(), r.size(),
-                 horizon_s > 0.0 ? ("k-step " + std::to_string(horizon_s) + " s").c_str()
-                                 : "free run");
+    std::fprintf(
+        stderr, "aero_predict: %s on %s (%zu samples), %s\n", model_path.c_str(), input.c_str(),
+        r.size(),
+        horizon_s > 0.0 ? ("k-step " + std::to_string(horizon_s) + " s").c_str() : "free run");
     const std::vector<GreyState> own = runner->own(r);
     std::vector<std::vector<double>> rows(r.size());
     const std::size_t hn = static_cast<std::size_t>(std::lround(horizon_s / r.period_s));

@@ -20,7 +20,8 @@
 
 namespace {
 
-const char* const kUsage = R"(usage: aero_sysid --record CSV[:hold=AXIS] [--record CSV ...] --out DIR [options]
+const char* const kUsage =
+    R"(usage: aero_sysid --record CSV[:hold=AXIS] [--record CSV ...] --out DIR [options]
        aero_sysid --input CSV --out DIR [options]   (the equation-error effect search)
 
 Grey-box (docs/SYSID.md, issue 14): fits the thesis' nonlinear model Eq. 18-19 with its
@@ -135,8 +136,8 @@ int run_greybox(const std::vector<std::string>& specs, const std::string& out,
     for (const auto& u : r.unexplained) std::printf("unexplained: %s\n", u.text.c_str());
     for (const auto& rec : r.records) {
       if (rec.change.detected)
-        std::printf("plant change in %s: %s at %.2f s\n", rec.name.c_str(),
-                    rec.change.axis.c_str(), rec.change.t_s);
+        std::printf("plant change in %s: %s at %.2f s\n", rec.name.c_str(), rec.change.axis.c_str(),
+                    rec.change.t_s);
     }
     std::printf("analysis %.2f s; report in %s/report.md, model in %s/model.pbtxt\n", r.seconds,
                 out.c_str(), out.c_str());
@@ -177,11 +178,10 @@ int main(int argc, char** argv) {
       continue;
     }
     static const char* const kValued[] = {
-        "--input",      "--out",          "--model",         "--config-dir",
-        "--resample",   "--est-fraction", "--smooth-window", "--sim-horizon",
-        "--oe-horizon", "--alpha",        "--max-steps",     "--generate",
-        "--truth",      "--duration",     "--seed",          "--pitch-range",
-        "--record",     "--prior-weight", "--generate-open-loop"};
+        "--input",        "--out",           "--model",        "--config-dir",        "--resample",
+        "--est-fraction", "--smooth-window", "--sim-horizon",  "--oe-horizon",        "--alpha",
+        "--max-steps",    "--generate",      "--truth",        "--duration",          "--seed",
+        "--pitch-range",  "--record",        "--prior-weight", "--generate-open-loop"};
     bool known = false;
     for (const char* k : kValued) known = known || a == k;
     if (!known) usage_error("unknown option " + a);
