@@ -11,9 +11,13 @@ matched_ms=$(sed -n 's/.*every process matched in \([0-9]*\) ms.*/\1/p' "$TMP/ru
 [[ -n "$matched_ms" ]] || fail "the plant never started: $(tail -n 3 "$TMP/run/logs/plant.log")"
 ((matched_ms >= 2500)) || fail "period 0 began after $matched_ms ms, before the late controller was there"
 steps=$(json "$s" .steps)
+# Both answered from period 0 on. (Later, real time answers the newest state only: a period
+# whose state came late is skipped, not lost by the start.)
 for c in cascade lqr; do
   n=$(json "$s" ".controllers.$c.commands")
-  ((n >= steps - 2)) || fail "$c sent $n commands in $steps periods"
+  ((n * 10 >= steps * 9)) || fail "$c sent $n commands in $steps periods"
+  first_gap=$(jq -r --arg c "$c" '.streams[] | select(.writer == $c) | .gaps[0] // "none"' "$s")
+  [[ $first_gap != 0 && $first_gap != 0-* ]] || fail "$c did not answer period 0 (gaps from $first_gap)"
 done
 [[ $(json "$s" .controllers.cascade.periods_in_charge) -gt 0 ]] || fail "cascade never in charge"
 pass "lqr started 3 s late: period 0 waited $matched_ms ms for it; cascade $(json "$s" .controllers.cascade.commands) and lqr $(json "$s" .controllers.lqr.commands) commands in $steps periods (run exit $rc)"

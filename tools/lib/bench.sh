@@ -22,6 +22,10 @@ Writes DIR/bench.json:
             measurement), CPU per process, and the ratio to a bare DDS hop
   bare_hop  a bare Fast DDS ping-pong of the sensors sample over the same transport
   lockstep  Test 1 (80 s) in lockstep with 1 and 4 controllers: wall time, real-time factor
+  recorder  1 kHz, 4 controllers, 60 s in real time: what the recorder lost, per stream
+            (target 0; it loses nothing unless it falls kRealtimeRepairDepth = 1024 periods
+            behind), and the real-time start handshake
+  startup_ms  every case: from the plant's start to period 0 (every process matched)
   machine   the machine's own wake-up latency (cyclictest, one thread per CPU, 2 ms interval,
             the loop's priority): the floor under every real-time number above; on a VM it
             shows the stalls when the hypervisor takes a vCPU away
@@ -36,6 +40,9 @@ done
 mkdir -p "$out"
 launch="$ROOT/tools/lib/launch.sh"
 four=(--active cascade --shadow lqr,mpc,mrac)
+
+# The plant's own count: from its start until every process had matched every peer.
+startup_ms() { sed -n 's/.*every process matched in \([0-9]*\) ms.*/\1/p' "$1/logs/plant.log" | head -n1; }
 
 cpu_json() {  # run dir -> {"process": cpu_fraction_of_one_core}
   local dir="$1" wall; wall=$(jq .wall_s "$dir/summary.json")
@@ -60,6 +67,7 @@ loop_case() {  # name rate args...
       latency_us: {p50: $lat.p50_us, p99: $lat.p99_us, max: $lat.max_us}, overruns: $lat.overruns,
       periods_answered_in_window: $lat.periods, periods: $lat.run_periods,
       lost_samples: $s[0].lost_samples, failovers: $s[0].failovers,
+      startup_ms: '"$(startup_ms "$out/$name")"',
       cpu_fraction_of_one_core: $cpu}' > "$out/$name.json"
 }
 
@@ -68,7 +76,23 @@ lockstep_case() {  # name args...
   echo "aero bench: lockstep $name (Test 1, 80 s)" >&2
   "$launch" --scenario test1 --out "$out/$name" "$@" >/dev/null 2>&1 || true
   jq '{controllers: (.controllers | length), wall_s: .wall_s, realtime_factor: (.duration_s / .wall_s),
-       lost_samples: .lost_samples, ok: .ok}' "$out/$name/summary.json" > "$out/$name.json"
+       lost_samples: .lost_samples, ok: .ok, startup_ms: '"$(startup_ms "$out/$name")"'}' \
+    "$out/$name/summary.json" > "$out/$name.json"
+}
+
+# recorder_case: 60 s at 1 kHz with 4 controllers, real time: the recorder's losses by stream.
+recorder_case() {
+  local name=recorder_1khz_4_60s
+  echo "aero bench: recorder loss ($name)" >&2
+  sed -e 's/^duration_s: .*/duration_s: 60.0/' -e 's/^name: .*/name: "bench60"/' \
+    "$ROOT/deploy/config/scenarios/bench10.pbtxt" > "$out/bench60.pbtxt"
+  "$launch" --scenario "$out/bench60.pbtxt" --realtime --rate 1000 --deadline 50 \
+    --out "$out/$name" "${four[@]}" >/dev/null 2>&1 || true
+  jq '{rate_hz: 1000, controllers: (.controllers | length), periods: .steps,
+       lost_samples: .lost_samples,
+       lost_by_stream: ([.streams[] | select(.missing > 0) | {(.topic + " " + .writer): .missing}] | add // {}),
+       repeats: .repeats, startup_ms: '"$(startup_ms "$out/$name")"'}' \
+    "$out/$name/summary.json" > "$out/$name.json"
 }
 
 # machine_case: cyclictest's histograms of every CPU merged, as percentiles.
@@ -102,18 +126,20 @@ if ((quick == 0)); then
 fi
 lockstep_case lockstep_1
 ((quick)) || lockstep_case lockstep_4 "${four[@]}"
+((quick)) || recorder_case
 echo "aero bench: core (in-process)" >&2
 "$BUILD/tools/cli/aero_bench_core" --out "$out/core.json" >/dev/null 2>&1 || echo '{}' > "$out/core.json"
 
 jq -n --slurpfile bare "$out/bare_hop.json" --slurpfile core "$out/core.json" \
   --slurpfile m "$out/machine.json" \
   '{machine: ({nproc: '"$(nproc)"'} + {wakeup_latency: $m[0]}), bare_hop_us: $bare[0], core: $core[0]}' > "$out/bench.json"
-for f in "$out"/loop_*.json "$out"/lockstep_*.json; do
+for f in "$out"/loop_*.json "$out"/lockstep_*.json "$out"/recorder_*.json; do
   n=$(basename "$f" .json)
   jq --arg n "$n" --slurpfile v "$f" --slurpfile bare "$out/bare_hop.json" \
     'if ($n | startswith("loop")) then
        .loop[$n] = ($v[0] + {ratio_p50_to_bare_hop: ($v[0].latency_us.p50 / $bare[0].p50_us),
                              ratio_p99_to_bare_hop: ($v[0].latency_us.p99 / $bare[0].p99_us)})
-     else .lockstep[$n] = $v[0] end' "$out/bench.json" > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
+     elif ($n | startswith("lockstep")) then .lockstep[$n] = $v[0]
+     else .recorder[$n] = $v[0] end' "$out/bench.json" > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
 done
 cat "$out/bench.json"
