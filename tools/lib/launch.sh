@@ -183,7 +183,7 @@ plant_model=(--plant "$plant")
 [[ "$plant" == hil ]] && plant_model=()
 "${rt[@]}" "$BIN/aero_plant" "${plant_model[@]}" "${backend[@]}" --sensors "$sensors" --scenario "$scenario" --controllers "$order" \
   "${timing[@]}" "${plant_timing[@]}" --latency-out "$out/latency.json" \
-  --step-timeout "$step_timeout" --start-timeout "$start_timeout" ${AERO_PLANT_EXTRA:-} >"$out/logs/plant.log" 2>&1 &
+  --step-timeout "$step_timeout" --start-timeout "$start_timeout" >"$out/logs/plant.log" 2>&1 &
 plant_pid=$!
 pids+=($plant_pid)
 
