@@ -36,7 +36,10 @@ std::optional<StepInput> LockstepPairing::next() {
         // lost for good; skip the period.
         const bool lost = !applied_.empty() && applied_.rbegin()->first >= k;
         if ((!started_ && states_.size() > 1) || lost) {
-          if (started_) ++skipped_;
+          if (started_) {
+            skipped_ += k + 1 - next_k_;  // this one and any before it that never came
+            next_k_ = k + 1;
+          }
           states_.erase(it);
           continue;
         }
@@ -44,6 +47,9 @@ std::optional<StepInput> LockstepPairing::next() {
       }
       in.applied_v = a->second;
     }
+    // Every period between the last computed and this one is skipped, whether its applied
+    // input or its state (or both, behind the writers' history) never came.
+    if (started_) skipped_ += k - next_k_;
     started_ = true;
     next_k_ = k + 1;
     states_.erase(it);
