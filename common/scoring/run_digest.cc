@@ -26,7 +26,11 @@ std::string RunDigest::hex() const {
   });
   Fnv1a64 digest;
   for (const auto& e : sorted) {
+    // Each string with its length: ("aero/commandl", "qr") must not hash as ("aero/command",
+    // "lqr").
+    digest.add_u64(e.topic.size());
     digest.add(e.topic);
+    digest.add_u64(e.writer.size());
     digest.add(e.writer);
     digest.add_u64(e.k);
     digest.add_u64(e.hash);
