@@ -470,6 +470,24 @@ TEST(ArbiterSelect, SelectOfAControllerInStepAppliesAtOnce) {
   expect_volts(d.u_v, 3.0, 4.0);
 }
 
+TEST(ArbiterSelect, SelectOfALiveShadowNotYetHeardThisPeriodAppliesAndIsWaitedFor) {
+  // lqr answered the period before and is waited for: in step, it will answer this one.
+  Arbiter a(config({"cascade", "lqr"}));
+  a.begin_period(0);
+  both_answer(a, 0);
+  a.decide(0, false);
+  a.begin_period(1);
+  a.offer("cascade", 1, volts(1.0, 2.0));
+  EXPECT_EQ(a.select({"lqr", "cascade"}, 8).kind, EventKind::kSelectApplied);
+  EXPECT_FALSE(a.ready_active(1));
+  EXPECT_FALSE(a.ready(1)) << "the plant waits for the new one in charge";
+  a.offer("lqr", 1, volts(3.0, 4.0));
+  EXPECT_TRUE(a.ready(1));
+  const Decision d = a.decide(1, false);
+  EXPECT_TRUE(d.events.empty());
+  EXPECT_EQ(d.from, "lqr");
+}
+
 TEST(ArbiterSelect, SelectOfTheControllerInChargeAppliesAtOnce) {
   Arbiter a(config({"cascade", "lqr"}));
   const LoopEvent e = a.select({"cascade"}, 3);
