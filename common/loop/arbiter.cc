@@ -88,11 +88,12 @@ bool Arbiter::live(const std::string& id) const {
   return it == stale_.end() || !it->second;
 }
 
-// Answering the current period, or (the plant has not heard from it yet this period) the one
-// before, and waited for: it will answer this one.
+// Lockstep: answering the current period, or (the plant has not heard from it yet this
+// period) the one before, and waited for: it will answer this one. Real time: its newest
+// command is fresh enough to hold at this very period.
 bool Arbiter::in_step(const std::string& id) const {
   if (!latest_.count(id) || !live(id)) return false;
-  return newest(id) + 1 + config_.window_periods >= current_k_;
+  return newest(id) + std::max<std::uint64_t>(config_.window_periods, 1) >= current_k_;
 }
 
 LoopEvent Arbiter::select(const std::vector<std::string>& order, std::uint32_t request_id) {

@@ -72,6 +72,10 @@ class RunScorer {
   std::optional<std::uint64_t> recorded_through() const;
 
   RunScore score(const SetpointSchedule& schedule, double period_s) const;
+  // One past the newest period whose applied input came: how far the plant got.
+  std::uint64_t periods_applied() const {
+    return applied_stream_.newest ? *applied_stream_.newest + 1 : 0;
+  }
 
  private:
   struct Stream {

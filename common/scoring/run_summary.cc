@@ -79,8 +79,10 @@ report::Summary summarize(const RunScore& score, const RunFacts& f) {
   }
 
   add_streams(score, s);
-  if (!f.plant_finished) s.add_problems("the plant did not finish the run");
-  if (f.steps_applied != score.steps_expected) {
+  if (!f.plant_finished) {
+    s.add_problems("the plant did not finish the run (" + std::to_string(f.steps_applied) +
+                   " of " + std::to_string(score.steps_expected) + " periods applied)");
+  } else if (f.steps_applied != score.steps_expected) {
     s.add_problems("the plant applied " + std::to_string(f.steps_applied) + " of " +
                    std::to_string(score.steps_expected) + " periods");
   }

@@ -334,6 +334,9 @@ int PlantNode::run() {
     ok = config_.timing.mode == dds::TimingMode::kLockstep ? run_lockstep() : run_realtime();
   } catch (...) {
     backend_->safe();
+    // Every process ends with the run, and the recorder says how far it got.
+    publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, k_));
+    status_.wait_acknowledged(1.0);
     throw;
   }
   backend_->safe();

@@ -235,7 +235,8 @@ int RecorderNode::run() {
   facts.duration_s = config_.scenario.duration_s;
   facts.period_s = config_.scenario.period_s;
   facts.controllers = config_.controllers;
-  facts.steps_applied = final_k_;
+  // The plant's own count when it said the run ended; else how far its applied inputs got.
+  facts.steps_applied = finished_ ? final_k_ : scorer_.periods_applied();
   facts.plant_finished = finished_ && final_k_ == config_.scenario.steps();
   facts.schedule_complete = setpoints_.complete();
   facts.has_truth = any_truth_;

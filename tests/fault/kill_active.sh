@@ -20,7 +20,8 @@ steps=$(json "$s" .steps)
 [[ $steps == 30000 ]] || fail "the run stopped at $steps of 30000 periods"
 for stream in "aero/sensors plant" "aero/state estimator" "aero/applied plant" "aero/command lqr"; do
   set -- $stream
-  [[ $(stream_missing "$s" "$1" "$2") == 0 ]] || fail "$1 from $2 lost $(stream_missing "$s" "$1" "$2")"
+  [[ $(stream_missing "$s" "$1" "$2") == 0 ]] ||
+    fail "$1 from $2 lost $(stream_missing "$s" "$1" "$2"): $(problems "$s" | tr '\n' ';') events: $(events "$s"); $(grep -h 'warn\|error' "$TMP/run/logs/"*.log | tail -n 8)"
 done
 # The killed controller's commands end at one period and never come back: one gap, to the end.
 gaps=$(jq -r '.streams[] | select(.writer == "cascade") | .gaps | join(",")' "$s")

@@ -152,10 +152,11 @@ trap 'cleanup; exit 130' INT
 trap 'cleanup; exit 143' TERM
 trap cleanup EXIT
 
-# Real time: the loop's processes get a real-time scheduling priority when allowed (root or
-# CAP_SYS_NICE), so a busy machine does not make them miss their deadlines.
+# Real time, and always on the real rig (its board keeps its own clock): the loop's processes
+# get a real-time scheduling priority when allowed (root or CAP_SYS_NICE), so a busy machine
+# does not make them miss their deadlines.
 rt=()
-if [[ $mode == realtime ]] && chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
+if [[ $mode == realtime || $plant == hil ]] && chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
 
 start() {  # name command...
   local name="$1"; shift
