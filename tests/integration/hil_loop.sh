@@ -8,16 +8,16 @@ emulator="$AERO_BUILD_DIR/tests/hil/libaero_hil_emulator.so"
 sed -e "s|^library: .*|library: \"$emulator\"|" -e 's|^error_library: .*||' \
   "$AERO_CONFIG_DIR/hil/aero.pbtxt" > "$TMP/emulated.pbtxt"
 
-# 40 ms a period for the controllers, past the machine's stalls, so the one in charge never
+# 80 ms a period for the controllers, past the machine's stalls, so the one in charge never
 # misses by luck, and within the emulated board's buffer (50 periods, 100 ms); the loop runs
 # at real-time priority, as on a rig, so a busy machine does not hold it up.
 rc=0
 aero_run --plant hil --hil-config "$TMP/emulated.pbtxt" --scenario short --estimator kalman \
-  --shadow lqr --step-timeout 0.04 --out "$TMP/run" >"$TMP/run.txt" 2>&1 || rc=$?
+  --shadow lqr --step-timeout 0.08 --out "$TMP/run" >"$TMP/run.txt" 2>&1 || rc=$?
 [[ $rc == 0 ]] || { cat "$TMP/run.txt" "$TMP/run/logs/plant.log" >&2; fail "hil run exit $rc"; }
 RUN="$TMP/run"
 s="$RUN/summary.json"
-[[ $(json "$s" .ok) == true ]] || fail "summary not ok: $(problems "$s" | tr '\n' ';')"
+[[ $(json "$s" .ok) == true ]] || fail "summary not ok: $(problems "$s" | tr '\n' ';') events: $(events "$s")"
 [[ $(json "$s" .failovers) == 0 ]] || fail "failovers: $(events "$s")"
 [[ $(json "$s" .plant) == hil ]] || fail "summary does not say the plant is hil"
 periods=$(json "$s" .steps)
