@@ -6,12 +6,21 @@ expect() {  # expected-exit pattern command...
   local rc=0
   "$@" >"$TMP/out" 2>&1 || rc=$?
   [[ $rc == "$want" ]] || { cat "$TMP/out" >&2; fail "exit $rc, expected $want: $*"; }
-  grep -qE "$pattern" "$TMP/out" || { cat "$TMP/out" >&2; fail "no '$pattern' from: $*"; }
+  grep -qE -- "$pattern" "$TMP/out" || { cat "$TMP/out" >&2; fail "no '$pattern' from: $*"; }
 }
 expect 2 "unknown scenarios 'nope'; valid: .*test1" aero_run --scenario nope --out "$TMP/x"
 expect 2 "unknown plant 'nope'; valid: .*nonlinear" aero_run --plant nope --out "$TMP/x"
 expect 2 "unknown option '--bogus'" aero_run --bogus
 expect 0 "usage: tools/aero run" aero_run --help
+# A bad --out is refused before anything runs; the file given is untouched.
+echo "keep me" > "$TMP/a_file"
+expect 2 "--out $TMP/a_file exists and is not a directory" aero_run --scenario short --out "$TMP/a_file"
+[[ $(cat "$TMP/a_file") == "keep me" ]] || fail "--out overwrote a file"
+mkdir -p "$TMP/ro" && chmod 555 "$TMP/ro"
+if [[ $(id -u) != 0 ]]; then  # root writes anywhere: only a user can be refused
+  expect 2 "is not writable|cannot create" aero_run --scenario short --out "$TMP/ro/run"
+fi
+current_before=$(readlink "$ROOT/out/current" 2>/dev/null || true)
 
 cat > "$TMP/bad.pbtxt" <<'PB'
 name: "bad"
@@ -32,4 +41,6 @@ expect 2 "nonexistent.pbtxt: cannot open file" "$AERO_BUILD_DIR/tools/cli/aero_s
 # A process that cannot create its participant says why and exits non-zero.
 expect 1 "AERO_DOMAIN_ID must be an integer in \[0, 232\]" \
   env AERO_DOMAIN_ID=999 "$AERO_BUILD_DIR/bin/aero_estimator"
+[[ "$(readlink "$ROOT/out/current" 2>/dev/null || true)" == "$current_before" ]] ||
+  fail "a test run repointed out/current"
 pass "bad input rejected with file, line and field"

@@ -95,8 +95,12 @@ IFS=',' read -r -a shadows <<< "$shadow"
 for c in "$controller" "${shadows[@]}"; do check_name controllers "$c"; done
 ((${#shadows[@]} + 1 <= 8)) || { echo "aero run: at most 8 controllers" >&2; exit 2; }
 [[ -z "$rate" || $mode == realtime ]] || { echo "aero run: --rate needs --realtime" >&2; exit 2; }
-[[ -n "$out" ]] || out="$ROOT/out/$scenario-$plant-$controller"
-mkdir -p "$out/logs"
+default_out=0
+[[ -n "$out" ]] || { out="$ROOT/out/$(basename "$scenario" .pbtxt)-$(basename "$plant" .pbtxt)-$(basename "$controller" .pbtxt)"; default_out=1; }
+# A bad --out is an error, never a run written somewhere else.
+[[ ! -e "$out" || -d "$out" ]] || { echo "aero run: --out $out exists and is not a directory" >&2; exit 2; }
+mkdir -p "$out/logs" 2>/dev/null || { echo "aero run: cannot create $out/logs" >&2; exit 2; }
+[[ -w "$out" && -w "$out/logs" ]] || { echo "aero run: --out $out is not writable" >&2; exit 2; }
 out="$(cd "$out" && pwd)"
 
 if [[ $netns == 1 ]]; then
@@ -134,7 +138,11 @@ period=0.002
 # For `tools/aero ctl`: where this run lives (its network namespace and DDS domain).
 echo $$ > "$out/launcher.pid"
 echo "${AERO_DOMAIN_ID:-0}" > "$out/domain"
-mkdir -p "$ROOT/out" && ln -sfn "$out" "$ROOT/out/current"
+# out/current: the newest run in the project's own out/ (what `aero ctl` talks to by default);
+# a run written elsewhere (a test's temporary directory) never repoints it.
+if [[ $default_out == 1 || "$out" == "$ROOT/out/"* ]]; then
+  mkdir -p "$ROOT/out" && ln -sfn "$out" "$ROOT/out/current"
+fi
 
 pids=()
 cleanup() {
