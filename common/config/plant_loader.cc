@@ -37,10 +37,10 @@ aero::NonlinearParams read_nonlinear(const TextProtoFile& file, const NonlinearM
 #undef AERO_Q
   if (!n.has_thrust()) file.fail(base + "thrust", "is missing");
   const auto& t = n.thrust();
-  p.thrust_a2_n_per_v2 = quantity(file, base + "thrust.a2_n_per_v2", t.has_a2_n_per_v2(),
-                                  t.a2_n_per_v2());
-  p.thrust_a1_n_per_v = quantity(file, base + "thrust.a1_n_per_v", t.has_a1_n_per_v(),
-                                 t.a1_n_per_v());
+  p.thrust_a2_n_per_v2 =
+      quantity(file, base + "thrust.a2_n_per_v2", t.has_a2_n_per_v2(), t.a2_n_per_v2());
+  p.thrust_a1_n_per_v =
+      quantity(file, base + "thrust.a1_n_per_v", t.has_a1_n_per_v(), t.a1_n_per_v());
   p.thrust_a0_n = quantity(file, base + "thrust.a0_n", t.has_a0_n(), t.a0_n());
   p.pitch_motor = to_gains(n.pitch_motor_change());
   p.yaw_motor = to_gains(n.yaw_motor_change());

@@ -15,13 +15,12 @@ struct LoadedPlant {
   std::string path;
   std::shared_ptr<const aero::PlantModel> model;
   std::optional<aero::NonlinearParams> nonlinear;  // set for a nonlinear model
-  std::optional<SystemMatrix> a;             // set for a linear model
+  std::optional<SystemMatrix> a;                   // set for a linear model
   std::optional<InputMatrix> b;
   aero::config::PlantConfig proto;
 };
 
 // Throws ConfigError naming file, line and field.
 LoadedPlant load_plant(const std::string& path);
-
 
 }  // namespace aero::config

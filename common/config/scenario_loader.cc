@@ -27,8 +27,7 @@ aero::Scenario load_scenario(const std::string& path, aero::config::ScenarioConf
     const auto& st = proto.steps(i);
     const std::string field = "steps[" + std::to_string(i) + "]";
     if (!st.has_t_s() || !std::isfinite(st.t_s()) || st.t_s() < 0.0) {
-      throw ConfigError(file.where("steps") + ": field '" + field +
-                        ".t_s' must be a time >= 0 s");
+      throw ConfigError(file.where("steps") + ": field '" + field + ".t_s' must be a time >= 0 s");
     }
     if (!std::isfinite(st.pitch_deg()) || std::abs(st.pitch_deg()) > 60.0) {
       throw ConfigError(file.where("steps") + ": field '" + field +
@@ -37,8 +36,8 @@ aero::Scenario load_scenario(const std::string& path, aero::config::ScenarioConf
     if (!std::isfinite(st.yaw_deg())) {
       throw ConfigError(file.where("steps") + ": field '" + field + ".yaw_deg' is not finite");
     }
-    steps.push_back({std::llround(st.t_s() * 1e9), {deg_to_rad(st.pitch_deg()),
-                                                    deg_to_rad(st.yaw_deg())}});
+    steps.push_back(
+        {std::llround(st.t_s() * 1e9), {deg_to_rad(st.pitch_deg()), deg_to_rad(st.yaw_deg())}});
   }
   try {
     s.schedule = SetpointSchedule(std::move(steps));

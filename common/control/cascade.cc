@@ -46,8 +46,7 @@ void CascadeController::track_applied(const InputVector& applied) {
   // V0 = p − m y, V1 = p + y  ⇒  y = (V1 − V0)/(1 + m),  p = V1 − y.
   const double u_yaw = (applied[kV1] - applied[kV0]) / (1.0 + m);
   const double u_pitch = applied[kV1] - u_yaw - state_.last_feedforward_v;
-  state_.pitch_integral_v =
-      clamp(u_pitch - state_.last_pitch_p_term_v, config_.integrator_limit_v);
+  state_.pitch_integral_v = clamp(u_pitch - state_.last_pitch_p_term_v, config_.integrator_limit_v);
   state_.yaw_integral_v = clamp(u_yaw - state_.last_yaw_p_term_v, config_.integrator_limit_v);
 }
 

@@ -13,8 +13,8 @@
 namespace aero {
 
 struct ControlInput {
-  std::uint64_t k = 0;          // period index
-  double period_s = 0.002;      // control period
+  std::uint64_t k = 0;                        // period index
+  double period_s = 0.002;                    // control period
   StateVector x = StateVector::Zero();        // estimated state
   Reference reference;                        // command signal in force at t_k
   InputVector applied = InputVector::Zero();  // voltages applied during period k-1
@@ -22,8 +22,8 @@ struct ControlInput {
 
 enum class ControlStatus : std::uint8_t {
   kOk = 0,
-  kSaturated = 1,       // the output was clamped to the voltage limit
-  kInvalidInput = 2,    // a non-finite input: the output is the safe 0 V
+  kSaturated = 1,     // the output was clamped to the voltage limit
+  kInvalidInput = 2,  // a non-finite input: the output is the safe 0 V
 };
 
 struct ControlOutput {

@@ -40,11 +40,16 @@ static_assert(same_value(ControlStatus::kInvalidInput, msg::CONTROL_INVALID_INPU
 
 msg::EstimatorMode to_wire(EstimatorMode mode) {
   switch (mode) {
-    case EstimatorMode::kPassthrough: return msg::ESTIMATOR_PASSTHROUGH;
-    case EstimatorMode::kKalman: return msg::ESTIMATOR_KALMAN;
-    case EstimatorMode::kEncoderOnly: return msg::ESTIMATOR_ENCODER_ONLY;
-    case EstimatorMode::kFiniteDifference: return msg::ESTIMATOR_FINITE_DIFFERENCE;
-    case EstimatorMode::kInvalid: break;
+    case EstimatorMode::kPassthrough:
+      return msg::ESTIMATOR_PASSTHROUGH;
+    case EstimatorMode::kKalman:
+      return msg::ESTIMATOR_KALMAN;
+    case EstimatorMode::kEncoderOnly:
+      return msg::ESTIMATOR_ENCODER_ONLY;
+    case EstimatorMode::kFiniteDifference:
+      return msg::ESTIMATOR_FINITE_DIFFERENCE;
+    case EstimatorMode::kInvalid:
+      break;
   }
   throw std::invalid_argument("an invalid estimate is never published");
 }
@@ -161,11 +166,16 @@ loop::LoopEvent from_msg(const msg::LoopEvent& m) {
 
 const char* to_string(msg::PlantMode mode) {
   switch (mode) {
-    case msg::PLANT_STARTING: return "starting";
-    case msg::PLANT_RUNNING: return "running";
-    case msg::PLANT_SAFE: return "safe output";
-    case msg::PLANT_FINISHED: return "finished";
-    case msg::PLANT_FAILED: return "failed";
+    case msg::PLANT_STARTING:
+      return "starting";
+    case msg::PLANT_RUNNING:
+      return "running";
+    case msg::PLANT_SAFE:
+      return "safe output";
+    case msg::PLANT_FINISHED:
+      return "finished";
+    case msg::PLANT_FAILED:
+      return "failed";
   }
   return "?";
 }

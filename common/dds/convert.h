@@ -2,11 +2,11 @@
 // Between the wire types (idl/aero.idl) and the core's types. The only place that knows both.
 #include <optional>
 
-#include "aero/msg/aero.h"
 #include "aero/control/controller.h"
 #include "aero/estimation/estimator.h"
 #include "aero/loop/loop_event.h"
 #include "aero/loop/step_pairing.h"
+#include "aero/msg/aero.h"
 #include "aero/scenario/setpoint_schedule.h"
 
 namespace aero::dds {

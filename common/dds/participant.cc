@@ -1,11 +1,11 @@
 #include "aero/dds/participant.h"
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
 #include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 namespace aero::dds {
 namespace {
@@ -46,8 +46,7 @@ int domain_id_from_env() {
   char* end = nullptr;
   const long id = std::strtol(env, &end, 10);
   if (*end != '\0' || id < 0 || id > 232) {
-    throw DdsError(std::string("AERO_DOMAIN_ID must be an integer in [0, 232], got '") + env +
-                   "'");
+    throw DdsError(std::string("AERO_DOMAIN_ID must be an integer in [0, 232], got '") + env + "'");
   }
   return static_cast<int>(id);
 }

@@ -13,7 +13,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -75,7 +74,8 @@ class Writer {
       : writer_(p.publisher()->create_datawriter(
             p.topic(Topic::kName, fdds::TypeSupport(new typename Topic::PubSub)), qos)),
         publisher_(p.publisher()) {
-    if (writer_ == nullptr) throw DdsError(std::string("cannot create the writer of ") + Topic::kName);
+    if (writer_ == nullptr)
+      throw DdsError(std::string("cannot create the writer of ") + Topic::kName);
   }
   ~Writer() { publisher_->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
@@ -111,7 +111,8 @@ class Reader {
       : reader_(p.subscriber()->create_datareader(
             p.topic(Topic::kName, fdds::TypeSupport(new typename Topic::PubSub)), qos)),
         subscriber_(p.subscriber()) {
-    if (reader_ == nullptr) throw DdsError(std::string("cannot create the reader of ") + Topic::kName);
+    if (reader_ == nullptr)
+      throw DdsError(std::string("cannot create the reader of ") + Topic::kName);
     reader_->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
   }
   ~Reader() {

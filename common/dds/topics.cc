@@ -71,7 +71,8 @@ fdds::DataReaderQos reader_qos(TopicKind kind, int depth, const LoopTiming& timi
     // Controllers answer only the newest; a few samples of slack for a reader held up.
     set(qos, fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, 64);
   }
-  if (!lockstep) qos.deadline().period = duration_from_ns(timing.deadline_periods * timing.period_ns);
+  if (!lockstep)
+    qos.deadline().period = duration_from_ns(timing.deadline_periods * timing.period_ns);
   if (role == ReaderRole::kRecorder) {
     // The DDS receive thread keeps taking and acknowledging samples while the recorder's own
     // thread is held up (its vCPU taken away); every instance of aero/command is kept.

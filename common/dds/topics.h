@@ -61,7 +61,7 @@ AERO_TOPIC(CommandTopic, Command, "aero/command", kLoop, kLockstepDepth);
 AERO_TOPIC(AppliedTopic, Applied, "aero/applied", kLoop, kLockstepDepth);
 AERO_TOPIC(SetpointTopic, Setpoint, "aero/setpoint", kRun, 1024);  // steps of a schedule
 AERO_TOPIC(StatusTopic, Status, "aero/status", kRun, 256);         // events and heartbeats
-AERO_TOPIC(PeersTopic, PeerReport, "aero/peers", kRun, 1);          // per process
+AERO_TOPIC(PeersTopic, PeerReport, "aero/peers", kRun, 1);         // per process
 AERO_TOPIC(SelectTopic, Select, "aero/select", kRequest, 8);
 #undef AERO_TOPIC
 

@@ -31,8 +31,7 @@ Arbiter::Arbiter(ArbiterConfig config) : config_(std::move(config)) {
   order_ = config_.order;
 }
 
-std::uint32_t Arbiter::count(const std::map<std::string, std::uint32_t>& m,
-                             const std::string& id) {
+std::uint32_t Arbiter::count(const std::map<std::string, std::uint32_t>& m, const std::string& id) {
   const auto it = m.find(id);
   return it == m.end() ? 0 : it->second;
 }
@@ -125,9 +124,9 @@ void Arbiter::resolve_pending(std::uint64_t k, bool realtime, std::vector<LoopEv
   e.k = k;
   e.request_id = pending_->request_id;
   e.controller = pending_->order.front();
-  const bool fresh = realtime ? latest_.count(e.controller) &&
-                                    newest(e.controller) + config_.window_periods >= k
-                              : answered(e.controller, k);
+  const bool fresh =
+      realtime ? latest_.count(e.controller) && newest(e.controller) + config_.window_periods >= k
+               : answered(e.controller, k);
   if (fresh) {
     order_ = pending_->order;
     e.kind = EventKind::kSelectApplied;

@@ -30,18 +30,18 @@ struct Decision {
   InputVector u_v = InputVector::Zero();  // what goes to the motors
   std::string from;                       // controller id, empty for the safe output
   bool saturated = false;
-  std::vector<LoopEvent> events;          // failovers, selects that took effect, ...
+  std::vector<LoopEvent> events;  // failovers, selects that took effect, ...
 };
 
 enum class Offer { kAccepted, kUnknown, kStale, kFuture };
 
 struct ArbiterConfig {
-  std::vector<std::string> known;  // every controller id of the run (at most 8)
-  std::vector<std::string> order;  // the failover order at start, first in charge
-  double limit_v = 24.0;           // commands are clamped to ±limit_v
-  double out_of_range_v = 36.0;    // a command past this fails its controller over
-  std::uint64_t window_periods = 0;            // real time: how old a command may be
-  std::uint64_t select_patience_periods = 500; // a deferred select waits this long
+  std::vector<std::string> known;               // every controller id of the run (at most 8)
+  std::vector<std::string> order;               // the failover order at start, first in charge
+  double limit_v = 24.0;                        // commands are clamped to ±limit_v
+  double out_of_range_v = 36.0;                 // a command past this fails its controller over
+  std::uint64_t window_periods = 0;             // real time: how old a command may be
+  std::uint64_t select_patience_periods = 500;  // a deferred select waits this long
 };
 
 class Arbiter {
@@ -95,8 +95,7 @@ class Arbiter {
     std::uint32_t request_id = 0;
     std::uint64_t since_k = 0;
   };
-  static std::uint32_t count(const std::map<std::string, std::uint32_t>& m,
-                             const std::string& id);
+  static std::uint32_t count(const std::map<std::string, std::uint32_t>& m, const std::string& id);
   std::optional<EventReason> invalid_order(const std::vector<std::string>& order,
                                            std::string* culprit) const;
   bool answered(const std::string& id, std::uint64_t k) const;

@@ -4,35 +4,58 @@ namespace aero::loop {
 
 const char* to_string(EventKind kind) {
   switch (kind) {
-    case EventKind::kHeartbeat: return "running";
-    case EventKind::kStarted: return "started";
-    case EventKind::kFinished: return "finished";
-    case EventKind::kStopped: return "stopped";
-    case EventKind::kFailover: return "failover";
-    case EventKind::kStoppedAnswering: return "stopped answering";
-    case EventKind::kSelectApplied: return "select applied";
-    case EventKind::kSelectDeferred: return "select deferred";
-    case EventKind::kSelectRefused: return "select refused";
-    case EventKind::kCommandRejected: return "commands rejected";
+    case EventKind::kHeartbeat:
+      return "running";
+    case EventKind::kStarted:
+      return "started";
+    case EventKind::kFinished:
+      return "finished";
+    case EventKind::kStopped:
+      return "stopped";
+    case EventKind::kFailover:
+      return "failover";
+    case EventKind::kStoppedAnswering:
+      return "stopped answering";
+    case EventKind::kSelectApplied:
+      return "select applied";
+    case EventKind::kSelectDeferred:
+      return "select deferred";
+    case EventKind::kSelectRefused:
+      return "select refused";
+    case EventKind::kCommandRejected:
+      return "commands rejected";
   }
   return "?";
 }
 
 const char* to_string(EventReason reason) {
   switch (reason) {
-    case EventReason::kNone: return "";
-    case EventReason::kMissedPeriod: return "missed period";
-    case EventReason::kMissedDeadline: return "missed its deadline";
-    case EventReason::kNonFinite: return "sent a non-finite command";
-    case EventReason::kOutOfRange: return "sent an out-of-range command";
-    case EventReason::kNotInStep: return "is not answering the current period";
-    case EventReason::kUnknownController: return "is not a controller of this run";
-    case EventReason::kEmptyOrder: return "names no controller";
-    case EventReason::kDuplicate: return "names a controller twice";
-    case EventReason::kFuturePeriod: return "answers a period the plant has not reached";
-    case EventReason::kSignal: return "stopped by a signal";
-    case EventReason::kPeersMissing: return "not every process was there";
-    case EventReason::kRecorderSilent: return "the recorder stopped recording";
+    case EventReason::kNone:
+      return "";
+    case EventReason::kMissedPeriod:
+      return "missed period";
+    case EventReason::kMissedDeadline:
+      return "missed its deadline";
+    case EventReason::kNonFinite:
+      return "sent a non-finite command";
+    case EventReason::kOutOfRange:
+      return "sent an out-of-range command";
+    case EventReason::kNotInStep:
+      return "is not answering the current period";
+    case EventReason::kUnknownController:
+      return "is not a controller of this run";
+    case EventReason::kEmptyOrder:
+      return "names no controller";
+    case EventReason::kDuplicate:
+      return "names a controller twice";
+    case EventReason::kFuturePeriod:
+      return "answers a period the plant has not reached";
+    case EventReason::kSignal:
+      return "stopped by a signal";
+    case EventReason::kPeersMissing:
+      return "not every process was there";
+    case EventReason::kRecorderSilent:
+      return "the recorder stopped recording";
   }
   return "?";
 }

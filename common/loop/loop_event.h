@@ -39,11 +39,11 @@ enum class EventReason : std::uint8_t {
 struct LoopEvent {
   EventKind kind = EventKind::kHeartbeat;
   EventReason reason = EventReason::kNone;
-  std::uint64_t k = 0;          // the period it happened at
-  std::string controller;       // whom it is about
-  std::string next;             // failover: who is in charge now ("": the safe output)
-  std::uint32_t request_id = 0; // select: the request answered (0: scripted)
-  std::uint64_t newest_k = 0;   // the newest period `controller` answered, where it matters
+  std::uint64_t k = 0;           // the period it happened at
+  std::string controller;        // whom it is about
+  std::string next;              // failover: who is in charge now ("": the safe output)
+  std::uint32_t request_id = 0;  // select: the request answered (0: scripted)
+  std::uint64_t newest_k = 0;    // the newest period `controller` answered, where it matters
 
   bool operator==(const LoopEvent& o) const {
     return kind == o.kind && reason == o.reason && k == o.k && controller == o.controller &&

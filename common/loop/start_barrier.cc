@@ -28,8 +28,8 @@ StartBarrier StartBarrier::for_loop(const std::vector<std::string>& controller_i
   reads("estimator", "aero/status", 1);
   writes("setpoint", "aero/setpoint", n + 1);
   reads("setpoint", "aero/status", 1);
-  for (const char* t : {"aero/sensors", "aero/state", "aero/applied", "aero/setpoint",
-                        "aero/status"}) {
+  for (const char* t :
+       {"aero/sensors", "aero/state", "aero/applied", "aero/setpoint", "aero/status"}) {
     reads("recorder", t, 1);
   }
   reads("recorder", "aero/command", n);

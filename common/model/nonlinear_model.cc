@@ -75,8 +75,7 @@ NonlinearModel::Moments NonlinearModel::driving_moments(const StateVector& x,
   const double cross_from_v0 = thrust_n(u[kV0]) * d * p_.pitch_motor.cross_torque;
   Moments m;
   m.pitch_n_m = motor_thrust_n(u[kV0], p_.pitch_motor) * d + cross_from_v1 -
-                p_.damping_pitch_n_m_s * pitch_rate -
-                p_.mass_moment_kg_m * p_.gravity_m_s2 * s -
+                p_.damping_pitch_n_m_s * pitch_rate - p_.mass_moment_kg_m * p_.gravity_m_s2 * s -
                 p_.centrifugal_kg_m2 * yaw_rate * yaw_rate * s * c;
   m.yaw_n_m = motor_thrust_n(u[kV1], p_.yaw_motor) * d * c - cross_from_v0 * c -
               p_.damping_yaw_n_m_s * yaw_rate -

@@ -22,7 +22,7 @@ namespace aero {
 struct ControllerScore {
   std::uint64_t commands = 0;
   std::uint64_t periods_in_charge = 0;
-  std::uint64_t compared = 0;        // periods with both its command and the applied input
+  std::uint64_t compared = 0;            // periods with both its command and the applied input
   std::optional<double> cmd_rms_diff_v;  // over periods it was not in charge; none compared: none
   double cmd_max_diff_v = 0.0;
 };
@@ -38,10 +38,10 @@ struct StreamLoss {
 struct RunScore {
   std::optional<double> performance_index;  // absent without the truth of every period
   std::uint64_t steps_expected = 0;
-  std::vector<StreamLoss> streams;          // every expected stream, in a fixed order
-  std::uint64_t safe_periods = 0;           // periods where no controller was in charge
-  std::uint64_t outside_run = 0;            // samples for a period past the run (dropped)
-  std::uint64_t repeats = 0;                // samples seen again (not counted twice)
+  std::vector<StreamLoss> streams;  // every expected stream, in a fixed order
+  std::uint64_t safe_periods = 0;   // periods where no controller was in charge
+  std::uint64_t outside_run = 0;    // samples for a period past the run (dropped)
+  std::uint64_t repeats = 0;        // samples seen again (not counted twice)
   std::map<std::string, std::uint64_t> unknown_writers;  // commands from ids not in the run
   std::optional<double> max_abs_pitch_rad;
   std::map<std::string, ControllerScore> controllers;

@@ -60,10 +60,14 @@ report::Summary summarize(const RunScore& score, const RunFacts& f) {
   auto* counts = s.mutable_samples();
   for (const auto& l : score.streams) {
     const auto n = static_cast<std::uint32_t>(l.received);
-    if (l.topic == "aero/sensors") counts->set_sensors(n);
-    else if (l.topic == "aero/state") counts->set_state(n);
-    else if (l.topic == "aero/applied") counts->set_applied(n);
-    else counts->set_command(counts->command() + n);
+    if (l.topic == "aero/sensors")
+      counts->set_sensors(n);
+    else if (l.topic == "aero/state")
+      counts->set_state(n);
+    else if (l.topic == "aero/applied")
+      counts->set_applied(n);
+    else
+      counts->set_command(counts->command() + n);
   }
   for (const auto& [id, c] : score.controllers) {
     report::ControllerSummary& cs = (*s.mutable_controllers())[id];
@@ -80,8 +84,8 @@ report::Summary summarize(const RunScore& score, const RunFacts& f) {
 
   add_streams(score, s);
   if (!f.plant_finished) {
-    s.add_problems("the plant did not finish the run (" + std::to_string(f.steps_applied) +
-                   " of " + std::to_string(score.steps_expected) + " periods applied)");
+    s.add_problems("the plant did not finish the run (" + std::to_string(f.steps_applied) + " of " +
+                   std::to_string(score.steps_expected) + " periods applied)");
   } else if (f.steps_applied != score.steps_expected) {
     s.add_problems("the plant applied " + std::to_string(f.steps_applied) + " of " +
                    std::to_string(score.steps_expected) + " periods");
@@ -111,18 +115,19 @@ std::string summary_table(const report::Summary& s, const std::vector<std::strin
     const std::string pi = c.has_pi()             ? fmt("%.4f", c.pi())
                            : c.has_predicted_pi() ? fmt("(%.4f)", c.predicted_pi())
                                                   : "n/a";
-    const std::string diff = c.has_cmd_rms_diff() ? fmt("%.3f", c.cmd_rms_diff())
+    const std::string diff = c.has_cmd_rms_diff()   ? fmt("%.3f", c.cmd_rms_diff())
                              : c.role() == "active" ? "-"
                                                     : "n/a";
     std::snprintf(line, sizeof line, "%-12s %-8s %-12u %12s %10s %10u\n", id.c_str(),
                   c.role().c_str(), c.periods_in_charge(), pi.c_str(), diff.c_str(), c.commands());
     out += line;
   }
-  if (order.size() > 1) out += "(PI): predicted for a shadow, on the model from the measured state\n";
+  if (order.size() > 1)
+    out += "(PI): predicted for a shadow, on the model from the measured state\n";
   const std::string pitch =
       s.has_max_abs_pitch_deg() ? fmt("%.1f deg", s.max_abs_pitch_deg()) : "n/a";
-  const std::string speed = s.wall_s() > 0 ? fmt("%.1fx real time", s.duration_s() / s.wall_s())
-                                           : "n/a";
+  const std::string speed =
+      s.wall_s() > 0 ? fmt("%.1fx real time", s.duration_s() / s.wall_s()) : "n/a";
   std::snprintf(line, sizeof line,
                 "\nscenario %s, plant %s, %s, %.1f s at %.0f Hz: %llu periods, lost %llu, "
                 "failovers %u, max |pitch| %s, wall %.2f s (%s)\n",

@@ -20,10 +20,10 @@ struct RunFacts {
   std::uint64_t steps_applied = 0;       // what the plant said it ran
   bool plant_finished = false;           // the plant said the run finished
   bool schedule_complete = false;
-  bool has_truth = false;                // a simulated plant: the index must be there
-  std::string last_active;               // in charge at the end ("": the safe output)
+  bool has_truth = false;   // a simulated plant: the index must be there
+  std::string last_active;  // in charge at the end ("": the safe output)
   std::uint32_t failovers = 0;
-  std::vector<std::string> events;       // the plant's decisions, in words
+  std::vector<std::string> events;  // the plant's decisions, in words
   std::string digest;
   double wall_s = 0.0;
 };

@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
-#include "aero/config/controller_loader.h"
 #include "aero/estimation/kalman.h"
 
 namespace aero {

@@ -42,8 +42,8 @@ void plot_png(const std::string& png_path, const std::string& title,
         data << series.x[i] << " " << series.y[i] << "\n";
       }
       data << "\n\n";
-      gp << (s ? ", " : "") << quoted(data_path) << " index " << block++ << " with "
-         << series.style << " title " << quoted(series.label);
+      gp << (s ? ", " : "") << quoted(data_path) << " index " << block++ << " with " << series.style
+         << " title " << quoted(series.label);
     }
     gp << "\n";
   }

@@ -1,9 +1,9 @@
 #include "cli.h"
 
+#include <pthread.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
-
-#include "aero/config/text_proto.h"
+#include <sys/resource.h>
 
 #include <csignal>
 #include <cstdlib>
@@ -11,8 +11,7 @@
 #include <sstream>
 #include <thread>
 
-#include <pthread.h>
-#include <sys/resource.h>
+#include "aero/config/text_proto.h"
 
 namespace aero::service {
 
@@ -85,7 +84,8 @@ std::string Args::usage() const {
     std::string left = "  " + o.name + (o.value_name.empty() ? "" : " " + o.value_name);
     if (left.size() < 28) left.resize(28, ' ');
     os << left << " " << o.help;
-    if (!o.value_name.empty() && !o.default_value.empty()) os << " (default: " << o.default_value << ")";
+    if (!o.value_name.empty() && !o.default_value.empty())
+      os << " (default: " << o.default_value << ")";
     os << "\n";
   }
   os << "  --help                       this text\n";

@@ -1,21 +1,21 @@
 #pragma once
 // The services' shared shell: command-line options with --help, signal handling, logging.
+#include <fastrtps/rtps/common/Time_t.h>
+
 #include <atomic>
+#include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <functional>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <fastdds/dds/core/condition/GuardCondition.hpp>
-#include <fastrtps/rtps/common/Time_t.h>
 
 #include "aero/dds/topics.h"
 
 namespace aero::service {
 
 struct Option {
-  std::string name;          // "--plant"
-  std::string value_name;    // "FILE"; empty for a flag
+  std::string name;        // "--plant"
+  std::string value_name;  // "FILE"; empty for a flag
   std::string default_value;
   std::string help;
 };

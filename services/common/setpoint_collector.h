@@ -7,8 +7,8 @@
 #include <map>
 #include <vector>
 
-#include "aero/msg/aero.h"
 #include "aero/dds/convert.h"
+#include "aero/msg/aero.h"
 #include "aero/scenario/setpoint_schedule.h"
 
 namespace aero::service {

@@ -78,12 +78,16 @@ void ControllerNode::take_samples() {
   }
   const bool lockstep = timing_.mode == dds::TimingMode::kLockstep;
   applied_.take_all([&](const msg::Applied& a, const fdds::SampleInfo&) {
-    if (lockstep) lockstep_.add_applied(a.k(), dds::voltages(a));
-    else realtime_.add_applied(a.k(), dds::voltages(a));
+    if (lockstep)
+      lockstep_.add_applied(a.k(), dds::voltages(a));
+    else
+      realtime_.add_applied(a.k(), dds::voltages(a));
   });
   const bool got_state = state_.take_all([&](const msg::State& s, const fdds::SampleInfo&) {
-    if (lockstep) lockstep_.add_state(dds::timed_state(s));
-    else realtime_.add_state(dds::timed_state(s));
+    if (lockstep)
+      lockstep_.add_state(dds::timed_state(s));
+    else
+      realtime_.add_state(dds::timed_state(s));
   }) > 0;
   watch_state_silence(got_state);
 }

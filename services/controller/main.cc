@@ -2,9 +2,9 @@
 // config file (deploy/config/controllers/NAME.pbtxt).
 #include <spdlog/spdlog.h>
 
-#include "aero/service/cli.h"
-#include "aero/config/text_proto.h"
 #include "aero/config/controller_loader.h"
+#include "aero/config/text_proto.h"
+#include "aero/service/cli.h"
 #include "controller_node.h"
 
 using namespace aero;

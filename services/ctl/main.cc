@@ -95,7 +95,7 @@ std::vector<std::string> split(const std::string& ids) {
 }
 
 int select_order(dds::Participant& participant, dds::Reader<dds::StatusTopic>& status,
-           std::vector<std::string> order, bool only, double timeout_s) {
+                 std::vector<std::string> order, bool only, double timeout_s) {
   msg::Status s;
   if (!latest_status(status, timeout_s, &s)) {
     std::cerr << "aero_ctl: no plant answered within " << timeout_s << " s (is a run going?)\n";
@@ -125,7 +125,8 @@ int select_order(dds::Participant& participant, dds::Reader<dds::StatusTopic>& s
   // Unique enough among the operators of one run; never 0 (the plant's own scripted selects).
   const auto request = static_cast<std::uint32_t>(
       (static_cast<std::uint32_t>(getpid()) << 12) ^
-      static_cast<std::uint32_t>(Clock::now().time_since_epoch().count()) | 1u);
+          static_cast<std::uint32_t>(Clock::now().time_since_epoch().count()) |
+      1u);
   sel.request_id(request);
   for (const auto& id : order) sel.order().push_back(id);
   writer.write(sel);

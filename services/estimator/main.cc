@@ -1,13 +1,13 @@
 // aero_estimator: aero/sensors → aero/state. The algorithm is chosen by config.
 #include <spdlog/spdlog.h>
 
-#include "aero/service/cli.h"
-#include "aero/service/peer_reporter.h"
-#include "aero/service/run_watch.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/dds/convert.h"
 #include "aero/estimation/estimator.h"
+#include "aero/service/cli.h"
+#include "aero/service/peer_reporter.h"
+#include "aero/service/run_watch.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;

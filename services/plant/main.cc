@@ -4,11 +4,11 @@
 #include <cmath>
 #include <iostream>
 
-#include "aero/service/cli.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/service/cli.h"
 #include "hil/hil_backend.h"
 #include "plant_node.h"
 #include "sim_backend.h"
@@ -23,7 +23,8 @@ int main(int argc, char** argv) {
       "controller in charge (aero/command), fails over along --controllers.",
       {{"--plant", "NAME|FILE", "nonlinear", "plant model: deploy/config/plant/NAME.pbtxt"},
        {"--scenario", "NAME|FILE", "test1", "scenario (its duration and period are used)"},
-       {"--backend", "sim|hil", "sim", "sim: the model of --plant; hil: the real AERO (Quanser HIL SDK)"},
+       {"--backend", "sim|hil", "sim",
+        "sim: the model of --plant; hil: the real AERO (Quanser HIL SDK)"},
        {"--hil-config", "NAME|FILE", "aero", "HIL backend config: deploy/config/hil/NAME.pbtxt"},
        {"--sensors", "NAME|FILE", "ideal", "sensor model: deploy/config/sensors/NAME.pbtxt"},
        {"--controllers", "ID,ID,...", "cascade", "controllers of the run, in failover order"},
@@ -56,8 +57,8 @@ int main(int argc, char** argv) {
       std::cerr << "aero_plant: unknown --mode '" << mode << "'; valid: lockstep, realtime\n";
       return 2;
     }
-    cfg.timing.mode = mode == "lockstep" ? aero::dds::TimingMode::kLockstep
-                                         : aero::dds::TimingMode::kRealtime;
+    cfg.timing.mode =
+        mode == "lockstep" ? aero::dds::TimingMode::kLockstep : aero::dds::TimingMode::kRealtime;
     const double period_s = scenario.period_s;
     cfg.timing.period_ns = scenario.period_ns();
     cfg.steps = scenario.steps();

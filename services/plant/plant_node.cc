@@ -22,8 +22,8 @@ eprosima::fastrtps::Duration_t to_duration(Clock::duration d) {
 }
 
 Clock::time_point after_s(double seconds) {
-  return Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                            std::chrono::duration<double>(seconds));
+  return Clock::now() +
+         std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
 }
 
 loop::ArbiterConfig arbiter_config(const PlantNodeConfig& c) {
@@ -32,8 +32,9 @@ loop::ArbiterConfig arbiter_config(const PlantNodeConfig& c) {
   a.order = c.order;
   a.limit_v = c.voltage_limit_v;
   a.out_of_range_v = 1.5 * c.voltage_limit_v;
-  a.window_periods =
-      c.timing.mode == dds::TimingMode::kRealtime ? std::max<std::uint64_t>(c.deadline_periods, 1) - 1 : 0;
+  a.window_periods = c.timing.mode == dds::TimingMode::kRealtime
+                         ? std::max<std::uint64_t>(c.deadline_periods, 1) - 1
+                         : 0;
   return a;
 }
 
@@ -92,13 +93,14 @@ void PlantNode::publish(const loop::LoopEvent& event) {
                      event.kind == loop::EventKind::kSelectRefused ||
                      event.kind == loop::EventKind::kCommandRejected ||
                      event.kind == loop::EventKind::kStoppedAnswering;
-    if (bad) spdlog::warn("{}", loop::describe(event));
-    else spdlog::info("{}", loop::describe(event));
+    if (bad)
+      spdlog::warn("{}", loop::describe(event));
+    else
+      spdlog::info("{}", loop::describe(event));
   }
   const bool running = mode_ == msg::PLANT_RUNNING || mode_ == msg::PLANT_SAFE;
-  publish_status(running ? (arbiter_.active().empty() ? msg::PLANT_SAFE : msg::PLANT_RUNNING)
-                         : mode_,
-                 event);
+  publish_status(
+      running ? (arbiter_.active().empty() ? msg::PLANT_SAFE : msg::PLANT_RUNNING) : mode_, event);
 }
 
 void PlantNode::take_peers() {
@@ -143,8 +145,8 @@ bool PlantNode::wait_for_recorder(std::uint64_t k) {
   while (!recorder_.may_begin(k)) {
     if (service::StopSignal::instance().requested()) return false;
     if (Clock::now() >= deadline) {
-      spdlog::error("the recorder has not recorded period {} after {:.0f} s", k - recorder_.window(),
-                    config_.start_timeout_s);
+      spdlog::error("the recorder has not recorded period {} after {:.0f} s",
+                    k - recorder_.window(), config_.start_timeout_s);
       return false;
     }
     waitset_.wait(active, dds::to_duration(0.05));
@@ -161,10 +163,10 @@ void PlantNode::take_commands(std::uint64_t k) {
     // Said once per writer id; every one is counted (Arbiter::unknown_commands, future_commands).
     if (std::find(rejected_.begin(), rejected_.end(), id) != rejected_.end()) return;
     rejected_.push_back(id);
-    loop::LoopEvent e = event_of(loop::EventKind::kCommandRejected, k,
-                                 offer == loop::Offer::kUnknown
-                                     ? loop::EventReason::kUnknownController
-                                     : loop::EventReason::kFuturePeriod);
+    loop::LoopEvent e =
+        event_of(loop::EventKind::kCommandRejected, k,
+                 offer == loop::Offer::kUnknown ? loop::EventReason::kUnknownController
+                                                : loop::EventReason::kFuturePeriod);
     e.controller = id;
     e.newest_k = c.k();
     publish(e);
@@ -242,8 +244,8 @@ bool PlantNode::run_lockstep() {
     k_ = k;
     arbiter_.begin_period(k);
     if (!wait_for_recorder(k)) {
-      publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, k,
-                                                 loop::EventReason::kRecorderSilent));
+      publish_status(msg::PLANT_FAILED,
+                     event_of(loop::EventKind::kStopped, k, loop::EventReason::kRecorderSilent));
       return false;
     }
     const std::int64_t t_ns = static_cast<std::int64_t>(k) * config_.timing.period_ns;
@@ -315,19 +317,19 @@ int PlantNode::run() {
   publish_status(msg::PLANT_STARTING, event_of(loop::EventKind::kHeartbeat, 0));
   const auto started_waiting = Clock::now();
   if (!wait_for_peers()) {
-    publish_status(msg::PLANT_FAILED,
-                   event_of(loop::EventKind::kStopped, 0,
-                            service::StopSignal::instance().requested()
-                                ? loop::EventReason::kSignal
-                                : loop::EventReason::kPeersMissing));
+    publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, 0,
+                                               service::StopSignal::instance().requested()
+                                                   ? loop::EventReason::kSignal
+                                                   : loop::EventReason::kPeersMissing));
     return 1;
   }
   backend_->start();
-  spdlog::info("every process matched in {:.0f} ms; running {} steps of {} ms, {} in charge, "
-               "order [{}]",
-               std::chrono::duration<double, std::milli>(Clock::now() - started_waiting).count(),
-               config_.steps, config_.timing.period_ns / 1e6, arbiter_.active(),
-               fmt::join(arbiter_.order(), ","));
+  spdlog::info(
+      "every process matched in {:.0f} ms; running {} steps of {} ms, {} in charge, "
+      "order [{}]",
+      std::chrono::duration<double, std::milli>(Clock::now() - started_waiting).count(),
+      config_.steps, config_.timing.period_ns / 1e6, arbiter_.active(),
+      fmt::join(arbiter_.order(), ","));
   publish_status(msg::PLANT_RUNNING, event_of(loop::EventKind::kStarted, 0));
   bool ok = false;
   try {

@@ -26,12 +26,12 @@ struct PlantNodeConfig {
   std::vector<std::string> controllers;  // every controller of the run
   std::vector<std::string> order;        // failover order, first in charge
   double voltage_limit_v = 24.0;
-  double step_timeout_s = 1.0;           // lockstep: wall time a silent controller is given
-  double start_timeout_s = 30.0;         // wall time to wait for every process to be there
-  std::vector<ScriptedSelect> selects;   // operator actions scripted by the scenario
-  std::uint64_t deadline_periods = 2;    // real time: a command older than this fails over
+  double step_timeout_s = 1.0;          // lockstep: wall time a silent controller is given
+  double start_timeout_s = 30.0;        // wall time to wait for every process to be there
+  std::vector<ScriptedSelect> selects;  // operator actions scripted by the scenario
+  std::uint64_t deadline_periods = 2;   // real time: a command older than this fails over
   std::uint64_t recorder_window = dds::kRecorderWindow;  // lockstep; 0: do not wait for it
-  std::string latency_out;               // real time: write loop-latency percentiles here
+  std::string latency_out;  // real time: write loop-latency percentiles here
 };
 
 class PlantNode {

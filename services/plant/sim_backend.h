@@ -2,10 +2,10 @@
 // The simulated AERO: a plant model integrated with RK4 at 1 kHz or finer, and a sensor model.
 #include <memory>
 
-#include "backend.h"
 #include "aero/estimation/sensor_model.h"
 #include "aero/model/integrator.h"
 #include "aero/sim/closed_loop.h"
+#include "backend.h"
 
 namespace aero::plant {
 

@@ -3,9 +3,9 @@
 
 #include <filesystem>
 
-#include "aero/service/cli.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/service/cli.h"
 #include "recorder_node.h"
 
 using namespace aero;

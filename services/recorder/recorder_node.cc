@@ -94,10 +94,10 @@ void RecorderNode::take_status(const msg::Status& m) {
     events_.push_back(loop::describe(e));
   }
   // The plant no longer waits for a silent controller: neither does our progress.
-  const bool silent = e.kind == loop::EventKind::kStoppedAnswering ||
-                      (e.kind == loop::EventKind::kFailover &&
-                       (e.reason == loop::EventReason::kMissedPeriod ||
-                        e.reason == loop::EventReason::kMissedDeadline));
+  const bool silent =
+      e.kind == loop::EventKind::kStoppedAnswering ||
+      (e.kind == loop::EventKind::kFailover && (e.reason == loop::EventReason::kMissedPeriod ||
+                                                e.reason == loop::EventReason::kMissedDeadline));
   if (silent) scorer_.mark_silent(e.controller, e.k);
   failovers_ = m.failovers();
   last_active_ = m.active().to_string();

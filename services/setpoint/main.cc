@@ -4,12 +4,12 @@
 
 #include <chrono>
 
-#include "aero/service/cli.h"
-#include "aero/service/peer_reporter.h"
-#include "aero/service/run_watch.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/dds/convert.h"
+#include "aero/service/cli.h"
+#include "aero/service/peer_reporter.h"
+#include "aero/service/run_watch.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;

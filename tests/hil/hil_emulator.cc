@@ -20,9 +20,9 @@
 #include <thread>
 #include <type_traits>
 
+#include "aero/model/integrator.h"
 #include "emulator_api.h"
 #include "hil_api.h"
-#include "aero/model/integrator.h"
 
 #define AERO_EXPORT extern "C" __attribute__((visibility("default")))
 

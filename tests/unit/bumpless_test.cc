@@ -14,8 +14,8 @@
 #include <cstdio>
 #include <map>
 
-#include "aero/config/plant_loader.h"
 #include "aero/config/controller_loader.h"
+#include "aero/config/plant_loader.h"
 #include "aero/model/integrator.h"
 #include "aero/sim/closed_loop.h"
 

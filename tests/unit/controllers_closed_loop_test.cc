@@ -9,10 +9,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/text_proto.h"
-#include "aero/config/controller_loader.h"
 #include "aero/control/mpc.h"
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"

@@ -9,11 +9,11 @@
 #include <new>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
-#include "aero/config/controller_loader.h"
 #include "aero/estimation/discretize.h"
 #include "aero/studies/study.h"
 

@@ -18,16 +18,16 @@
 #include <thread>
 #include <vector>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
-#include "aero/config/controller_loader.h"
 #include "aero/control/mpc.h"
 #include "aero/estimation/estimator.h"
-#include "aero/studies/evaluation.h"
 #include "aero/estimation/sensor_model.h"
 #include "aero/sim/closed_loop.h"
+#include "aero/studies/evaluation.h"
 #include "aero/sysid/dataset.h"
 #include "aero/sysid/experiment.h"
 #include "aero/sysid/greybox_experiment.h"

@@ -6,9 +6,9 @@
 #include <sstream>
 #include <string>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/control/cascade.h"
-#include "aero/config/controller_loader.h"
 #include "aero/control/lqr.h"
 #include "aero/control/mpc.h"
 #include "aero/control/mrac.h"

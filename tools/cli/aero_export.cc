@@ -7,8 +7,8 @@
 #include <map>
 #include <string>
 
-#include "aero/msg/aeroPubSubTypes.h"
 #include "aero/log/run_log.h"
+#include "aero/msg/aeroPubSubTypes.h"
 #include "aero/util/csv.h"
 
 using namespace aero;
@@ -54,9 +54,12 @@ int main(int argc, char** argv) {
       std::cerr << "aero_export: " << a << " needs a value\n" << kUsage;
       return 2;
     }
-    if (a == "--log") log_path = argv[++i];
-    else if (a == "--out") out_path = argv[++i];
-    else if (a == "--topic") topic = argv[++i];
+    if (a == "--log")
+      log_path = argv[++i];
+    else if (a == "--out")
+      out_path = argv[++i];
+    else if (a == "--topic")
+      topic = argv[++i];
     else {
       std::cerr << "aero_export: unknown option '" << a << "'\n" << kUsage;
       return 2;
@@ -92,8 +95,8 @@ int main(int argc, char** argv) {
       } else if (s.topic() == "aero/applied") {
         auto m = decode<msg::Applied, msg::AppliedPubSubType>(s.cdr());
         if (topic == "applied") {
-          rows.push_back({m.t_ns() * 1e-9, double(m.k()), m.v0_v(), m.v1_v(),
-                          double(m.saturated()), double(m.controller_id().size() == 0)});
+          rows.push_back({m.t_ns() * 1e-9, double(m.k()), m.v0_v(), m.v1_v(), double(m.saturated()),
+                          double(m.controller_id().size() == 0)});
         }
         periods[m.k()].applied = m;
         periods[m.k()].has_applied = true;
@@ -115,8 +118,19 @@ int main(int argc, char** argv) {
                         p.has_state ? p.state.yaw_rate_rad_s() : NAN});
       }
     } else if (topic == "sensors") {
-      columns = {"t", "k", "pitch", "yaw", "gyro_x", "gyro_y", "gyro_z", "applied_v0",
-                 "applied_v1", "true_pitch", "true_yaw", "true_pitch_rate", "true_yaw_rate"};
+      columns = {"t",
+                 "k",
+                 "pitch",
+                 "yaw",
+                 "gyro_x",
+                 "gyro_y",
+                 "gyro_z",
+                 "applied_v0",
+                 "applied_v1",
+                 "true_pitch",
+                 "true_yaw",
+                 "true_pitch_rate",
+                 "true_yaw_rate"};
     } else if (topic == "state") {
       columns = {"t", "k", "pitch", "yaw", "pitch_rate", "yaw_rate", "quality"};
     } else if (topic == "applied") {

@@ -11,9 +11,9 @@
 #include <thread>
 #include <vector>
 
-#include "aero/msg/aeroPubSubTypes.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
+#include "aero/msg/aeroPubSubTypes.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;
@@ -53,7 +53,8 @@ int hop(bool ping, int count, const std::string& out, const std::string& role) {
   }
   if (!ping) {
     std::uint64_t echoed = 0;
-    while (echoed < static_cast<std::uint64_t>(count) && Clock::now() < deadline + std::chrono::seconds(60)) {
+    while (echoed < static_cast<std::uint64_t>(count) &&
+           Clock::now() < deadline + std::chrono::seconds(60)) {
       ws.wait(active, eprosima::fastrtps::Duration_t(1, 0));
       r.take_all([&](const msg::Sensors& s, const fdds::SampleInfo&) {
         w.write(s);
@@ -82,7 +83,9 @@ int hop(bool ping, int count, const std::string& out, const std::string& role) {
     one_way_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / 2);
   }
   std::sort(one_way_us.begin(), one_way_us.end());
-  const auto pct = [&](double q) { return one_way_us[static_cast<std::size_t>(q * (one_way_us.size() - 1))]; };
+  const auto pct = [&](double q) {
+    return one_way_us[static_cast<std::size_t>(q * (one_way_us.size() - 1))];
+  };
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "{\"samples\":%zu,\"lost\":%d,\"p50_us\":%.1f,\"p99_us\":%.1f,\"max_us\":%.1f}\n",
@@ -103,9 +106,12 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (i + 1 >= argc) return 2;
-    if (a == "--role") role = argv[++i];
-    else if (a == "--count") count = std::atoi(argv[++i]);
-    else if (a == "--out") out = argv[++i];
+    if (a == "--role")
+      role = argv[++i];
+    else if (a == "--count")
+      count = std::atoi(argv[++i]);
+    else if (a == "--out")
+      out = argv[++i];
   }
   if (role != "ping" && role != "pong") {
     std::cerr << "aero_pingpong: --role ping|pong\n";

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/text_proto.h"
-#include "aero/config/controller_loader.h"
 #include "aero/sysid/experiment.h"
 #include "aero/sysid/greybox_experiment.h"
 #include "aero/sysid/greybox_report.h"

@@ -20,12 +20,12 @@
 #include <string>
 #include <vector>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
 #include "aero/config/text_proto.h"
-#include "aero/config/controller_loader.h"
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"
 #include "aero/sim/closed_loop.h"

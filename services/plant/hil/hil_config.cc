@@ -3,8 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "aero/config/text_proto.h"
 #include "aero/config/hil.pb.h"
+#include "aero/config/text_proto.h"
 #include "aero/model/types.h"
 
 namespace aero::hil {
