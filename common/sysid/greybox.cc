@@ -80,7 +80,11 @@ GreyState GreyBoxModel::derivative(const GreyState& x, double v0_v, double v1_v)
   const NonlinearParams& b = p_.body;
   double pitch_acc =
       (m.pitch_n_m - coulomb(x[kGPitchRate], m.pitch_n_m, b.coulomb_pitch_n_m)) / b.j_p_kg_m2;
-  const double jy = b.j_y0_kg_m2 * std::pow(std::cos(x[kGPitch]), b.yaw_inertia_pitch_exponent);
+  // Eq. 144 has the exponent 1: skip pow (the simulation's cost is in these lines).
+  const double cp = std::cos(x[kGPitch]);
+  const double jy =
+      b.j_y0_kg_m2 *
+      (b.yaw_inertia_pitch_exponent == 1.0 ? cp : std::pow(cp, b.yaw_inertia_pitch_exponent));
   double yaw_acc = (m.yaw_n_m - coulomb(x[kGYawRate], m.yaw_n_m, b.coulomb_yaw_n_m)) / jy;
   if ((x[kGPitch] >= b.pitch_limit_rad && pitch_acc > 0.0 && x[kGPitchRate] >= 0.0) ||
       (x[kGPitch] <= -b.pitch_limit_rad && pitch_acc < 0.0 && x[kGPitchRate] <= 0.0)) {
@@ -103,16 +107,14 @@ void GreyBoxModel::constrain(GreyState& x, double v0_v, double v1_v) const {
     x[kGPitch] = -b.pitch_limit_rad;
     x[kGPitchRate] = std::max(x[kGPitchRate], 0.0);
   }
+  // The moments only matter near rest: compute them only then.
+  const bool slow_p = std::abs(x[kGPitchRate]) <= kStictionVelocity_rad_s;
+  const bool slow_y = std::abs(x[kGYawRate]) <= kStictionVelocity_rad_s;
+  if (!slow_p && !slow_y) return;
   double dw0 = 0.0, dw1 = 0.0;
   const Moments m = driving(x, v0_v, v1_v, &dw0, &dw1);
-  if (std::abs(x[kGPitchRate]) <= kStictionVelocity_rad_s &&
-      std::abs(m.pitch_n_m) <= b.coulomb_pitch_n_m) {
-    x[kGPitchRate] = 0.0;
-  }
-  if (std::abs(x[kGYawRate]) <= kStictionVelocity_rad_s &&
-      std::abs(m.yaw_n_m) <= b.coulomb_yaw_n_m) {
-    x[kGYawRate] = 0.0;
-  }
+  if (slow_p && std::abs(m.pitch_n_m) <= b.coulomb_pitch_n_m) x[kGPitchRate] = 0.0;
+  if (slow_y && std::abs(m.yaw_n_m) <= b.coulomb_yaw_n_m) x[kGYawRate] = 0.0;
 }
 
 GreyState GreyBoxModel::advance(const GreyState& x0, double v0_v, double v1_v, double dt_s,

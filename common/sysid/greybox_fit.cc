@@ -89,10 +89,10 @@ namespace {
 struct Channel {
   const Record* record;
   int kind;  // 0 pitch, 1 yaw, 2 rotor0, 3 rotor1
-  double scale, weight;
+  double scale;
 };
 
-std::vector<Channel> channels(const std::vector<FitSet>& sets, const FitOptions& o) {
+std::vector<Channel> channels(const std::vector<FitSet>& sets) {
   std::vector<Channel> out;
   for (const FitSet& s : sets) {
     const Record& r = *s.record;
@@ -107,7 +107,7 @@ std::vector<Channel> channels(const std::vector<FitSet>& sets, const FitOptions&
       for (double v : *y) var += (v - mean) * (v - mean);
       var /= static_cast<double>(y->size());
       const double floor = k < 2 ? 1e-3 : 1.0;
-      out.push_back({&r, k, std::max(std::sqrt(var), floor), k < 2 ? 1.0 : o.rotor_weight});
+      out.push_back({&r, k, std::max(std::sqrt(var), floor)});
     }
   }
   return out;
@@ -121,12 +121,18 @@ const std::vector<double>& channel_sim(const Channel& c, const Trajectory& t) {
   return c.kind == 0 ? t.pitch : c.kind == 1 ? t.yaw : t.rotor[c.kind - 2];
 }
 
-// Normalised residuals of all channels, appended to `out` (weights included so that each
-// channel sums to weight × mean square); per channel its mse and lag-1 n_eff.
-void residuals(const GreyBoxParams& p, const std::vector<FitSet>& sets, bool validation,
-               const FitOptions& o, std::vector<double>* out, std::vector<double>* mse,
-               std::vector<double>* n_eff) {
-  const std::vector<Channel> chans = channels(sets, o);
+// Normalised residuals (ŷ − y)/s of all channels, one block per channel in the order of
+// channels(); begin[c] .. begin[c + 1] is channel c's block.
+struct Residuals {
+  std::vector<double> e;
+  std::vector<std::size_t> begin;
+  std::vector<ChannelError> err;
+};
+
+Residuals residuals(const GreyBoxParams& p, const std::vector<FitSet>& sets, bool validation,
+                    const FitOptions& o) {
+  Residuals out;
+  const std::vector<Channel> chans = channels(sets);
   for (const FitSet& s : sets) {
     const Record& r = *s.record;
     const GreyBoxModel model(p, r.held);
@@ -146,99 +152,157 @@ void residuals(const GreyBoxParams& p, const std::vector<FitSet>& sets, bool val
       if (c.record != &r) continue;
       const auto& y = channel_data(c);
       const auto& h = channel_sim(c, t);
-      std::vector<double> e;
+      const std::size_t b = out.e.size();
       for (std::size_t i = start; i < end; i += stride)
-        e.push_back((h[i - start] - y[i]) / c.scale);
-      if (e.empty()) continue;
-      const double w = std::sqrt(c.weight / static_cast<double>(e.size()));
+        out.e.push_back((h[i - start] - y[i]) / c.scale);
+      const std::size_t n = out.e.size() - b;
+      if (n == 0) continue;
       double ss = 0.0, lag1 = 0.0;
-      for (std::size_t k = 0; k < e.size(); ++k) {
-        out->push_back(w * e[k]);
-        ss += e[k] * e[k];
-        if (k > 0) lag1 += e[k] * e[k - 1];
+      for (std::size_t k = b; k < out.e.size(); ++k) {
+        ss += out.e[k] * out.e[k];
+        if (k > b) lag1 += out.e[k] * out.e[k - 1];
       }
-      if (mse) mse->push_back(ss / static_cast<double>(e.size()));
-      if (n_eff) {
-        const double rho = ss > 0.0 ? std::clamp(lag1 / ss, 0.0, 0.999) : 0.0;
-        n_eff->push_back(std::max(1.0, static_cast<double>(e.size()) * (1.0 - rho) / (1.0 + rho)));
-      }
+      // Effective independent samples of a free-run residual (AR(1) approximation).
+      const double rho = ss > 0.0 ? std::clamp(lag1 / ss, 0.0, 0.999) : 0.0;
+      const double n_eff = std::max(1.0, static_cast<double>(n) * (1.0 - rho) / (1.0 + rho));
+      out.begin.push_back(b);
+      out.err.push_back({&r, c.kind, std::max(ss / static_cast<double>(n), 1e-14), n_eff});
     }
   }
+  out.begin.push_back(out.e.size());
+  return out;
 }
 
 }  // namespace
 
-double data_cost(const GreyBoxParams& p, const std::vector<FitSet>& sets, bool validation,
-                 const FitOptions& o, std::vector<double>* mse, std::vector<double>* n_eff) {
-  std::vector<double> r;
-  residuals(p, sets, validation, o, &r, mse, n_eff);
-  double j = 0.0;
-  for (double v : r) j += v * v;
-  return j;
+std::vector<ChannelError> channel_errors(const GreyBoxParams& p, const std::vector<FitSet>& sets,
+                                         bool validation, const FitOptions& o) {
+  return residuals(p, sets, validation, o).err;
+}
+
+double angle_cost(const std::vector<ChannelError>& e) {
+  double s = 0.0;
+  for (const ChannelError& c : e) {
+    if (c.kind < 2) s += c.mse;
+  }
+  return s;
+}
+
+double neg2ll(const std::vector<ChannelError>& e, const std::vector<double>& n_eff) {
+  if (n_eff.size() != e.size()) throw std::invalid_argument("neg2ll: channel count differs");
+  double s = 0.0;
+  for (std::size_t i = 0; i < e.size(); ++i) s += n_eff[i] * std::log(e[i].mse);
+  return s;
 }
 
 FitResult fit_greybox(const GreyBoxParams& start, const std::vector<FitSet>& sets,
-                      const FitOptions& o) {
+                      const FitOptions& o, const std::vector<double>& n_eff_in) {
   if (sets.empty()) throw std::invalid_argument("fit_greybox: no records");
   FitResult res;
   res.free = free_params(start);
-  const int np = static_cast<int>(res.free.size());
+  std::vector<Param> moving;
+  for (Param q : res.free) {
+    if (std::find(o.fixed.begin(), o.fixed.end(), q) == o.fixed.end()) moving.push_back(q);
+  }
+  const int np = static_cast<int>(moving.size());
   Eigen::VectorXd prior(np), sd(np), lo(np), hi(np), z(np);
   for (int i = 0; i < np; ++i) {
-    const ParamInfo& info = param_info(res.free[i]);
+    const ParamInfo& info = param_info(moving[i]);
     prior[i] = info.prior, sd[i] = info.prior_sd;
     lo[i] = (info.lo - info.prior) / info.prior_sd, hi[i] = (info.hi - info.prior) / info.prior_sd;
-    z[i] = std::clamp((get_param(start, res.free[i]) - prior[i]) / sd[i], lo[i], hi[i]);
+    z[i] = std::clamp((get_param(start, moving[i]) - prior[i]) / sd[i], lo[i], hi[i]);
   }
-  const double sw = std::sqrt(o.prior_weight);
   const auto params_of = [&](const Eigen::VectorXd& zz) {
     GreyBoxParams p = start;
-    for (int i = 0; i < np; ++i) set_param(p, res.free[i], prior[i] + sd[i] * zz[i]);
+    for (int i = 0; i < np; ++i) set_param(p, moving[i], prior[i] + sd[i] * zz[i]);
     return p;
   };
-  const auto resid = [&](const Eigen::VectorXd& zz) {
-    std::vector<double> r;
-    residuals(params_of(zz), sets, false, o, &r, nullptr, nullptr);
-    Eigen::VectorXd out(static_cast<Eigen::Index>(r.size()) + np);
-    for (std::size_t k = 0; k < r.size(); ++k) out[static_cast<Eigen::Index>(k)] = r[k];
-    out.tail(np) = sw * zz;
-    return out;
+  const auto eval = [&](const Eigen::VectorXd& zz) {
+    return residuals(params_of(zz), sets, false, o);
   };
-  Eigen::VectorXd r = resid(z);
-  double cost = r.squaredNorm(), lambda = 1e-2;
-  Eigen::MatrixXd jac(r.size(), np);
-  const auto jacobian = [&](const Eigen::VectorXd& zz, const Eigen::VectorXd& r0) {
+  Residuals cur = eval(z);
+  const std::size_t nc = cur.err.size();
+  std::vector<double> n_eff = n_eff_in;
+  if (n_eff.empty()) {
+    for (const ChannelError& c : cur.err) n_eff.push_back(c.n_eff);
+  }
+  if (n_eff.size() != nc) throw std::invalid_argument("fit_greybox: n_eff per channel differs");
+  // The model is for predicting the angles; the rotor speeds only help to pin the rotor's
+  // values. Their first-order lag cannot follow the S-shaped spin-up, so their residual
+  // is structure, not noise, and at n_c / mse_c it would outweigh all angles together and
+  // bend the thrust's timing to the speed curve. So a rotor channel weighs at most as
+  // much as the mean angle channel (at the start of the fit).
+  double angle_w = 0.0;
+  int angles = 0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (cur.err[c].kind < 2) angle_w += n_eff[c] / cur.err[c].mse, ++angles;
+  }
+  if (angles > 0) {
+    angle_w /= angles;
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (cur.err[c].kind >= 2) n_eff[c] = std::min(n_eff[c], angle_w * cur.err[c].mse);
+    }
+  }
+  const auto objective = [&](const Residuals& r, const Eigen::VectorXd& zz) {
+    return 0.5 * neg2ll(r.err, n_eff) + 0.5 * zz.squaredNorm();
+  };
+  // Rows of channel c scaled by sqrt(n_c / (N_c mse_c)) at the current point: then
+  // ½‖r_w‖² has the gradient of ½ Σ n_c ln mse_c there, and J_wᵀJ_w is its Gauss-Newton
+  // Hessian (the weights follow the fit: iteratively reweighted).
+  const auto row_weights = [&](const Residuals& r) {
+    Eigen::VectorXd w(static_cast<Eigen::Index>(r.e.size()));
+    for (std::size_t c = 0; c < nc; ++c) {
+      const double n = static_cast<double>(r.begin[c + 1] - r.begin[c]);
+      w.segment(static_cast<Eigen::Index>(r.begin[c]),
+                static_cast<Eigen::Index>(r.begin[c + 1] - r.begin[c]))
+          .setConstant(std::sqrt(n_eff[c] / (n * r.err[c].mse)));
+    }
+    return w;
+  };
+  const auto as_vector = [](const Residuals& r) {
+    return Eigen::Map<const Eigen::VectorXd>(r.e.data(), static_cast<Eigen::Index>(r.e.size()));
+  };
+  double cost = objective(cur, z), lambda = 1e-2;
+  Eigen::MatrixXd jac(static_cast<Eigen::Index>(cur.e.size()), np);
+  const auto jacobian = [&](const Eigen::VectorXd& zz, const Residuals& r0) {
+    const Eigen::VectorXd e0 = as_vector(r0);
     for (int i = 0; i < np; ++i) {
       // 0.02 σ: wide enough to step over the stick/slip switching of a free run.
       double h = 0.02;
       if (zz[i] + h > hi[i]) h = -h;
       Eigen::VectorXd zp = zz;
       zp[i] += h;
-      jac.col(i) = (resid(zp) - r0) / h;
+      const Residuals rp = eval(zp);
+      jac.col(i) = (as_vector(rp) - e0) / h;
     }
   };
-  for (int it = 0; it < o.max_iterations; ++it) {
-    jacobian(z, r);
-    const Eigen::MatrixXd jtj = jac.transpose() * jac;
-    const Eigen::VectorXd g = jac.transpose() * r;
+  for (int it = 0; it < o.max_iterations && np > 0; ++it) {
+    jacobian(z, cur);
+    const Eigen::VectorXd w = row_weights(cur);
+    const Eigen::MatrixXd jw = w.asDiagonal() * jac;
+    Eigen::MatrixXd jtj = jw.transpose() * jw;
+    jtj.diagonal().array() += 1.0;  // the prior's ½‖z‖²
+    const Eigen::VectorXd g = jw.transpose() * w.cwiseProduct(as_vector(cur)) + z;
     bool accepted = false;
     for (int tries = 0; tries < 6 && !accepted; ++tries) {
       Eigen::MatrixXd a = jtj;
       a.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
       Eigen::VectorXd zn = z - a.ldlt().solve(g);
       for (int i = 0; i < np; ++i) zn[i] = std::clamp(zn[i], lo[i], hi[i]);
-      const Eigen::VectorXd rn = resid(zn);
-      const double cn = rn.squaredNorm();
+      Residuals rn = eval(zn);
+      const double cn = objective(rn, zn);
       if (cn < cost) {
-        const double gain = (cost - cn) / cost;
-        z = zn, r = rn, cost = cn, lambda = std::max(1e-6, lambda / 3.0), accepted = true;
+        const double gain = cost - cn;
+        z = zn, cur = std::move(rn), cost = cn, lambda = std::max(1e-6, lambda / 3.0);
+        accepted = true;
         res.iterations = it + 1;
         if (o.progress) {
           std::ostringstream line;
           line << "  iteration " << it + 1 << ": cost " << cost;
           o.progress(line.str());
         }
-        if (gain < 1e-4) it = o.max_iterations;  // converged
+        // Converged: L is a log-likelihood, so a gain of 0.01 is 1% in likelihood.
+        if (gain < 1e-2) it = o.max_iterations;
       } else {
         lambda *= 5.0;
       }
@@ -247,26 +311,26 @@ FitResult fit_greybox(const GreyBoxParams& start, const std::vector<FitSet>& set
   }
   res.params = params_of(z);
   res.cost = cost;
-  res.prior_cost = o.prior_weight * z.squaredNorm();
-  std::vector<double> n_eff;
-  res.data_cost = data_cost(res.params, sets, false, o, &res.channel_mse, &n_eff);
+  res.prior_cost = 0.5 * z.squaredNorm();
+  res.data_cost = cost - res.prior_cost;
+  res.channel_n_eff = n_eff;
+  for (const ChannelError& c : cur.err) res.channel_mse.push_back(c.mse);
   for (double n : n_eff) res.n_eff += n;
-  // Laplace approximation: each channel's data as n_eff samples of variance mse; in z the
-  // prior's precision is 1. H = Σ_c (n_eff,c / (w_c mse_c)) J_cᵀ J_c / n_c-weighted rows ≈
-  // scale the data Hessian by the average n_eff / mse (one factor: keeps it short).
-  jacobian(z, r);
-  const Eigen::Index nd = r.size() - np;
-  double mean_mse = 0.0;
-  for (double m : res.channel_mse) mean_mse += m;
-  mean_mse = std::max(1e-12, mean_mse / std::max<std::size_t>(1, res.channel_mse.size()));
-  const double chans = static_cast<double>(std::max<std::size_t>(1, res.channel_mse.size()));
-  const Eigen::MatrixXd jd = jac.topRows(nd);
-  // Rows are scaled by 1/sqrt(n_c): Σ rows² is the mean square; times n_eff/channels/mse.
-  Eigen::MatrixXd h = jd.transpose() * jd * (res.n_eff / chans / mean_mse);
-  h.diagonal().array() += 1.0;
-  const Eigen::MatrixXd cov = h.ldlt().solve(Eigen::MatrixXd::Identity(np, np));
-  res.posterior_sd.resize(np);
-  for (int i = 0; i < np; ++i) res.posterior_sd[i] = sd[i] * std::sqrt(std::max(0.0, cov(i, i)));
+  // Laplace approximation: the covariance of z is the inverse Hessian of L.
+  // Fixed (or not computed): the prior's σ, i.e. not identified.
+  for (Param q : res.free) res.posterior_sd.push_back(param_info(q).prior_sd);
+  if (np > 0 && o.posterior) {
+    jacobian(z, cur);
+    const Eigen::VectorXd w = row_weights(cur);
+    const Eigen::MatrixXd jw = w.asDiagonal() * jac;
+    Eigen::MatrixXd h = jw.transpose() * jw;
+    h.diagonal().array() += 1.0;
+    const Eigen::MatrixXd cov = h.ldlt().solve(Eigen::MatrixXd::Identity(np, np));
+    for (int i = 0; i < np; ++i) {
+      const auto at = std::find(res.free.begin(), res.free.end(), moving[i]) - res.free.begin();
+      res.posterior_sd[static_cast<std::size_t>(at)] = sd[i] * std::sqrt(std::max(0.0, cov(i, i)));
+    }
+  }
   return res;
 }
 

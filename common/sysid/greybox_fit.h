@@ -2,13 +2,18 @@
 // Simulation of the grey-box model on measured records and its regularised output-error
 // fit over several records at once (issue 14, docs/SYSID.md "Grey-box").
 //
-// Cost (minimised by Levenberg-Marquardt in z_i = (θ_i − θ_prior,i)/σ_prior,i):
-//   J(θ) = Σ_records Σ_channels (1/n) Σ_k ((ŷ_k(θ) − y_k)/s)²  +  w Σ_i z_i²
+// Cost: the negative log posterior, minimised by Levenberg-Marquardt in
+// z_i = (θ_i − θ_prior,i)/σ_prior,i:
+//   L(θ) = ½ Σ_channels n_c ln mse_c(θ)  +  ½ Σ_i z_i²
+//   mse_c = (1/N_c) Σ_k ((ŷ_k(θ) − y_k)/s_c)²
 // ŷ: free run from the start of the record over its estimation part, sampled every
-// `sample_s`; channels: the logged angles (and rotor speeds, weighted `rotor_weight`);
-// s: the channel's standard deviation over the record, so each channel counts as its
-// squared NRMSE. w (`prior_weight`): a one-σ move from the prior costs as much as an NRMSE²
-// of w on one channel. The free run is exact from the start: the records start at rest.
+// `sample_s`; channels: the logged angles and rotor speeds; s_c: the channel's standard
+// deviation over the record (mse_c is its squared NRMSE). Each channel's error variance is
+// unknown and profiled out (Gaussian errors), and its N_c samples count as n_c independent
+// ones (lag-1 autocorrelation of the starting model's residual, fixed within a fit). So no
+// weight is chosen by hand: a channel weighs n_c / mse_c (how much and how well it is
+// explained), the prior weighs 1 per σ. The free run is exact from the start: the records
+// start at rest.
 #include <Eigen/Core>
 #include <functional>
 #include <string>
@@ -43,34 +48,44 @@ struct FitSet {
 };
 
 struct FitOptions {
-  double prior_weight = 0.01;
   double sample_s = 0.02;
-  double rotor_weight = 0.1;
   int max_iterations = 12;
+  std::vector<Param> fixed;  // held at their start values (an axis kept as given)
+  bool posterior = true;     // the Laplace σ (np more simulations; candidates skip it)
   std::function<void(const std::string&)> progress;  // one line per iteration (stderr)
 };
 
 struct FitResult {
   GreyBoxParams params;
   std::vector<Param> free;
-  double cost = 0.0, data_cost = 0.0, prior_cost = 0.0;
-  // Posterior standard deviation (Laplace, each channel's residual counted as n_eff
-  // independent samples with its own variance); the prior's where the data say nothing.
+  double cost = 0.0, data_cost = 0.0, prior_cost = 0.0;  // L, its data and prior terms
+  // Posterior standard deviation (Laplace: Hessian of L in z); the prior's where the data
+  // say nothing, and for fixed parameters.
   std::vector<double> posterior_sd;
-  double n_eff = 0.0;               // effective independent samples of the data term
-  std::vector<double> channel_mse;  // mean square normalised error per channel (estimation)
+  double n_eff = 0.0;                 // Σ n_c
+  std::vector<double> channel_mse;    // mean square normalised error per channel (estimation)
+  std::vector<double> channel_n_eff;  // the n_c the fit used
   int iterations = 0;
 };
 
-// Fits the free parameters of `start` (its structure). Throws std::invalid_argument on an
-// empty set.
+// Fits the free parameters of `start` (its structure) but options.fixed. n_eff: the n_c of
+// each channel (as channel_errors lists them) to use; empty: those of `start`'s residual.
+// Throws std::invalid_argument on an empty set.
 FitResult fit_greybox(const GreyBoxParams& start, const std::vector<FitSet>& sets,
-                      const FitOptions& options);
+                      const FitOptions& options, const std::vector<double>& n_eff = {});
 
-// Data cost of a parameter set: over the estimation parts (free run from 0) or over the
-// validation parts (free run from the measured state at est_end).
-double data_cost(const GreyBoxParams& p, const std::vector<FitSet>& sets, bool validation,
-                 const FitOptions& options, std::vector<double>* channel_mse = nullptr,
-                 std::vector<double>* channel_n_eff = nullptr);
+// Each channel's error over the estimation parts (free run from 0) or over the validation
+// parts (free run from the measured state at est_end).
+struct ChannelError {
+  const Record* record = nullptr;
+  int kind = 0;  // 0 pitch, 1 yaw, 2 rotor 0, 3 rotor 1
+  double mse = 0.0, n_eff = 0.0;
+};
+std::vector<ChannelError> channel_errors(const GreyBoxParams& p, const std::vector<FitSet>& sets,
+                                         bool validation, const FitOptions& options);
+// Σ mse over the angle channels: the squared NRMSE the metrics are about.
+double angle_cost(const std::vector<ChannelError>& e);
+// Σ n_c ln mse_c with the given n_c (twice L's data term).
+double neg2ll(const std::vector<ChannelError>& e, const std::vector<double>& n_eff);
 
 }  // namespace aero::sysid

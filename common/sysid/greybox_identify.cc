@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -44,18 +45,14 @@ double ratio(double num, double den) { return den > 0.0 ? std::sqrt(num / den) :
 
 }  // namespace
 
-AxisScore free_run_nrmse(const Record& r, std::size_t start, std::size_t end, Predictor kind,
-                         const GreyBoxParams* params) {
+namespace {
+
+AxisScore free_run_impl(const Record& r, std::size_t start, std::size_t end, Predictor kind,
+                        const GreyBoxModel* model, const std::vector<GreyState>* own) {
   AxisScore s;
   if (end <= start + 2) return s;
-  std::unique_ptr<GreyBoxModel> model;
-  std::vector<GreyState> own;
-  if (params) {
-    model = std::make_unique<GreyBoxModel>(*params, r.held);
-    own = own_states(*model, r, start + 1);
-  }
   std::vector<double> h[2];
-  predict(r, start, end, kind, model.get(), params ? &own : nullptr, h);
+  predict(r, start, end, kind, model, own, h);
   double* out[2] = {&s.pitch, &s.yaw};
   for (int a = 0; a < 2; ++a) {
     if (!logged(r, a)) continue;
@@ -72,6 +69,19 @@ AxisScore free_run_nrmse(const Record& r, std::size_t start, std::size_t end, Pr
   return s;
 }
 
+}  // namespace
+
+AxisScore free_run_nrmse(const Record& r, std::size_t start, std::size_t end, Predictor kind,
+                         const GreyBoxParams* params) {
+  std::unique_ptr<GreyBoxModel> model;
+  std::vector<GreyState> own;
+  if (params) {
+    model = std::make_unique<GreyBoxModel>(*params, r.held);
+    own = own_states(*model, r, start + 1);
+  }
+  return free_run_impl(r, start, end, kind, model.get(), params ? &own : nullptr);
+}
+
 namespace {
 
 // e(t0) = y(t0+h) − ŷ(t0+h) and Δy for every start; both axes.
@@ -79,21 +89,17 @@ struct KStep {
   std::vector<double> t0, e[2], dy[2];
 };
 
-KStep k_step(const Record& r, std::size_t start, std::size_t end, double horizon_s, double every_s,
-             Predictor kind, const GreyBoxParams* params) {
+// own: the model's own states over at least [0, end).
+KStep k_step_impl(const Record& r, std::size_t start, std::size_t end, double horizon_s,
+                  double every_s, Predictor kind, const GreyBoxModel* model,
+                  const std::vector<GreyState>* own) {
   KStep k;
   const std::size_t hn = static_cast<std::size_t>(std::lround(horizon_s / r.period_s));
   const std::size_t step =
       std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(every_s / r.period_s)));
-  std::unique_ptr<GreyBoxModel> model;
-  std::vector<GreyState> own;
-  if (params) {
-    model = std::make_unique<GreyBoxModel>(*params, r.held);
-    own = own_states(*model, r, end);
-  }
   for (std::size_t i0 = start; i0 + hn < end; i0 += step) {
     std::vector<double> h[2];
-    predict(r, i0, i0 + hn + 1, kind, model.get(), params ? &own : nullptr, h);
+    predict(r, i0, i0 + hn + 1, kind, model, own, h);
     k.t0.push_back(r.t_s[i0]);
     for (int a = 0; a < 2; ++a) {
       if (!logged(r, a)) continue;
@@ -105,12 +111,19 @@ KStep k_step(const Record& r, std::size_t start, std::size_t end, double horizon
   return k;
 }
 
-}  // namespace
+KStep k_step(const Record& r, std::size_t start, std::size_t end, double horizon_s, double every_s,
+             Predictor kind, const GreyBoxParams* params) {
+  std::unique_ptr<GreyBoxModel> model;
+  std::vector<GreyState> own;
+  if (params) {
+    model = std::make_unique<GreyBoxModel>(*params, r.held);
+    own = own_states(*model, r, end);
+  }
+  return k_step_impl(r, start, end, horizon_s, every_s, kind, model.get(), params ? &own : nullptr);
+}
 
-AxisScore k_step_nrmse(const Record& r, std::size_t start, std::size_t end, double horizon_s,
-                       double every_s, Predictor kind, const GreyBoxParams* params) {
+AxisScore k_step_score(const KStep& k) {
   AxisScore s;
-  const KStep k = k_step(r, start, end, horizon_s, every_s, kind, params);
   double* out[2] = {&s.pitch, &s.yaw};
   for (int a = 0; a < 2; ++a) {
     if (k.e[a].size() < 3) continue;
@@ -126,13 +139,23 @@ AxisScore k_step_nrmse(const Record& r, std::size_t start, std::size_t end, doub
   return s;
 }
 
-KStepResidual k_step_residual(const Record& r, double horizon_s, double every_s,
-                              const GreyBoxParams& params) {
-  const KStep k = k_step(r, 0, r.size(), horizon_s, every_s, Predictor::kModel, &params);
+KStepResidual residual_of(const KStep& k) {
   KStepResidual out;
   out.t0_s = k.t0;
   out.e[0] = k.e[0], out.e[1] = k.e[1];
   return out;
+}
+
+}  // namespace
+
+AxisScore k_step_nrmse(const Record& r, std::size_t start, std::size_t end, double horizon_s,
+                       double every_s, Predictor kind, const GreyBoxParams* params) {
+  return k_step_score(k_step(r, start, end, horizon_s, every_s, kind, params));
+}
+
+KStepResidual k_step_residual(const Record& r, double horizon_s, double every_s,
+                              const GreyBoxParams& params) {
+  return residual_of(k_step(r, 0, r.size(), horizon_s, every_s, Predictor::kModel, &params));
 }
 
 std::vector<Segment> transient_segments(const Record& r) {
@@ -246,34 +269,62 @@ void say(const GreyOptions& o, const std::string& s) {
   if (o.progress) o.progress(s);
 }
 
-// Σ_c n_eff,c ln(mse_c) (twice the negative log-likelihood up to constants). n_eff of each
-// channel is that of the current model's residual, the same for every model compared
-// (a better fit whitens its residual; counting that as more data would punish it).
-double neg2ll(const GreyBoxParams& p, const std::vector<FitSet>& sets, const FitOptions& fo,
-              std::vector<double>* neff_fixed, double* n_total) {
-  std::vector<double> mse, neff;
-  data_cost(p, sets, false, fo, &mse, &neff);
-  if (neff_fixed->empty()) *neff_fixed = neff;
-  neff = *neff_fixed;
+std::vector<double> n_eff_of(const std::vector<ChannelError>& e) {
+  std::vector<double> n;
+  for (const ChannelError& c : e) n.push_back(c.n_eff);
+  return n;
+}
+
+double total(const std::vector<double>& v) {
   double s = 0.0;
-  *n_total = 0.0;
-  for (std::size_t i = 0; i < mse.size(); ++i) {
-    s += neff[i] * std::log(std::max(mse[i], 1e-14));
-    *n_total += neff[i];
-  }
+  for (double x : v) s += x;
   return s;
 }
 
+// The first n samples of a record (its columns that were logged).
+Record head(const Record& r, std::size_t n) {
+  Record h = r;
+  const auto cut = [n](std::vector<double>& v) {
+    if (v.size() > n) v.resize(n);
+  };
+  for (auto* v : {&h.t_s, &h.v0_v, &h.v1_v, &h.pitch_rad, &h.yaw_rad, &h.pitch_rate_rad_s,
+                  &h.yaw_rate_rad_s, &h.rotor_rad_s[0], &h.rotor_rad_s[1]})
+    cut(*v);
+  return h;
+}
+
+// The whole-period delay of one motor that fits the estimation parts best (the others'
+// values as they are).
 int best_delay(GreyBoxParams p, int motor, const std::vector<FitSet>& sets, const FitOptions& fo,
-               int max_periods) {
+               const std::vector<double>& n_eff, int max_periods) {
   int best = 0;
   double best_cost = INFINITY;
   for (int d = 0; d <= max_periods; ++d) {
     p.rotor[motor].delay_periods = d;
-    const double c = data_cost(p, sets, false, fo);
+    const double c = neg2ll(channel_errors(p, sets, false, fo), n_eff);
     if (c < best_cost) best_cost = c, best = d;
   }
   return best;
+}
+
+// The parameters that act on one axis only (Eq. 18 or Eq. 19 alone); those of the motor lag
+// and the delays act on both and are not among them.
+std::vector<Param> axis_params(int axis) {
+  if (axis == 0) {
+    return {Param::kThrustGainV0, Param::kCrossGainV1, Param::kMassMoment,    Param::kCoulombPitch,
+            Param::kDampingPitch, Param::kCentrifugal, Param::kRotorInertiaV1};
+  }
+  return {Param::kThrustGainV1, Param::kCrossGainV0,    Param::kCoulombYaw,
+          Param::kDampingYaw,   Param::kDampingYawQuad, Param::kRotorInertiaV0};
+}
+
+// p with one axis's own parameters (and effects) as in `given`.
+GreyBoxParams axis_as_given(GreyBoxParams p, const GreyBoxParams& given, int axis) {
+  for (Param q : axis_params(axis)) set_param(p, q, get_param(given, q));
+  // The reaction of rotor 0 acts on the yaw, that of rotor 1 on the pitch.
+  RotorParams& r = p.rotor[axis == 0 ? 1 : 0];
+  r.reaction = given.rotor[axis == 0 ? 1 : 0].reaction;
+  return p;
 }
 
 std::string grid_text(const Record& r, int a) {
@@ -314,9 +365,9 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     if (r.has_angle(0) == r.has_angle(1) || r.held.pitch || r.held.yaw) continue;
     const bool missing_pitch = !r.has_angle(0);
     std::vector<FitSet> one = {{&r, r.size()}};
-    const double free_cost = data_cost(res.declared, one, false, quiet);
+    const double free_cost = angle_cost(channel_errors(res.declared, one, false, quiet));
     (missing_pitch ? r.held.pitch : r.held.yaw) = true;
-    const double held_cost = data_cost(res.declared, one, false, quiet);
+    const double held_cost = angle_cost(channel_errors(res.declared, one, false, quiet));
     const bool held = held_cost < free_cost;
     if (!held) (missing_pitch ? r.held.pitch : r.held.yaw) = false;
     std::ostringstream note;
@@ -351,16 +402,33 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     res.records.push_back(rep);
   }
 
-  // 1. The declared structure, fitted.
-  say(o, "sysid: fitting the declared model (Eq. 18-19, thesis values as priors)");
-  FitResult cur = fit_greybox(res.declared, sets, fo);
-  res.est_cost_declared_fit = cur.data_cost;
-  double n_total = 0.0;
-  std::vector<double> neff;
-  double cur_ll = neg2ll(cur.params, sets, quiet, &neff, &n_total);
-  double cur_val = data_cost(cur.params, sets, true, quiet);
+  // Selection sets: every record split again by excitation (the primary one within its
+  // estimation part), so that an effect is judged on data its fit has not seen without
+  // looking at the primary record's held-out part, which stays the final test.
+  std::vector<Record> inner_records;
+  inner_records.reserve(records.size());
+  std::vector<FitSet> sel;
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    inner_records.push_back(head(records[k], sets[k].est_end));
+  }
+  for (const Record& r : inner_records)
+    sel.push_back({&r, validation_split(r, o.est_fraction).index});
 
-  // 2. The library, one effect at a time.
+  // 1. The declared structure, fitted on the selection sets.
+  say(o, "sysid: fitting the declared model (Eq. 18-19, thesis values as priors)");
+  FitOptions cand = quiet;
+  cand.posterior = false;
+  FitResult cur = fit_greybox(res.declared, sel, cand);
+  // n_c of the declared fit's residual for every comparison: the same for every model
+  // compared (a better fit whitens its residual; counting that as more data would punish it).
+  const std::vector<double> neff = n_eff_of(channel_errors(cur.params, sel, false, quiet));
+  const double n_total = total(neff);
+  double cur_ll = neg2ll(channel_errors(cur.params, sel, false, quiet), neff);
+  double cur_val = angle_cost(channel_errors(cur.params, sel, true, quiet));
+
+  // 2. The library, one effect at a time: each candidate warm-started from the current fit
+  // (a few iterations: the other values are near their optimum already); the one that
+  // lowers the validation cost most is added if BIC falls too and its values are physical.
   std::vector<GreyEffect> library;
   for (int m = 0; m < 2; ++m) {
     library.push_back({"motor_lag", m});
@@ -371,10 +439,9 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   const int max_delay =
       std::max(1, static_cast<int>(std::lround(o.max_delay_s / records[0].period_s)));
   for (int round = 1; round <= o.max_steps; ++round) {
-    double best_bic = 0.0;
     int best_i = -1;
     FitResult best_fit;
-    double best_val = 0.0, best_ll = 0.0;
+    double best_val = cur_val, best_ll = 0.0;
     for (std::size_t i = 0; i < library.size(); ++i) {
       const GreyEffect& e = library[i];
       if (has_effect(cur.params, e)) continue;
@@ -383,30 +450,31 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       GreyBoxParams start = with_effect(cur.params, e);
       int added = static_cast<int>(free_params(start).size() - cur.free.size());
       if (e.name == "input_delay") {
-        start.rotor[e.motor].delay_periods = best_delay(start, e.motor, sets, quiet, max_delay);
+        start.rotor[e.motor].delay_periods =
+            best_delay(start, e.motor, sel, quiet, neff, max_delay);
         added = 1;
         if (start.rotor[e.motor].delay_periods == 0) {
           res.decisions.push_back(
-              {effect_label(e), round, cur.data_cost, cur_val, 0.0, false, "the best delay is 0"});
+              {effect_label(e), round, cur_ll, cur_val, 0.0, false, "the best delay is 0"});
           continue;
         }
       }
-      FitOptions short_fit = quiet;
-      short_fit.max_iterations = 5;
-      FitResult f = fit_greybox(start, sets, short_fit);
+      FitOptions short_fit = cand;
+      short_fit.max_iterations = 4;
+      FitResult f = fit_greybox(start, sel, short_fit, neff);
       for (int pass = 0; pass < 3 && e.name == "input_delay"; ++pass) {
-        // The declared fit absorbed part of the delay into other values: search again with
+        // The fit may have absorbed part of the delay into other values: search again with
         // the refitted ones, then refit, until the delay stays.
         GreyBoxParams again = f.params;
-        again.rotor[e.motor].delay_periods = best_delay(again, e.motor, sets, quiet, max_delay);
+        again.rotor[e.motor].delay_periods =
+            best_delay(again, e.motor, sel, quiet, neff, max_delay);
         if (again.rotor[e.motor].delay_periods == f.params.rotor[e.motor].delay_periods) break;
-        f = fit_greybox(again, sets, short_fit);
+        f = fit_greybox(again, sel, short_fit, neff);
       }
-      double n2 = 0.0;
-      const double ll = neg2ll(f.params, sets, quiet, &neff, &n2);
+      const double ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
       const double dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
-      const double val = data_cost(f.params, sets, true, quiet);
-      EffectDecision d{effect_label(e), round, f.data_cost, val, dbic, false, ""};
+      const double val = angle_cost(channel_errors(f.params, sel, true, quiet));
+      EffectDecision d{effect_label(e), round, ll, val, dbic, false, ""};
       std::vector<std::string> implausible;
       for (std::size_t j = 0; j < f.free.size(); ++j) {
         const ParamInfo& info = param_info(f.free[j]);
@@ -416,67 +484,141 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
                                 ", " + fmt(info.phys_hi) + "]");
         }
       }
+      // Both have to agree: the estimation part (BIC over the effective samples: the
+      // effect pays for its values) and the validation part, which its fit has not seen:
+      // there it has to remove a noticeable share (o.min_validation_gain) of what is left;
+      // less is within what the few-iteration candidate fits move by themselves.
       if (dbic >= 0.0) {
-        d.why = "BIC does not fall (" + fmt(dbic) + ")";
-      } else if (val > cur_val) {
-        d.why = "held-out cost rises (" + fmt(cur_val) + " → " + fmt(val) + ")";
+        d.why = "BIC does not fall (" + fmt(dbic) + "; validation " + fmt(cur_val) + " → " +
+                fmt(val) + ")";
+      } else if (!(val < (1.0 - o.min_validation_gain) * cur_val)) {
+        d.why = "validation cost does not fall by " + fmt(o.min_validation_gain * 100.0) + "% (" +
+                fmt(cur_val) + " → " + fmt(val) + "; ΔBIC " + fmt(dbic) + ")";
       } else if (!implausible.empty()) {
         d.why = "implausible: " + implausible.front();
       } else {
-        d.why =
-            "candidate (ΔBIC " + fmt(dbic) + ", held-out " + fmt(cur_val) + " → " + fmt(val) + ")";
-        if (dbic < best_bic)
-          best_bic = dbic, best_i = static_cast<int>(i), best_fit = f, best_val = val, best_ll = ll;
+        d.why = "candidate (ΔBIC " + fmt(dbic) + ", validation " + fmt(cur_val) + " → " + fmt(val) +
+                ")";
+        if (val < best_val)
+          best_i = static_cast<int>(i), best_fit = f, best_val = val, best_ll = ll;
       }
       res.decisions.push_back(d);
     }
     if (best_i < 0) break;
     const GreyEffect& e = library[static_cast<std::size_t>(best_i)];
-    say(o, "sysid: adding " + effect_label(e) + ", refitting");
+    say(o, "sysid: adding " + effect_label(e));
     for (auto& d : res.decisions) {
       if (d.round == round && d.effect == effect_label(e))
         d.accepted = true, d.why = "added: " + d.why;
     }
     res.effects.push_back(effect_label(e));
-    cur = fit_greybox(best_fit.params, sets, fo);
-    neff.clear();
-    cur_ll = neg2ll(cur.params, sets, quiet, &neff, &n_total);
-    cur_val = data_cost(cur.params, sets, true, quiet);
-    (void)best_val, (void)best_ll;
+    cur = best_fit, cur_ll = best_ll, cur_val = best_val;
   }
+
+  // 3. The chosen structure on all estimation data (warm start), with its posterior.
+  say(o, "sysid: fitting the chosen structure on all estimation data");
+  cur = fit_greybox(cur.params, sets, fo);
+  // The declared model as given, with the same n_c: how much the fit gained.
+  res.est_cost_declared_fit =
+      0.5 * neg2ll(channel_errors(res.declared, sets, false, quiet), cur.channel_n_eff);
   res.identified = cur.params;
   res.est_cost = cur.data_cost;
-  res.val_cost = cur_val;
-  res.val_cost_as_given = data_cost(res.declared, sets, true, quiet);
+  res.val_cost = angle_cost(channel_errors(cur.params, sets, true, quiet));
+  res.val_cost_as_given = angle_cost(channel_errors(res.declared, sets, true, quiet));
+
+  // 4. Never worse on held-out data than the declared model as given, axis by axis (issue
+  // 14): an axis the fit made worse gets its own parameters as given back and the rest is
+  // refitted with them pinned; if that is still worse anywhere, the model as given is kept.
+  // This looks at the held-out part, so the final model's held-out numbers are a check
+  // that it is no worse, not an unbiased estimate of how much better it is.
+  const Record& r0 = records[0];
+  const std::size_t s0 = sets[0].est_end;
+  const auto score = [&](const GreyBoxParams& p) {
+    return free_run_nrmse(r0, s0, r0.size(), Predictor::kModel, &p);
+  };
+  const auto worse = [](double a, double b) {
+    return std::isfinite(a) && std::isfinite(b) && a > b;
+  };
+  const AxisScore fit_sc = score(res.identified);
+  const AxisScore given_sc = score(res.declared);
+  const char* axis_name[2] = {"pitch", "yaw"};
+  const bool bad[2] = {worse(fit_sc.pitch, given_sc.pitch), worse(fit_sc.yaw, given_sc.yaw)};
+  FitResult table = cur;
+  std::ostringstream why;
+  const auto scores = [&](const AxisScore& a) { return fmt(a.pitch) + " / " + fmt(a.yaw); };
+  why << "held-out free run of " << r0.name << " (pitch / yaw): identified " << scores(fit_sc)
+      << ", as given " << scores(given_sc) << ": ";
+  if (!bad[0] && !bad[1]) {
+    res.written = res.identified;
+    why << "the identified model is kept (no worse on either axis)";
+  } else if (bad[0] && bad[1]) {
+    res.written = res.declared;
+    res.kept_as_given = true;
+    why << "the declared model as given is kept: the identified one is worse on both axes";
+  } else {
+    const int a = bad[0] ? 0 : 1;
+    say(o, std::string("sysid: ") + axis_name[a] +
+               " worse than as given: refitting with its "
+               "parameters as given");
+    FitOptions pinned = fo;
+    pinned.fixed = axis_params(a);
+    const FitResult h = fit_greybox(axis_as_given(res.identified, res.declared, a), sets, pinned);
+    const AxisScore h_sc = score(h.params);
+    why << axis_name[a] << " is worse than as given, so its own parameters ("
+        << (a == 0 ? "Eq. 18" : "Eq. 19")
+        << " alone) were set as given and the rest refitted: " << scores(h_sc);
+    if (!worse(h_sc.pitch, given_sc.pitch) && !worse(h_sc.yaw, given_sc.yaw)) {
+      res.written = h.params;
+      res.axis_as_given[a] = true;
+      table = h;
+      why << "; kept: the fit for " << axis_name[1 - a] << ", the thesis' values for "
+          << axis_name[a]
+          << " (the data of the estimation part cannot pin them better than the "
+             "thesis' own tests did)";
+    } else {
+      res.written = res.declared;
+      res.kept_as_given = true;
+      why << "; still worse on an axis: the declared model as given is kept";
+    }
+  }
+  res.kept_why = why.str();
 
   // Parameters against their physical ranges.
-  for (std::size_t j = 0; j < cur.free.size(); ++j) {
-    const ParamInfo& info = param_info(cur.free[j]);
+  for (std::size_t j = 0; j < table.free.size(); ++j) {
+    const ParamInfo& info = param_info(table.free[j]);
     ParamReport p{info.name,
                   info.unit,
                   info.effect,
                   info.source,
                   info.prior,
                   info.prior_sd,
-                  get_param(cur.params, cur.free[j]),
-                  cur.posterior_sd[j],
+                  get_param(table.params, table.free[j]),
+                  table.posterior_sd[j],
                   info.phys_lo,
                   info.phys_hi,
                   true,
                   true};
     p.plausible = p.value >= info.phys_lo && p.value <= info.phys_hi;
     p.identified = p.posterior_sd < 0.7 * p.prior_sd;
+    for (int a = 0; a < 2; ++a) {
+      const auto own = axis_params(a);
+      if (res.axis_as_given[a] && std::find(own.begin(), own.end(), info.id) != own.end()) {
+        p.source = std::string("as given: the ") + (a == 0 ? "pitch" : "yaw") +
+                   " axis fitted was worse on held-out data";
+        p.identified = false;
+      }
+    }
     res.params.push_back(p);
   }
   for (int m = 0; m < 2; ++m) {
-    if (cur.params.rotor[m].delay_periods > 0) {
+    if (table.params.rotor[m].delay_periods > 0) {
       ParamReport p{std::string("delay_v") + (m == 0 ? "0" : "1") + "_s",
                     "s",
                     "input_delay",
                     "grid over whole periods",
                     0.0,
                     kNotComputed,
-                    cur.params.rotor[m].delay_periods * records[0].period_s,
+                    table.params.rotor[m].delay_periods * records[0].period_s,
                     kNotComputed,
                     0.0,
                     0.1,
@@ -486,33 +628,6 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     }
   }
 
-  // 3. Kept only if no worse on held-out data than the declared model as given.
-  const Record& r0 = records[0];
-  const std::size_t s0 = sets[0].est_end;
-  const AxisScore fit_sc = free_run_nrmse(r0, s0, r0.size(), Predictor::kModel, &res.identified);
-  const AxisScore given_sc = free_run_nrmse(r0, s0, r0.size(), Predictor::kModel, &res.declared);
-  const auto sq = [](double v) { return std::isfinite(v) ? v * v : 0.0; };
-  const double fit_sum = sq(fit_sc.pitch) + sq(fit_sc.yaw);
-  const double given_sum = sq(given_sc.pitch) + sq(given_sc.yaw);
-  std::ostringstream why;
-  if (fit_sum <= given_sum && res.val_cost <= res.val_cost_as_given) {
-    res.written = res.identified;
-    why << "identified model kept: held-out free run of " << r0.name << " " << fmt(fit_sc.pitch)
-        << " / " << fmt(fit_sc.yaw) << " (pitch / yaw) against " << fmt(given_sc.pitch) << " / "
-        << fmt(given_sc.yaw) << " as given; held-out cost of all records " << fmt(res.val_cost)
-        << " against " << fmt(res.val_cost_as_given);
-    if (fit_sc.pitch > given_sc.pitch) why << "; but pitch is worse than as given";
-    if (fit_sc.yaw > given_sc.yaw) why << "; but yaw is worse than as given";
-  } else {
-    res.written = res.declared;
-    res.kept_as_given = true;
-    why << "the declared model as given is kept: the identified one is worse on held-out data ("
-        << fmt(fit_sc.pitch) << " / " << fmt(fit_sc.yaw) << " against " << fmt(given_sc.pitch)
-        << " / " << fmt(given_sc.yaw) << "; all records " << fmt(res.val_cost) << " against "
-        << fmt(res.val_cost_as_given) << ")";
-  }
-  res.kept_why = why.str();
-
   // 4. Metrics per record.
   say(o, "sysid: scoring (free run, k-step, segments, residuals)");
   for (std::size_t k = 0; k < records.size(); ++k) {
@@ -520,20 +635,30 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     RecordReport& rep = res.records[k];
     rep.notes = r.notes;
     const std::size_t s = sets[k].est_end < r.size() ? sets[k].est_end : 0;  // whole: from 0
+    // Each model's own states over the whole record, once: every free run and k-step
+    // prediction starts from the measured state with them where nothing is measured.
+    const GreyBoxModel m_fit(res.identified, r.held), m_given(res.declared, r.held),
+        m_final(res.written, r.held);
+    const std::vector<GreyState> own_fit = own_states(m_fit, r, r.size()),
+                                 own_given = own_states(m_given, r, r.size()),
+                                 own_final = own_states(m_final, r, r.size());
     const struct {
       const char* name;
       Predictor kind;
-      const GreyBoxParams* p;
-    } preds[4] = {{"identified", Predictor::kModel, &res.identified},
-                  {"as_given", Predictor::kModel, &res.declared},
-                  {"hold", Predictor::kHold, nullptr},
-                  {"constant_velocity", Predictor::kConstantVelocity, nullptr}};
+      const GreyBoxModel* m;
+      const std::vector<GreyState>* own;
+    } preds[5] = {{"identified", Predictor::kModel, &m_fit, &own_fit},
+                  {"as_given", Predictor::kModel, &m_given, &own_given},
+                  {"hold", Predictor::kHold, nullptr, nullptr},
+                  {"constant_velocity", Predictor::kConstantVelocity, nullptr, nullptr},
+                  {"final", Predictor::kModel, &m_final, &own_final}};
     for (const auto& pr : preds) {
       PredictorRow row;
       row.name = pr.name;
-      row.free_run = free_run_nrmse(r, s, r.size(), pr.kind, pr.p);
+      row.free_run = free_run_impl(r, s, r.size(), pr.kind, pr.m, pr.own);
       for (double h : o.horizons_s) {
-        row.k_step.push_back(k_step_nrmse(r, s, r.size(), h, o.k_step_every_s, pr.kind, pr.p));
+        row.k_step.push_back(
+            k_step_score(k_step_impl(r, s, r.size(), h, o.k_step_every_s, pr.kind, pr.m, pr.own)));
       }
       rep.rows.push_back(row);
     }
@@ -543,11 +668,11 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       sr.t1_s = r.t_s[seg.end - 1];
       sr.held_out = k == 0 && seg.begin >= sets[0].est_end;
       for (const auto& pr : preds)
-        sr.free_run.push_back(free_run_nrmse(r, seg.begin, seg.end, pr.kind, pr.p));
+        sr.free_run.push_back(free_run_impl(r, seg.begin, seg.end, pr.kind, pr.m, pr.own));
       rep.segments.push_back(sr);
     }
-    // Plain verdicts: the identified model against extrapolation.
-    const PredictorRow& m = rep.rows[0];
+    // Plain verdicts: the final model (model.pbtxt) against extrapolation.
+    const PredictorRow& m = rep.rows[4];
     for (int a = 0; a < 2; ++a) {
       const char* axis = a == 0 ? "pitch" : "yaw";
       const auto get = [a](const AxisScore& x) { return a == 0 ? x.pitch : x.yaw; };
@@ -558,7 +683,7 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
             std::min(get(rep.rows[2].k_step[h]), get(rep.rows[3].k_step[h]));
         if (std::isfinite(model) && model >= best_trivial) {
           rep.verdicts.push_back(std::string(axis) + ", " + fmt(o.horizons_s[h]) +
-                                 " s ahead: the identified model (" + fmt(model) +
+                                 " s ahead: the final model (" + fmt(model) +
                                  ") is no better than extrapolating (" + fmt(best_trivial) + ")");
         }
       }
@@ -569,17 +694,19 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
                              fmt(trivial) + ")");
     }
     // Plant change and what is left, from the 1 s and 0.5 s k-step residuals.
-    const KStepResidual res1 = k_step_residual(r, 1.0, 0.25, res.identified);
+    const KStepResidual res1 = residual_of(
+        k_step_impl(r, 0, r.size(), 1.0, 0.25, Predictor::kModel, &m_final, &own_final));
     rep.change = detect_plant_change(res1, 1.0, 0.25);
-    const KStepResidual res05 = k_step_residual(r, 0.5, 0.1, res.identified);
+    const KStep k05 =
+        k_step_impl(r, 0, r.size(), 0.5, 0.1, Predictor::kModel, &m_final, &own_final);
+    const AxisScore k05_score = k_step_score(k05);
+    const KStepResidual res05 = residual_of(k05);
     for (int a = 0; a < 2; ++a) {
       if (!logged(r, a) || res05.e[a].size() < 20) continue;
       Unexplained u;
       u.record = r.name;
       u.axis = a == 0 ? "pitch" : "yaw";
-      u.nrmse =
-          a == 0 ? k_step_nrmse(r, 0, r.size(), 0.5, 0.1, Predictor::kModel, &res.identified).pitch
-                 : k_step_nrmse(r, 0, r.size(), 0.5, 0.1, Predictor::kModel, &res.identified).yaw;
+      u.nrmse = a == 0 ? k05_score.pitch : k05_score.yaw;
       if (!(u.nrmse > o.unexplained_nrmse)) continue;
       // Signals at the residual's start times.
       const std::vector<double>& e = res05.e[a];

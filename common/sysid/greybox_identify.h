@@ -2,12 +2,17 @@
 // Grey-box identification over several records of one rig (issue 14, docs/SYSID.md):
 //   1. the declared model is the thesis' Eq. 18-19 (greybox.h), its values the priors;
 //   2. the split of the primary record is chosen by excitation (validation_split);
-//   3. regularised output-error fit (greybox_fit.h) of the declared structure, then each
-//      library effect (motor_lag, rotor_reaction, thrust_inflow per motor, input_delay per
-//      motor) is tried; one is kept when BIC over the effective samples falls, the held-out
-//      cost does not rise and its values are physical; repeat;
-//   4. the result is kept only if it is no worse on held-out data than the declared model
-//      as given; otherwise the model as given is kept and the report says why;
+//   3. every record is split once more by excitation (the primary one within its estimation
+//      part): the selection fits see the first part only, and the second (validation) part
+//      judges them, so the primary record's held-out part is never used to choose. The
+//      declared structure is fitted (posterior mode, greybox_fit.h), then each library
+//      effect (motor_lag, rotor_reaction, thrust_inflow per motor, input_delay per motor)
+//      is tried, warm-started; the one that lowers the validation cost of the angles most
+//      (by at least min_validation_gain) with physical values is added; repeat. The chosen
+//      structure is then fitted on all estimation data;
+//   4. per axis, the result is kept only where it is no worse on held-out data than the
+//      declared model as given; an axis that is worse gets its own parameters as given and
+//      the rest is refitted; if still worse, the model as given is kept (the report says why);
 //   5. metrics (free run, k-step at several horizons, per transient segment) beside the
 //      trivial predictors (hold, constant velocity) and the model as given; a change of the
 //      plant within a record is looked for in the k-step residual; what the model leaves
@@ -89,7 +94,8 @@ struct GreyOptions {
   std::vector<double> horizons_s = {0.1, 0.5, 1.0, 2.0};
   double k_step_every_s = 0.1;
   int max_steps = 6;
-  double unexplained_nrmse = 0.05;  // k-step (0.5 s) residual share above which it is said
+  double min_validation_gain = 0.05;  // share of the validation cost an effect must remove
+  double unexplained_nrmse = 0.05;    // k-step (0.5 s) residual share above which it is said
   std::function<void(const std::string&)> progress;
 };
 
@@ -142,8 +148,9 @@ struct GreyResult {
   std::vector<EffectDecision> decisions;
   std::vector<std::string> effects;  // kept
   std::vector<Unexplained> unexplained;
-  GreyBoxParams declared, identified, written;  // written: what model.pbtxt holds
-  bool kept_as_given = false;
+  GreyBoxParams declared, identified, written;  // written: what model.pbtxt holds (final)
+  bool kept_as_given = false;                   // the whole declared model as given
+  bool axis_as_given[2] = {false, false};       // pitch, yaw: that axis's own parameters as given
   std::string kept_why;
   double est_cost_declared_fit = 0.0, est_cost = 0.0, val_cost = 0.0, val_cost_as_given = 0.0;
   std::vector<double> horizons_s;

@@ -57,18 +57,23 @@ std::string greybox_json(const GreyResult& r, const std::string& cmd) {
   o << "  \"command\": " << str(cmd) << ",\n";
   o << "  \"declared\": \"nonlinear (thesis Eq. 18-19, its values as priors)\",\n";
   o << "  \"seconds\": " << num(r.seconds) << ",\n";
-  o << "  \"kept\": " << str(r.kept_as_given ? "as_given" : "identified") << ",\n";
+  o << "  \"kept\": "
+    << str(r.kept_as_given      ? "as_given"
+           : r.axis_as_given[0] ? "identified, pitch as given"
+           : r.axis_as_given[1] ? "identified, yaw as given"
+                                : "identified")
+    << ",\n";
   o << "  \"kept_why\": " << str(r.kept_why) << ",\n";
-  o << "  \"cost\": {\"estimation_declared_fit\": " << num(r.est_cost_declared_fit)
-    << ", \"estimation\": " << num(r.est_cost) << ", \"held_out\": " << num(r.val_cost)
-    << ", \"held_out_as_given\": " << num(r.val_cost_as_given) << "},\n";
+  o << "  \"cost\": {\"estimation_as_given\": " << num(r.est_cost_declared_fit)
+    << ", \"estimation\": " << num(r.est_cost) << ", \"held_out_angles\": " << num(r.val_cost)
+    << ", \"held_out_angles_as_given\": " << num(r.val_cost_as_given) << "},\n";
   o << "  \"horizons_s\": " << list(r.horizons_s, num) << ",\n";
   o << "  \"effects\": " << list(r.effects, str) << ",\n";
   o << "  \"decisions\": " << list(r.decisions, [](const EffectDecision& d) {
     return "{\"effect\": " + str(d.effect) + ", \"round\": " + std::to_string(d.round) +
            ", \"accepted\": " + (d.accepted ? "true" : "false") +
-           ", \"delta_bic\": " + num(d.delta_bic) + ", \"estimation_cost\": " + num(d.est_cost) +
-           ", \"held_out_cost\": " + num(d.val_cost) + ", \"why\": " + str(d.why) + "}";
+           ", \"delta_bic\": " + num(d.delta_bic) + ", \"selection_neg2ll\": " + num(d.est_cost) +
+           ", \"validation_cost\": " + num(d.val_cost) + ", \"why\": " + str(d.why) + "}";
   }) << ",\n";
   o << "  \"parameters\": " << list(r.params, [](const ParamReport& p) {
     return "{\"name\": " + str(p.name) + ", \"unit\": " + str(p.unit) +
@@ -116,7 +121,8 @@ std::string greybox_json(const GreyResult& r, const std::string& cmd) {
                        ", \"identified\": " + axis_json(s.free_run[0]) +
                        ", \"as_given\": " + axis_json(s.free_run[1]) +
                        ", \"hold\": " + axis_json(s.free_run[2]) +
-                       ", \"constant_velocity\": " + axis_json(s.free_run[3]) + "}";
+                       ", \"constant_velocity\": " + axis_json(s.free_run[3]) +
+                       ", \"final\": " + axis_json(s.free_run[4]) + "}";
               })
       << ",\n     \"plant_change\": {\"detected\": " << (rep.change.detected ? "true" : "false")
       << ", \"axis\": " << (rep.change.axis.empty() ? std::string("null") : str(rep.change.axis))
@@ -159,8 +165,8 @@ std::string greybox_markdown(const GreyResult& r, const std::string& cmd) {
     o << "\n";
     for (const auto& v : rep.verdicts) o << "- " << v << "\n";
     o << "\nPer transient segment (free run from the measured state at its start), pitch / yaw:\n\n"
-         "| segment | held out | identified | as given | hold | constant velocity |\n"
-         "|---|---|---|---|---|---|\n";
+         "| segment | held out | identified | as given | hold | constant velocity | final |\n"
+         "|---|---|---|---|---|---|---|\n";
     for (const SegmentRow& s : rep.segments) {
       o << "| " << txt(s.t0_s) << "-" << txt(s.t1_s) << " s | " << (s.held_out ? "yes" : "no");
       for (const AxisScore& a : s.free_run) o << " | " << txt(a.pitch) << " / " << txt(a.yaw);
@@ -179,10 +185,14 @@ std::string greybox_markdown(const GreyResult& r, const std::string& cmd) {
     o << "| " << p.name << " [" << p.unit << "] | " << txt(p.value, 4) << " | "
       << txt(p.posterior_sd, 2) << " | " << txt(p.prior, 4) << " ± " << txt(p.prior_sd, 2) << " | "
       << txt(p.phys_lo, 3) << "-" << txt(p.phys_hi, 3) << " | "
-      << (p.plausible ? "" : "**implausible** ") << (p.identified ? "" : "held by the prior")
+      << (p.plausible ? "" : "**implausible** ")
+      << (p.identified                         ? ""
+          : p.source.rfind("as given", 0) == 0 ? p.source
+                                               : "held by the prior")
       << " |\n";
   }
-  o << "\n## Effects tried\n\n| round | effect | ΔBIC | held-out cost | decision "
+  o << "\n## Effects tried (fitted on the selection part, judged on its validation part)\n\n"
+       "| round | effect | ΔBIC | validation cost | decision "
        "|\n|---|---|---|---|---|\n";
   for (const EffectDecision& d : r.decisions) {
     o << "| " << d.round << " | " << d.effect << " | " << txt(d.delta_bic) << " | "
@@ -218,7 +228,10 @@ void write_greybox_report(const GreyResult& r, const std::vector<Record>& record
   write("model.pbtxt",
         greybox_pbtxt(r.written, records.front().period_s, "identified",
                       r.kept_as_given ? "declared model as given (identification did not beat it)"
-                                      : "grey-box identified from " + records.front().name));
+                      : r.axis_as_given[0] || r.axis_as_given[1]
+                          ? "grey-box identified from " + records.front().name +
+                                ", one axis as given (see report.md)"
+                          : "grey-box identified from " + records.front().name));
 }
 
 }  // namespace aero::sysid

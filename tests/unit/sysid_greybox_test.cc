@@ -115,6 +115,13 @@ TEST(GreyChange, MassAddedMidRecordIsFoundFromTheResidualWithItsTime) {
   EXPECT_FALSE(none.detected) << none.axis << " at " << none.t_s << ", t² " << none.statistic;
 }
 
+// The effect decisions, for a failure's message.
+std::string decisions(const GreyResult& r) {
+  std::string s;
+  for (const EffectDecision& d : r.decisions) s += "\n  " + d.effect + ": " + d.why;
+  return s;
+}
+
 GreyOptions fast_options() {
   GreyOptions o;
   o.max_steps = 2;
@@ -129,8 +136,8 @@ TEST(GreyIdentify, FindsA30msInputDelayAndNamesNothingElse) {
   c.duration_s = 60.0;
   std::vector<Record> recs = {generate_open_loop(truth, c)};
   const GreyResult r = identify_greybox(recs, thesis(), fast_options());
-  EXPECT_TRUE(has(r.effects, "input_delay v0"));
-  EXPECT_EQ(r.effects.size(), 1u);
+  EXPECT_TRUE(has(r.effects, "input_delay v0")) << decisions(r);
+  EXPECT_EQ(r.effects.size(), 1u) << decisions(r);
   EXPECT_NEAR(r.identified.rotor[0].delay_periods * 0.002, 0.030, 0.004);
 }
 
@@ -144,7 +151,7 @@ TEST(GreyIdentify, EffectOutsideTheLibraryIsReportedUnexplainedNotNamed) {
   };
   std::vector<Record> recs = {generate_open_loop(truth, c)};
   const GreyResult r = identify_greybox(recs, thesis(), fast_options());
-  EXPECT_TRUE(r.effects.empty()) << r.effects.front();
+  EXPECT_TRUE(r.effects.empty()) << decisions(r);
   bool pitch = false;
   for (const auto& u : r.unexplained) pitch |= u.axis == "pitch";
   EXPECT_TRUE(pitch);

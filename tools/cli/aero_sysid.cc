@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/text_proto.h"
-#include "aero/config/controller_loader.h"
 #include "aero/sysid/experiment.h"
 #include "aero/sysid/greybox_experiment.h"
 #include "aero/sysid/greybox_report.h"
@@ -26,8 +26,9 @@ const char* const kUsage =
 
 Grey-box (docs/SYSID.md, issue 14): fits the thesis' nonlinear model Eq. 18-19 with its
 values as priors to several records of one rig at once, tries the effect library (motor
-lag, rotor reaction, thrust inflow, input delay), keeps the result only if it is no worse
-on held-out data than the model as given, and scores it beside hold and constant velocity.
+lag, rotor reaction, thrust inflow, input delay; each judged on a validation part of the
+estimation data), keeps the result on each axis only where it is no worse on held-out
+data than the model as given, and scores it beside hold and constant velocity.
 
   --record CSV        columns t,v0,v1 and any of pitch,yaw,pitch_rate,yaw_rate,
                       rotor0_speed,rotor1_speed; a file with t and rotor speeds only is
@@ -35,7 +36,6 @@ on held-out data than the model as given, and scores it beside hold and constant
                       primary one (its held-out part is the claim); :hold=pitch says that
                       joint was locked (otherwise a missing axis is chosen held or free by
                       the declared model's fit, and said)
-  --prior-weight W    a 1-sigma move from a prior costs an NRMSE^2 of W (default 0.01)
   --est-fraction F    estimation share of the primary record (default 0.6; moved by
                       excitation, see the report)
   --max-steps N       at most N effects added (default 6)
@@ -178,10 +178,12 @@ int main(int argc, char** argv) {
       continue;
     }
     static const char* const kValued[] = {
-        "--input",        "--out",           "--model",        "--config-dir",        "--resample",
-        "--est-fraction", "--smooth-window", "--sim-horizon",  "--oe-horizon",        "--alpha",
-        "--max-steps",    "--generate",      "--truth",        "--duration",          "--seed",
-        "--pitch-range",  "--record",        "--prior-weight", "--generate-open-loop"};
+        "--input",         "--out",         "--model",
+        "--config-dir",    "--resample",    "--est-fraction",
+        "--smooth-window", "--sim-horizon", "--oe-horizon",
+        "--alpha",         "--max-steps",   "--generate",
+        "--truth",         "--duration",    "--seed",
+        "--pitch-range",   "--record",      "--generate-open-loop"};
     bool known = false;
     for (const char* k : kValued) known = known || a == k;
     if (!known) usage_error("unknown option " + a);
@@ -189,8 +191,6 @@ int main(int argc, char** argv) {
     const char* v = argv[++i];
     if (a == "--record")
       records.push_back(v);
-    else if (a == "--prior-weight")
-      grey.fit.prior_weight = number("--prior-weight", v);
     else if (a == "--generate-open-loop")
       generate_open_loop = v;
     else if (a == "--input")
@@ -254,7 +254,6 @@ int main(int argc, char** argv) {
     if (!input.empty()) usage_error("--record and --input do not mix");
     grey.est_fraction = opt.est_fraction;
     grey.max_steps = opt.max_steps;
-    if (!(grey.fit.prior_weight > 0.0)) usage_error("--prior-weight must be > 0");
     if (!(grey.est_fraction > 0.1 && grey.est_fraction < 0.95))
       usage_error("--est-fraction must be in (0.1, 0.95)");
     return run_greybox(records, out, config_dir, grey, command_line);
