@@ -441,7 +441,7 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   for (int round = 1; round <= o.max_steps; ++round) {
     int best_i = -1;
     FitResult best_fit;
-    double best_val = cur_val, best_ll = 0.0;
+    double best_val = cur_val, best_ll = 0.0, best_dbic = 0.0;
     for (std::size_t i = 0; i < library.size(); ++i) {
       const GreyEffect& e = library[i];
       if (has_effect(cur.params, e)) continue;
@@ -459,8 +459,11 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
           continue;
         }
       }
+      // Screening: warm-started from the current fit, two iterations (the values the new
+      // effect competes with have to move too: with them held, a delay or a reaction
+      // is not found). The one chosen is refitted further below.
       FitOptions short_fit = cand;
-      short_fit.max_iterations = 4;
+      short_fit.max_iterations = 2;
       FitResult f = fit_greybox(start, sel, short_fit, neff);
       for (int pass = 0; pass < 3 && e.name == "input_delay"; ++pass) {
         // The fit may have absorbed part of the delay into other values: search again with
@@ -486,8 +489,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       }
       // Both have to agree: the estimation part (BIC over the effective samples: the
       // effect pays for its values) and the validation part, which its fit has not seen:
-      // there it has to remove a noticeable share (o.min_validation_gain) of what is left;
-      // less is within what the few-iteration candidate fits move by themselves.
+      // there the effect has to remove a noticeable share (o.min_validation_gain) of what
+      // is left; less is within what the two-iteration screening fits move by themselves.
       if (dbic >= 0.0) {
         d.why = "BIC does not fall (" + fmt(dbic) + "; validation " + fmt(cur_val) + " → " +
                 fmt(val) + ")";
@@ -499,8 +502,10 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       } else {
         d.why = "candidate (ΔBIC " + fmt(dbic) + ", validation " + fmt(cur_val) + " → " + fmt(val) +
                 ")";
-        if (val < best_val)
-          best_i = static_cast<int>(i), best_fit = f, best_val = val, best_ll = ll;
+        // Ranked by the estimation evidence; the validation part vetoes.
+        if (dbic < best_dbic)
+          best_i = static_cast<int>(i), best_fit = f, best_val = val, best_ll = ll,
+          best_dbic = dbic;
       }
       res.decisions.push_back(d);
     }
@@ -512,7 +517,12 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
         d.accepted = true, d.why = "added: " + d.why;
     }
     res.effects.push_back(effect_label(e));
-    cur = best_fit, cur_ll = best_ll, cur_val = best_val;
+    FitOptions whole = cand;
+    whole.max_iterations = 6;
+    cur = fit_greybox(best_fit.params, sel, whole, neff);
+    cur_ll = neg2ll(channel_errors(cur.params, sel, false, quiet), neff);
+    cur_val = angle_cost(channel_errors(cur.params, sel, true, quiet));
+    (void)best_ll;
   }
 
   // 3. The chosen structure on all estimation data (warm start), with its posterior.
