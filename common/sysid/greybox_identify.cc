@@ -418,7 +418,11 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   say(o, "sysid: fitting the declared model (Eq. 18-19, thesis values as priors)");
   FitOptions cand = quiet;
   cand.posterior = false;
-  FitResult cur = fit_greybox(res.declared, sel, cand);
+  // The selection compares fits at their optimum (LM until its step gains < 0.01 in L):
+  // a base fit stopped early would let any candidate win by the extra iterations it gets.
+  FitOptions converge = cand;
+  converge.max_iterations = o.selection_max_iterations;
+  FitResult cur = fit_greybox(res.declared, sel, converge);
   // n_c of the declared fit's residual for every comparison: the same for every model
   // compared (a better fit whitens its residual; counting that as more data would punish it).
   const std::vector<double> neff = n_eff_of(channel_errors(cur.params, sel, false, quiet));
@@ -438,10 +442,46 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   }
   const int max_delay =
       std::max(1, static_cast<int>(std::lround(o.max_delay_s / records[0].period_s)));
+  // A fit of a candidate; a delay is searched again over the grid with the refitted
+  // values (the fit may have absorbed part of the delay into them) and refitted, until
+  // it stays.
+  const auto fit_delay_searched = [&](const GreyBoxParams& start, const GreyEffect& e,
+                                      const FitOptions& fit_o) {
+    FitResult f = fit_greybox(start, sel, fit_o, neff);
+    for (int pass = 0; pass < 3 && e.name == "input_delay"; ++pass) {
+      GreyBoxParams again = f.params;
+      again.rotor[e.motor].delay_periods = best_delay(again, e.motor, sel, quiet, neff, max_delay);
+      if (again.rotor[e.motor].delay_periods == f.params.rotor[e.motor].delay_periods) break;
+      f = fit_greybox(again, sel, fit_o, neff);
+    }
+    return f;
+  };
+  // The delay by its profile: on a coarse grid (every 10 ms) the other values are refitted
+  // (two iterations) at each delay, so that a fit which has absorbed part of the delay into
+  // them does not hold the search at a smaller one; the cost is compared at each point's
+  // fit. The whole-period search and the refits around the best point follow.
+  const auto profiled_delay = [&](const GreyBoxParams& p, int motor) -> GreyBoxParams {
+    const int step = std::max(1, static_cast<int>(std::lround(0.01 / records[0].period_s)));
+    FitOptions two = cand;
+    two.max_iterations = 2;
+    int best = 0;
+    double best_ll = neg2ll(channel_errors(p, sel, false, quiet), neff);
+    GreyBoxParams best_p = p;
+    for (int d = step; d <= max_delay; d += step) {
+      GreyBoxParams q = p;
+      q.rotor[motor].delay_periods = d;
+      const FitResult f = fit_greybox(q, sel, two, neff);
+      const double ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
+      if (ll < best_ll) best_ll = ll, best = d, best_p = f.params;
+    }
+    best_p.rotor[motor].delay_periods =
+        best == 0 ? 0 : best_delay(best_p, motor, sel, quiet, neff, max_delay);
+    return best_p;
+  };
   for (int round = 1; round <= o.max_steps; ++round) {
     int best_i = -1;
     FitResult best_fit;
-    double best_val = cur_val, best_ll = 0.0, best_dbic = 0.0;
+    double best_dbic = 0.0;
     for (std::size_t i = 0; i < library.size(); ++i) {
       const GreyEffect& e = library[i];
       if (has_effect(cur.params, e)) continue;
@@ -450,8 +490,7 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       GreyBoxParams start = with_effect(cur.params, e);
       int added = static_cast<int>(free_params(start).size() - cur.free.size());
       if (e.name == "input_delay") {
-        start.rotor[e.motor].delay_periods =
-            best_delay(start, e.motor, sel, quiet, neff, max_delay);
+        start = profiled_delay(start, e.motor);
         added = 1;
         if (start.rotor[e.motor].delay_periods == 0) {
           res.decisions.push_back(
@@ -461,21 +500,21 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       }
       // Screening: warm-started from the current fit, two iterations (the values the new
       // effect competes with have to move too: with them held, a delay or a reaction
-      // is not found). The one chosen is refitted further below.
+      // is not found). A candidate whose BIC falls there is fitted on to its optimum
+      // before it is judged: two iterations leave a fit short of it by more than the
+      // validation margin (at the noise floor a true 30 ms delay looked worse than none).
       FitOptions short_fit = cand;
       short_fit.max_iterations = 2;
-      FitResult f = fit_greybox(start, sel, short_fit, neff);
-      for (int pass = 0; pass < 3 && e.name == "input_delay"; ++pass) {
-        // The fit may have absorbed part of the delay into other values: search again with
-        // the refitted ones, then refit, until the delay stays.
-        GreyBoxParams again = f.params;
-        again.rotor[e.motor].delay_periods =
-            best_delay(again, e.motor, sel, quiet, neff, max_delay);
-        if (again.rotor[e.motor].delay_periods == f.params.rotor[e.motor].delay_periods) break;
-        f = fit_greybox(again, sel, short_fit, neff);
+      FitResult f = fit_delay_searched(start, e, short_fit);
+      double ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
+      double dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
+      bool converged = false;
+      if (dbic < 0.0) {
+        f = fit_delay_searched(f.params, e, converge);
+        ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
+        dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
+        converged = true;
       }
-      const double ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
-      const double dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
       const double val = angle_cost(channel_errors(f.params, sel, true, quiet));
       EffectDecision d{effect_label(e), round, ll, val, dbic, false, ""};
       std::vector<std::string> implausible;
@@ -490,10 +529,11 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       // Both have to agree: the estimation part (BIC over the effective samples: the
       // effect pays for its values) and the validation part, which its fit has not seen:
       // there the effect has to remove a noticeable share (o.min_validation_gain) of what
-      // is left; less is within what the two-iteration screening fits move by themselves.
+      // is left, judged at the candidate's converged fit.
+      const std::string at = converged ? "" : " at screening";
       if (dbic >= 0.0) {
-        d.why = "BIC does not fall (" + fmt(dbic) + "; validation " + fmt(cur_val) + " → " +
-                fmt(val) + ")";
+        d.why = "BIC does not fall" + at + " (" + fmt(dbic) + "; validation " + fmt(cur_val) +
+                " → " + fmt(val) + ")";
       } else if (!(val < (1.0 - o.min_validation_gain) * cur_val)) {
         d.why = "validation cost does not fall by " + fmt(o.min_validation_gain * 100.0) + "% (" +
                 fmt(cur_val) + " → " + fmt(val) + "; ΔBIC " + fmt(dbic) + ")";
@@ -503,10 +543,11 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
         d.why = "candidate (ΔBIC " + fmt(dbic) + ", validation " + fmt(cur_val) + " → " + fmt(val) +
                 ")";
         // Ranked by the estimation evidence; the validation part vetoes.
-        if (dbic < best_dbic)
-          best_i = static_cast<int>(i), best_fit = f, best_val = val, best_ll = ll,
-          best_dbic = dbic;
+        if (dbic < best_dbic) best_i = static_cast<int>(i), best_fit = f, best_dbic = dbic;
       }
+      if (e.name == "input_delay")
+        d.why += "; delay " +
+                 fmt(f.params.rotor[e.motor].delay_periods * records[0].period_s * 1e3) + " ms";
       res.decisions.push_back(d);
     }
     if (best_i < 0) break;
@@ -517,12 +558,9 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
         d.accepted = true, d.why = "added: " + d.why;
     }
     res.effects.push_back(effect_label(e));
-    FitOptions whole = cand;
-    whole.max_iterations = 6;
-    cur = fit_greybox(best_fit.params, sel, whole, neff);
+    cur = best_fit;
     cur_ll = neg2ll(channel_errors(cur.params, sel, false, quiet), neff);
     cur_val = angle_cost(channel_errors(cur.params, sel, true, quiet));
-    (void)best_ll;
   }
 
   // 3. The chosen structure on all estimation data (warm start), with its posterior.

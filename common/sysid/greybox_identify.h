@@ -95,6 +95,9 @@ struct GreyOptions {
   std::vector<double> horizons_s = {0.1, 0.5, 1.0, 2.0};
   double k_step_every_s = 0.1;
   int max_steps = 6;
+  // Selection fits (the declared one, each candidate after screening) run until an LM step
+  // gains < 0.01 in L or this many iterations: candidates are compared at their optimum.
+  int selection_max_iterations = 30;
   double min_validation_gain = 0.05;  // share of the validation cost an effect must remove
   double unexplained_nrmse = 0.05;    // k-step (0.5 s) residual share above which it is said
   std::function<void(const std::string&)> progress;
