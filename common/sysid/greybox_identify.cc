@@ -481,7 +481,7 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   for (int round = 1; round <= o.max_steps; ++round) {
     int best_i = -1;
     FitResult best_fit;
-    double best_dbic = 0.0;
+    double best_val = INFINITY;
     for (std::size_t i = 0; i < library.size(); ++i) {
       const GreyEffect& e = library[i];
       if (has_effect(cur.params, e)) continue;
@@ -500,16 +500,18 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       }
       // Screening: warm-started from the current fit, two iterations (the values the new
       // effect competes with have to move too: with them held, a delay or a reaction
-      // is not found). A candidate whose BIC falls there is fitted on to its optimum
-      // before it is judged: two iterations leave a fit short of it by more than the
+      // is not found). Two iterations leave a fit short of its optimum by more than the
       // validation margin (at the noise floor a true 30 ms delay looked worse than none).
       FitOptions short_fit = cand;
       short_fit.max_iterations = 2;
       FitResult f = fit_delay_searched(start, e, short_fit);
       double ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
       double dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
+      // Promising on either count (BIC falls, or the validation cost by the margin): fitted
+      // on to the optimum, where both are judged. A short fit can be far from it either way.
       bool converged = false;
-      if (dbic < 0.0) {
+      const double val_screen = angle_cost(channel_errors(f.params, sel, true, quiet));
+      if (dbic < 0.0 || val_screen < (1.0 - o.min_validation_gain) * cur_val) {
         f = fit_delay_searched(f.params, e, converge);
         ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
         dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
@@ -542,8 +544,9 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       } else {
         d.why = "candidate (ΔBIC " + fmt(dbic) + ", validation " + fmt(cur_val) + " → " + fmt(val) +
                 ")";
-        // Ranked by the estimation evidence; the validation part vetoes.
-        if (dbic < best_dbic) best_i = static_cast<int>(i), best_fit = f, best_dbic = dbic;
+        // Of those both admit, the one that predicts the validation part best (it has not
+        // seen it; all are compared at their optimum).
+        if (val < best_val) best_i = static_cast<int>(i), best_fit = f, best_val = val;
       }
       if (e.name == "input_delay")
         d.why += "; delay " +
