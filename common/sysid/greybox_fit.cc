@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "aero/sysid/statistics.h"
 
@@ -266,7 +267,7 @@ FitResult fit_greybox(const GreyBoxParams& start, const std::vector<FitSet>& set
   Eigen::MatrixXd jac(static_cast<Eigen::Index>(cur.e.size()), np);
   const auto jacobian = [&](const Eigen::VectorXd& zz, const Residuals& r0) {
     const Eigen::VectorXd e0 = as_vector(r0);
-    for (int i = 0; i < np; ++i) {
+    const auto column = [&](int i) {
       // 0.02 σ: wide enough to step over the stick/slip switching of a free run.
       double h = 0.02;
       if (zz[i] + h > hi[i]) h = -h;
@@ -274,7 +275,17 @@ FitResult fit_greybox(const GreyBoxParams& start, const std::vector<FitSet>& set
       zp[i] += h;
       const Residuals rp = eval(zp);
       jac.col(i) = (as_vector(rp) - e0) / h;
+    };
+    // The columns are independent free runs: one per thread (the same numbers either way).
+    const int threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, np);
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) {
+      pool.emplace_back([&, t] {
+        for (int i = t; i < np; i += threads) column(i);
+      });
     }
+    for (int i = 0; i < np; i += threads) column(i);
+    for (std::thread& th : pool) th.join();
   };
   for (int it = 0; it < o.max_iterations && np > 0; ++it) {
     jacobian(z, cur);
