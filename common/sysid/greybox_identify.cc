@@ -431,8 +431,9 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   double cur_val = angle_cost(channel_errors(cur.params, sel, true, quiet));
 
   // 2. The library, one effect at a time: each candidate warm-started from the current fit
-  // (a few iterations: the other values are near their optimum already); the one that
-  // lowers the validation cost most is added if BIC falls too and its values are physical.
+  // (screened with a few iterations, then fitted to its optimum when promising); of those
+  // whose BIC falls, whose validation cost falls by the margin and whose values are
+  // physical, the one that lowers the validation cost most is added.
   std::vector<GreyEffect> library;
   for (int m = 0; m < 2; ++m) {
     library.push_back({"motor_lag", m});

@@ -7,10 +7,11 @@
 //      judges them, so the primary record's held-out part is never used to choose. The
 //      declared structure is fitted (posterior mode, greybox_fit.h), then each library
 //      effect (motor_lag, rotor_reaction, thrust_inflow per motor, input_delay per motor)
-//      is tried, warm-started; of those whose BIC falls, whose validation cost of the angles
+//      is tried, warm-started, and fitted to its optimum when promising (a delay by its
+//      profile over a grid); of those whose BIC falls, whose validation cost of the angles
 //      falls by at least min_validation_gain and whose values are physical, the one with the
-//      lowest BIC is added and the model refitted; repeat. The chosen
-//      structure is then fitted on all estimation data;
+//      lowest validation cost is added; repeat. The chosen structure is then fitted on all
+//      estimation data;
 //   4. per axis, the result is kept only where it is no worse on held-out data than the
 //      declared model as given; an axis that is worse gets its own parameters as given and
 //      the rest is refitted; if still worse, the model as given is kept (the report says why);
