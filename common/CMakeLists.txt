@@ -5,6 +5,7 @@
 #
 #   model ← scenario, control, estimation, loop ← scoring ← sim ← config ← studies, sysid
 #   log (the run log), util (CSV, plots)          dds (in ../common/dds: wire ↔ core)
+#   model, scenario ← bound (the performance bound of issue 15: an optimiser, no controller)
 
 # aero_layer(NAME DIR SOURCES... DEPENDS targets...): library aero_<NAME> from DIR's files,
 # its headers reachable as "aero/<NAME>/x.h" by whoever links it.
@@ -57,11 +58,12 @@ target_link_libraries(aero_proto PUBLIC protobuf::libprotobuf)
 target_compile_options(aero_proto PRIVATE -w)
 set_target_properties(aero_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-foreach(layer model scenario control estimation loop scoring sim log util config studies sysid)
+foreach(layer model scenario bound control estimation loop scoring sim log util config studies sysid)
   aero_sources(${layer}_SRCS ${layer})
 endforeach()
 aero_layer(model SOURCES ${model_SRCS} DEPENDS Eigen3::Eigen)
 aero_layer(scenario SOURCES ${scenario_SRCS} DEPENDS aero_model)
+aero_layer(bound SOURCES ${bound_SRCS} DEPENDS aero_model aero_scenario)
 aero_layer(control SOURCES ${control_SRCS} DEPENDS aero_model)
 aero_layer(estimation SOURCES ${estimation_SRCS} DEPENDS aero_model)
 aero_layer(loop SOURCES ${loop_SRCS} DEPENDS aero_model)
