@@ -80,6 +80,7 @@ class MpcController final : public Controller {
   }
 
   const MpcDesign& design() const { return design_; }
+  const MpcConfig& config() const { return config_; }
   int last_qp_iterations() const { return state_.last_qp_iterations; }
   QpStatus last_qp_status() const { return state_.last_qp_status; }
 

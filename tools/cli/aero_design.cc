@@ -1,14 +1,15 @@
 // aero_design: what a controller's design computed, as JSON, to check against MATLAB/Octave.
 //   aero_design NAME [--json] [--config-dir D]
 // NAME is a file in D/controllers (lqr, mpc, mrac, cascade, ...).
+#include <cmath>
 #include <complex>
 #include <iostream>
 #include <sstream>
 #include <string>
 
+#include "aero/config/controller_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/control/cascade.h"
-#include "aero/config/controller_loader.h"
 #include "aero/control/lqr.h"
 #include "aero/control/mpc.h"
 #include "aero/control/mrac.h"
@@ -23,6 +24,7 @@ const char* kUsage =
     "observer gains, poles and the matrices used (row-major nested arrays).\n";
 
 std::string num(double v) {
+  if (!std::isfinite(v)) return "null";  // JSON has no inf or nan
   std::ostringstream os;
   os.precision(17);
   os << v;
@@ -72,9 +74,27 @@ std::string lqr_json(const LqrController& c) {
 
 std::string mpc_json(const MpcController& c) {
   const MpcDesign& d = c.design();
+  const MpcConfig& k = c.config();
+  const auto pair = [](const auto& v) {
+    return "[" + num(static_cast<double>(v[0])) + ", " + num(static_cast<double>(v[1])) + "]";
+  };
   std::ostringstream os;
+  // The tuning beside what it produced, so a table of designs needs no second file.
   os << "  \"method\": \"Laguerre MPC (Wang ch. 3), augmented model Eq. 57\",\n"
      << "  \"period_s\": " << num(d.plant.period_s) << ",\n"
+     << "  \"prediction_horizon\": " << k.prediction_horizon << ",\n"
+     << "  \"prediction_horizon_s\": " << num(k.prediction_horizon * k.sample_time_s) << ",\n"
+     << "  \"laguerre_n\": " << pair(k.laguerre_n) << ",\n"
+     << "  \"laguerre_a\": " << pair(k.laguerre_a) << ",\n"
+     << "  \"output_weight_1_rad2\": " << pair(k.output_weight) << ",\n"
+     << "  \"input_weight_1_v2\": " << pair(k.input_weight) << ",\n"
+     << "  \"u_min_v\": " << num(k.u_min_v) << ",\n  \"u_max_v\": " << num(k.u_max_v) << ",\n"
+     << "  \"du_max_v_per_sample\": " << num(k.du_max_v) << ",\n"
+     << "  \"constraint_samples\": " << k.constraint_samples << ",\n"
+     << "  \"voltage_limit_v\": " << num(k.voltage_limit_v) << ",\n"
+     << "  \"qp_solver\": \"" << (k.qp_solver == QpSolver::kActiveSet ? "active_set" : "hildreth")
+     << "\",\n  \"qp_max_iterations\": " << k.qp_max_iterations << ",\n"
+     << "  \"qp_tolerance\": " << num(k.qp_tolerance) << ",\n"
      << "  \"am\": " << matrix(d.plant.a) << ",\n  \"bm\": " << matrix(d.plant.b) << ",\n"
      << "  \"a_aug\": " << matrix(d.a) << ",\n  \"b_aug\": " << matrix(d.b) << ",\n"
      << "  \"c_aug\": " << matrix(d.c) << ",\n  \"omega\": " << matrix(d.omega) << ",\n"

@@ -15,17 +15,19 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "aero/bound/performance_bound.h"
+#include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
 #include "aero/config/text_proto.h"
-#include "aero/config/controller_loader.h"
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"
 #include "aero/sim/closed_loop.h"
@@ -37,7 +39,7 @@ using namespace aero;
 
 const char* kUsage =
     "usage: aero_table --out DIR [--config-dir D] [--controllers a,b,...] [--cases c,...]\n"
-    "                  [--sensors S] [--estimator E] [--seed N] [--no-plots]\n"
+    "                  [--sensors S] [--estimator E] [--seed N] [--no-plots] [--no-bound]\n"
     "Runs every controller in-process on {linear, nonlinear} x {test1, test2, test1_edited}\n"
     "and writes DIR/table.md (thesis Tables 5-6 form), DIR/table.json and one PNG per cell.\n"
     "  --controllers  controller files in D/controllers (default: cascade,lqr,mpc,mrac,\n"
@@ -48,13 +50,21 @@ const char* kUsage =
     "                 the AERO's encoders and gyro; 'ideal': the true state)\n"
     "  --estimator    the state estimator: a name in D/estimators or a .pbtxt (default:\n"
     "                 kalman; 'passthrough' with ideal sensors is the noise-free table)\n"
-    "  --seed         sensor noise seed, the same for every cell (default: the sensor file's)\n";
+    "  --seed         sensor noise seed, the same for every cell (default: the sensor file's)\n"
+    "  --no-bound     skip the performance bound of each case (tools/aero bound; the\n"
+    "                 nonlinear ones take 1-2 min each), printed beside every PI as a ratio\n";
 
 struct Case {
   std::string plant;  // linear | nonlinear
   std::string test;   // test1 | test2 | test1_edited
   std::string plant_file, scenario_file;
   std::string name() const { return plant + "_" + test; }
+};
+
+// The no-preview bound of a case (docs/CONTROLLERS.md, "The bound"), NAN when not computed.
+struct CaseBound {
+  double pi = NAN;
+  bool converged = false;
 };
 
 struct Cell {
@@ -140,6 +150,7 @@ int main(int argc, char** argv) {
                                           "mrac_normalized", "mrac_fixed"};
   std::vector<std::string> case_filter;
   bool plots = true;
+  bool with_bound = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const auto value = [&]() -> std::string {
@@ -175,6 +186,8 @@ int main(int argc, char** argv) {
       seed = n;
     } else if (a == "--no-plots") {
       plots = false;
+    } else if (a == "--no-bound") {
+      with_bound = false;
     } else {
       std::cerr << "aero_table: unknown argument '" << a << "'\n" << kUsage;
       return 2;
@@ -221,6 +234,7 @@ int main(int argc, char** argv) {
   }
 
   std::vector<Cell> cells;
+  std::map<std::string, CaseBound> bounds;
   try {
     std::filesystem::create_directories(out_dir);
     std::vector<LoadedController> loaded;
@@ -232,6 +246,30 @@ int main(int argc, char** argv) {
       const auto plant = config::load_plant(config_dir + "/" + cs.plant_file);
       const Scenario scenario = config::load_scenario(config_dir + "/" + cs.scenario_file);
       const PlantSimulator sim(plant.model, integration_substeps(scenario.period_s));
+      if (with_bound) {
+        // The bound is on the plant itself: no sensors, no estimator. A nonlinear case starts
+        // each segment from the bound of its linear twin.
+        BoundSeed seed;
+        if (cs.plant == "nonlinear") {
+          std::string twin = cs.plant_file;
+          twin.replace(twin.find("nonlinear"), 9, "linear");
+          const auto seed_plant = config::load_plant(config_dir + "/" + twin);
+          seed = bound_seed_from(std::make_shared<PlantSimulator>(
+                                     seed_plant.model, integration_substeps(scenario.period_s)),
+                                 scenario.period_s, BoundOptions{});
+        }
+        std::cerr << "bound on " << cs.name() << " ... " << std::flush;
+        const auto start = std::chrono::steady_clock::now();
+        const PerformanceBound b =
+            compute_bound(sim, scenario, BoundOptions{}, StateVector::Zero(), seed);
+        bounds[cs.name()] = {b.performance_index, b.converged};
+        std::cerr
+            << "PI " << fmt(b.performance_index, 3)
+            << (b.converged ? "" : " (not every segment converged)") << " ("
+            << fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+                   1)
+            << " s)\n";
+      }
       for (std::size_t c = 0; c < loaded.size(); ++c) {
         Cell cell;
         cell.controller = controllers[c];
@@ -274,6 +312,10 @@ int main(int argc, char** argv) {
   }
 
   const auto thesis = thesis_values();
+  auto bound_of = [&](const std::string& cname) {
+    const auto it = bounds.find(cname);
+    return it == bounds.end() ? NAN : it->second.pi;
+  };
   auto pi_of = [&](const std::string& ctrl, const std::string& cname) -> double {
     for (const Cell& c : cells) {
       if (c.controller == ctrl && c.plant + "_" + c.test == cname) return c.pi;
@@ -299,7 +341,11 @@ int main(int argc, char** argv) {
      << "Performance index PI = ∫(e_pitch² + e_yaw²) dt [rad² s] (Eq. 159), lower is better. "
      << "In brackets: the thesis' value (Tables 5-6; its command signal is not published as "
      << "numbers, so absolute values differ). Test 2 = actuator damage, controllers not "
-     << "re-tuned.\n\n";
+     << "re-tuned.\n\n"
+     << "Beside each PI: its ratio to the bound of that case, the best a controller without "
+     << "preview of set-point changes could reach on the plant itself under ±24 V (`tools/aero "
+     << "bound`, docs/CONTROLLERS.md); n/a when not computed (`--no-bound`). A nonlinear bound "
+     << "is a local optimum, marked * when a segment did not converge.\n\n";
   const std::vector<std::pair<std::string, std::vector<std::string>>> tables = {
       {"Test 1 (Table 5)", {"linear_test1", "nonlinear_test1"}},
       {"Test 2, actuator damage (Table 6)", {"linear_test2", "nonlinear_test2"}},
@@ -310,11 +356,19 @@ int main(int argc, char** argv) {
     for (const auto& c : cols) md << " " << c << " |";
     md << "\n|---|";
     for (std::size_t i = 0; i < cols.size(); ++i) md << "---|";
+    md << "\n| **bound** |";
+    for (const auto& c : cols) {
+      const auto it = bounds.find(c);
+      md << " " << (it == bounds.end() ? "n/a" : fmt(it->second.pi, 2))
+         << (it != bounds.end() && !it->second.converged ? "*" : "") << " |";
+    }
     md << "\n";
     for (const std::string& ctrl : controllers) {
       md << "| " << ctrl << " |";
       for (const auto& c : cols) {
-        md << " " << fmt(pi_of(ctrl, c), 2);
+        const double ratio = pi_of(ctrl, c) / bound_of(c);
+        md << " " << fmt(pi_of(ctrl, c), 2) << " ("
+           << (std::isfinite(ratio) ? fmt(ratio, 2) + "×" : std::string("n/a")) << ")";
         const double t = thesis_of(ctrl, c);
         if (std::isfinite(t)) md << " (" << fmt(t, 0) << ")";
         md << " |";
@@ -378,13 +432,29 @@ int main(int argc, char** argv) {
   md << "\nSee docs/CONTROLLERS.md for why the numbers differ from the thesis.\n";
 
   std::ofstream js(out_dir + "/table.json");
-  js << "{\n  \"sensors\": \"" << sensors_name << "\",\n  \"sensor_seed\": " << seed_used
+  const auto num = [](double v) { return std::isfinite(v) ? fmt(v, 6) : std::string("null"); };
+  js << "{\n  \"bounds\": {";
+  {
+    bool first = true;
+    for (const Case& c : cases) {
+      const auto it = bounds.find(c.name());
+      js << (first ? "" : ", ") << "\"" << c.name()
+         << "\": {\"performance_index\": " << (it == bounds.end() ? "null" : num(it->second.pi))
+         << ", \"converged\": "
+         << (it == bounds.end()     ? "null"
+             : it->second.converged ? "true"
+                                    : "false")
+         << "}";
+      first = false;
+    }
+  }
+  js << "},\n  \"sensors\": \"" << sensors_name << "\",\n  \"sensor_seed\": " << seed_used
      << ",\n  \"estimator\": \"" << estimator_name << "\",\n  \"cells\": [\n";
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const Cell& c = cells[i];
-    const auto num = [](double v) { return std::isfinite(v) ? fmt(v, 6) : std::string("null"); };
     js << "    {\"controller\": \"" << c.controller << "\", \"plant\": \"" << c.plant
        << "\", \"test\": \"" << c.test << "\", \"performance_index\": " << num(c.pi)
+       << ", \"ratio_to_bound\": " << num(c.pi / bound_of(c.plant + "_" + c.test))
        << ", \"thesis_performance_index\": " << num(thesis_of(c.controller, c.plant + "_" + c.test))
        << ", \"max_abs_pitch_deg\": " << num(c.max_pitch_deg)
        << ", \"saturated_fraction\": " << num(c.saturated_fraction)
