@@ -41,8 +41,8 @@ BoxLqProblem small_problem(int stages) {
     s.h(0, 0) = s.h(1, 1) = 2.0;
     s.h(4, 4) = s.h(5, 5) = 1e-3;
     s.g(0) = -0.1;  // a reference of 0.05 rad on pitch
-    s.lo = Eigen::Vector2d(-24.0, -10.0);
-    s.hi = Eigen::Vector2d(24.0, 8.0 + k);
+    s.lo = Eigen::Vector2d(-3.0, -2.0);
+    s.hi = Eigen::Vector2d(3.0, 1.0 + 0.2 * k);
     p.stages.push_back(s);
   }
   p.h_terminal = 50.0 * Eigen::Matrix4d::Identity();
