@@ -170,10 +170,12 @@ bool Arbiter::accept(std::uint64_t k, const InputVector& u, Decision& d) {
   return true;
 }
 
+// Every controller is waited for from the start, heard from or not, until a deadline passes
+// without its answer (then it is stale until it answers the current period again).
 bool Arbiter::ready(std::uint64_t k) const {
   for (const auto& id : config_.known) {
     const bool in_charge = !order_.empty() && id == active();
-    if ((in_charge || (live(id) && latest_.count(id))) && !answered(id, k)) return false;
+    if ((in_charge || live(id)) && !answered(id, k)) return false;
   }
   return true;
 }
@@ -182,7 +184,7 @@ Decision Arbiter::decide(std::uint64_t k, bool deadline_passed) {
   Decision d;
   for (const auto& id : config_.known) {
     const bool silent = !answered(id, k);
-    if (silent && deadline_passed && live(id) && latest_.count(id) && id != active()) {
+    if (silent && deadline_passed && live(id) && id != active()) {
       LoopEvent e;
       e.kind = EventKind::kStoppedAnswering;
       e.k = k;

@@ -64,7 +64,8 @@ class Arbiter {
 
   // Lockstep: true when the controller in charge and every live shadow have answered period
   // k. Waiting for the shadows too keeps a slow shadow from falling behind the plant, so the
-  // run stays deterministic with any number of them.
+  // run stays deterministic with any number of them. Every controller is live from the start
+  // (period 0 waits for all of them) until a deadline passes without its answer.
   bool ready(std::uint64_t k) const;
   // True when the controller in charge has answered period k.
   bool ready_active(std::uint64_t k) const { return !order_.empty() && answered(active(), k); }

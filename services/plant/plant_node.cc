@@ -267,11 +267,15 @@ bool PlantNode::run_realtime() {
   const auto period = std::chrono::nanoseconds(config_.timing.period_ns);
   // The first period is a handshake, as in lockstep: every controller is up and answering.
   arbiter_.begin_period(0);
-  if (exchange(0, 0, after_s(config_.start_timeout_s), true, std::chrono::milliseconds(50))) {
-    spdlog::error("the controllers did not answer the first period");
+  const bool passed =
+      exchange(0, 0, after_s(config_.start_timeout_s), true, std::chrono::milliseconds(50));
+  if (service::StopSignal::instance().requested()) return false;
+  if (passed && !arbiter_.ready_active(0)) {
+    spdlog::error("the controller in charge did not answer the first period");
     return false;
   }
-  apply(0, 0, arbiter_.decide_latest(0));
+  // A shadow that never answered is said and no longer waited for, as in lockstep.
+  apply(0, 0, arbiter_.decide(0, passed));
   auto tick = Clock::now() + period;
   for (std::uint64_t k = 1; k < config_.steps; ++k) {
     k_ = k;

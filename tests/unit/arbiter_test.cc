@@ -247,14 +247,27 @@ TEST(ArbiterLockstep, SilentShadowStopsBeingWaitedForAndIsWaitedForAgainOnceItAn
   EXPECT_TRUE(a.ready(4));
 }
 
-TEST(ArbiterLockstep, ShadowThatNeverAnsweredIsNotWaitedFor) {
+// Period 0 waits for every controller of the run, not only those already heard from: a
+// shadow that starts late (its schedule not in yet) would otherwise join at a later period
+// and its first commands would be missing from the run (CI: lqr's periods 0-24).
+TEST(ArbiterLockstep, ShadowThatNeverAnsweredIsWaitedForUntilADeadlinePasses) {
   Arbiter a(config({"cascade", "lqr"}));
   a.begin_period(0);
   a.offer("cascade", 0, volts(1.0, 2.0));
-  EXPECT_TRUE(a.ready(0));
-  const Decision d = a.decide(0, false);
-  EXPECT_TRUE(d.events.empty());
+  EXPECT_FALSE(a.ready(0)) << "lqr has not answered period 0";
+  const Decision d = a.decide(0, true);
   EXPECT_EQ(d.from, "cascade");
+  a.begin_period(1);
+  a.offer("cascade", 1, volts(1.0, 2.0));
+  EXPECT_TRUE(a.ready(1)) << "after a passed deadline the silent shadow is not waited for";
+  a.decide(1, false);
+  a.begin_period(2);
+  a.offer("lqr", 2, volts(3.0, 4.0));
+  a.offer("cascade", 2, volts(1.0, 2.0));
+  a.decide(2, false);
+  a.begin_period(3);
+  a.offer("cascade", 3, volts(1.0, 2.0));
+  EXPECT_FALSE(a.ready(3)) << "answering the current period makes it live again";
 }
 
 TEST(ArbiterLockstep, WithoutAPassedDeadlineASilentShadowIsStillWaitedFor) {
