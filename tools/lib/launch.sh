@@ -200,6 +200,14 @@ echo "aero run: $scenario on the $plant plant, ${ids[0]} in charge${shadow:+, sh
 wait "$plant_pid"; plant_rc=$?
 # A plant that failed ends no run: the recorder would wait for a finish that never comes.
 ((plant_rc != 0)) && kill -TERM "$recorder" 2>/dev/null
+# The plant is gone, so nothing more can come: a recorder that has not finished 20 s later
+# (it never heard the end: seen once at 1 kHz with 4 controllers in real time) is told to
+# stop, and writes what it has, marked incomplete.
+for _ in $(seq 1 200); do kill -0 "$recorder" 2>/dev/null || break; sleep 0.1; done
+if kill -0 "$recorder" 2>/dev/null; then
+  echo "aero run: the recorder did not finish 20 s after the plant; stopping it" >&2
+  kill -TERM "$recorder" 2>/dev/null
+fi
 wait "$recorder"; recorder_rc=$?
 grep -v '^\[' "$out/logs/recorder.log" || true
 for f in "$out"/logs/*.log; do
