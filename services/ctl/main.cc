@@ -124,8 +124,8 @@ int select_order(dds::Participant& participant, dds::Reader<dds::StatusTopic>& s
   msg::Select sel;
   // Unique enough among the operators of one run; never 0 (the plant's own scripted selects).
   const auto request = static_cast<std::uint32_t>(
-      (static_cast<std::uint32_t>(getpid()) << 12) ^
-          static_cast<std::uint32_t>(Clock::now().time_since_epoch().count()) |
+      ((static_cast<std::uint32_t>(getpid()) << 12) ^
+       static_cast<std::uint32_t>(Clock::now().time_since_epoch().count())) |
       1u);
   sel.request_id(request);
   for (const auto& id : order) sel.order().push_back(id);

@@ -84,7 +84,9 @@ void RecorderNode::record(const std::string& writer, std::uint64_t k, std::int64
   s.set_receive_wall_ns(wall_ns());
   s.set_cdr(cdr_of<Topic>(sample));
   log_->write(s);
-  digest_.add(Topic::kName, writer, k, cdr_of<Topic>(for_digest));
+  // Most samples are digested as they are: serialise once (this runs for every sample).
+  digest_.add(Topic::kName, writer, k,
+              &for_digest == &sample ? s.cdr() : cdr_of<Topic>(for_digest));
 }
 
 void RecorderNode::take_status(const msg::Status& m) {
