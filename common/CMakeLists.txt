@@ -5,6 +5,7 @@
 #
 #   model ← scenario, control, estimation, loop ← scoring ← sim ← config ← studies, sysid
 #   log (the run log), util (CSV, plots)          dds (in ../common/dds: wire ↔ core)
+#   secure (DDS-Security files and their checks) ← dds
 #   model, scenario ← bound (the performance bound of issue 15: an optimiser, no controller)
 
 # aero_layer(NAME DIR SOURCES... DEPENDS targets...): library aero_<NAME> from DIR's files,
@@ -76,7 +77,13 @@ aero_layer(config SOURCES ${config_SRCS}
 aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)
 aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
 
-# The DDS layer: participants with the loopback profile, QoS per topic, wire ↔ core types.
+# DDS-Security material: the lab's files and their checks (OpenSSL), no DDS.
+aero_sources(secure_SRCS secure)
+aero_layer(secure SOURCES ${secure_SRCS} DEPENDS OpenSSL::Crypto)
+
+# The DDS layer: participants with the loopback profile (and DDS-Security when asked), QoS per
+# topic, wire ↔ core types.
 aero_sources(dds_SRCS dds)
 aero_layer(dds SOURCES ${dds_SRCS}
-           DEPENDS aero_msgs aero_control aero_estimation aero_scenario aero_loop spdlog::spdlog)
+           DEPENDS aero_msgs aero_control aero_estimation aero_scenario aero_loop aero_secure
+                   spdlog::spdlog)
