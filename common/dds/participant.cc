@@ -1,14 +1,28 @@
 #include "aero/dds/participant.h"
 
+#include <fastdds/rtps/common/Guid.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
 #include <cstdlib>
+#include <ctime>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 namespace aero::dds {
 namespace {
+
+std::optional<secure::SecurityFiles>& security_files() {
+  static std::optional<secure::SecurityFiles> files;
+  return files;
+}
+
+loop::WriterId id_of(const eprosima::fastrtps::rtps::GUID_t& guid) {
+  loop::WriterId id{};
+  std::copy(guid.guidPrefix.value, guid.guidPrefix.value + 12, id.begin());
+  std::copy(guid.entityId.value, guid.entityId.value + 4, id.begin() + 12);
+  return id;
+}
 
 // Enough unicast discovery ports for every process of a run (plant, estimator, setpoint,
 // recorder, up to 8 controllers, the operator CLI) to find every other one without multicast.
@@ -35,10 +49,53 @@ fdds::DomainParticipantQos loopback_qos(const std::string& name) {
   qos.wire_protocol().builtin.avoid_builtin_multicast = true;
   qos.wire_protocol().builtin.discovery_config.leaseDuration = {3, 0};
   qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = {0, 500000000};
+  if (const auto& files = security()) {
+    for (const auto& [name, value] : secure::dds_properties(*files)) {
+      qos.properties().properties().emplace_back(name, value);
+    }
+  }
   return qos;
 }
 
 }  // namespace
+
+void use_security(const secure::SecurityFiles& files) {
+  secure::check(files, std::time(nullptr));
+  security_files() = files;
+}
+
+const std::optional<secure::SecurityFiles>& security() { return security_files(); }
+
+loop::WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+  loop::WriterId id{};
+  const eprosima::fastrtps::rtps::octet* v = handle.value;
+  std::copy(v, v + 16, id.begin());
+  return id;
+}
+
+void Participant::Directory::on_publisher_discovery(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+  const loop::WriterId id = id_of(info.info.guid());
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (info.status == Status::REMOVED_WRITER) {
+    const auto it = writers_.find(id);
+    if (it != writers_.end()) it->second.present = false;
+    return;
+  }
+  // Discovered, or its QoS changed: a writer's partitions can change while it lives.
+  RemoteWriter w;
+  w.topic = info.info.topicName().to_string();
+  w.partitions = info.info.m_qos.m_partition.getNames();
+  writers_[id] = std::move(w);
+}
+
+std::optional<RemoteWriter> Participant::Directory::find(const loop::WriterId& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = writers_.find(id);
+  if (it == writers_.end()) return std::nullopt;
+  return it->second;
+}
 
 int domain_id_from_env() {
   const char* env = std::getenv("AERO_DOMAIN_ID");
@@ -53,8 +110,17 @@ int domain_id_from_env() {
 
 Participant::Participant(const std::string& name, int domain_id) : name_(name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  participant_ = factory->create_participant(domain_id, loopback_qos(name));
+  // The directory listens from the start: a writer is in it before it can match (Fast DDS
+  // adds a discovered writer's data, and calls us, before pairing it with our readers).
+  participant_ = factory->create_participant(domain_id, loopback_qos(name), &directory_,
+                                             fdds::StatusMask::none());
   if (participant_ == nullptr) {
+    if (const auto& files = security()) {
+      throw DdsError("DDS-Security refused the participant '" + name + "' as identity '" +
+                     files->identity + "' (files " + files->certificate + ", " +
+                     files->permissions + ", " + files->governance +
+                     "; Fast DDS's reason is in the log above)");
+    }
     throw DdsError("cannot create the DDS participant '" + name + "' on domain " +
                    std::to_string(domain_id) +
                    " (is the shared-memory directory /dev/shm writable and are UDP ports "
@@ -70,7 +136,41 @@ Participant::Participant(const std::string& name, int domain_id) : name_(name) {
 Participant::~Participant() {
   if (participant_ == nullptr) return;
   participant_->delete_contained_entities();
+  // The directory (a member) outlives this: discovery may call it until the participant is gone.
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Publisher* Participant::publisher(const std::string& partition) {
+  if (partition.empty()) return publisher_;
+  auto& p = partition_publishers_[partition];
+  if (p == nullptr) {
+    fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+    qos.partition().push_back(partition.c_str());
+    p = participant_->create_publisher(qos);
+    if (p == nullptr) throw DdsError("cannot create a publisher in partition " + partition);
+  }
+  return p;
+}
+
+fdds::Subscriber* Participant::subscriber(const std::string& partition) {
+  if (partition.empty()) return subscriber_;
+  auto& s = partition_subscribers_[partition];
+  if (s == nullptr) {
+    fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    qos.partition().push_back(partition.c_str());
+    s = participant_->create_subscriber(qos);
+    if (s == nullptr) throw DdsError("cannot create a subscriber in partition " + partition);
+  }
+  return s;
+}
+
+std::optional<RemoteWriter> Participant::remote_writer(const loop::WriterId& id) const {
+  return directory_.find(id);
+}
+
+bool Participant::writer_present(const loop::WriterId& id) const {
+  const auto w = directory_.find(id);
+  return w && w->present;
 }
 
 fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport type) {

@@ -4,8 +4,16 @@
 // Loopback only (docs/DESIGN.md, ARCHITECTURE.md): builtin transports off; UDPv4 restricted
 // to 127.0.0.1 plus shared memory; unicast discovery to 127.0.0.1. No packet leaves the host.
 // The domain is AERO_DOMAIN_ID (default 0), so parallel test runs do not see each other.
+//
+// DDS-Security: once use_security() has been called (a process's --secure DIR), every
+// participant of the process authenticates with its role's certificate and is held to its
+// permissions (docs/DESIGN.md, "DDS-Security"). Every participant also keeps a directory of
+// the remote writers it discovered (topic, partitions, still there?): the plant binds a command
+// to its writer's partition (loop/command_authority.h), a reader of a one-writer stream takes
+// one writer at a time (dds/one_writer.h).
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -15,10 +23,15 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "aero/dds/topics.h"
+#include "aero/loop/sole_writer.h"
+#include "aero/secure/security_files.h"
 
 namespace aero::dds {
 
@@ -39,6 +52,25 @@ inline eprosima::fastrtps::Duration_t to_duration(double seconds) {
                                         static_cast<std::uint32_t>(ns % 1000000000));
 }
 
+// Every participant this process creates from now on authenticates as `files.identity` with
+// DDS-Security's built-in plugins. Checks the files first (secure::check) and throws
+// secure::SecurityError naming the file and field that would be refused.
+void use_security(const secure::SecurityFiles& files);
+// The files in use, or none (the plain, unsecured profile).
+const std::optional<secure::SecurityFiles>& security();
+
+// A remote writer as discovery described it.
+struct RemoteWriter {
+  std::string topic;
+  std::vector<std::string> partitions;
+  bool present = true;  // false once it (or its participant) has left the domain
+};
+
+loop::WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handle);
+inline loop::WriterId writer_of(const fdds::SampleInfo& info) {
+  return writer_id(info.publication_handle);
+}
+
 class Participant {
  public:
   // Throws DdsError saying why when the participant cannot be created.
@@ -53,13 +85,35 @@ class Participant {
   fdds::DomainParticipant* raw() { return participant_; }
   fdds::Publisher* publisher() { return publisher_; }
   fdds::Subscriber* subscriber() { return subscriber_; }
+  // A publisher / subscriber in one DDS partition ("" : the default ones), made on first use.
+  fdds::Publisher* publisher(const std::string& partition);
+  fdds::Subscriber* subscriber(const std::string& partition);
   const std::string& name() const { return name_; }
 
+  // What discovery said of a remote writer; none when it never was discovered.
+  std::optional<RemoteWriter> remote_writer(const loop::WriterId& id) const;
+  bool writer_present(const loop::WriterId& id) const;
+
  private:
+  // Discovery's callbacks come on Fast DDS's threads: the directory has its own lock.
+  class Directory : public fdds::DomainParticipantListener {
+   public:
+    void on_publisher_discovery(fdds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
+    std::optional<RemoteWriter> find(const loop::WriterId& id) const;
+
+   private:
+    mutable std::mutex mutex_;
+    std::map<loop::WriterId, RemoteWriter> writers_;
+  };
+
   std::string name_;
+  Directory directory_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Publisher*> partition_publishers_;
+  std::map<std::string, fdds::Subscriber*> partition_subscribers_;
   std::map<std::string, fdds::Topic*> topics_;
 };
 
@@ -70,12 +124,20 @@ class Writer {
   using T = typename Topic::Type;
   explicit Writer(Participant& p, const LoopTiming& timing = {})
       : Writer(p, writer_qos<Topic>(timing)) {}
-  Writer(Participant& p, const fdds::DataWriterQos& qos)
-      : writer_(p.publisher()->create_datawriter(
+  // In DDS partition `partition` ("": the default one).
+  Writer(Participant& p, const LoopTiming& timing, const std::string& partition)
+      : Writer(p, writer_qos<Topic>(timing), partition) {}
+  Writer(Participant& p, const fdds::DataWriterQos& qos, const std::string& partition = "")
+      : writer_(p.publisher(partition)->create_datawriter(
             p.topic(Topic::kName, fdds::TypeSupport(new typename Topic::PubSub)), qos)),
-        publisher_(p.publisher()) {
-    if (writer_ == nullptr)
-      throw DdsError(std::string("cannot create the writer of ") + Topic::kName);
+        publisher_(p.publisher(partition)) {
+    if (writer_ == nullptr) {
+      throw DdsError(std::string("cannot create the writer of ") + Topic::kName +
+                     (partition.empty() ? "" : " in partition " + partition) +
+                     (security()
+                          ? " (not allowed by the permissions of '" + security()->identity + "'?)"
+                          : ""));
+    }
   }
   ~Writer() { publisher_->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
@@ -105,14 +167,19 @@ class Reader {
  public:
   using T = typename Topic::Type;
   explicit Reader(Participant& p, const LoopTiming& timing = {},
-                  ReaderRole role = ReaderRole::kLoop)
-      : Reader(p, reader_qos<Topic>(timing, role)) {}
-  Reader(Participant& p, const fdds::DataReaderQos& qos)
-      : reader_(p.subscriber()->create_datareader(
+                  ReaderRole role = ReaderRole::kLoop, const std::string& partition = "")
+      : Reader(p, reader_qos<Topic>(timing, role), partition) {}
+  Reader(Participant& p, const fdds::DataReaderQos& qos, const std::string& partition = "")
+      : reader_(p.subscriber(partition)->create_datareader(
             p.topic(Topic::kName, fdds::TypeSupport(new typename Topic::PubSub)), qos)),
-        subscriber_(p.subscriber()) {
-    if (reader_ == nullptr)
-      throw DdsError(std::string("cannot create the reader of ") + Topic::kName);
+        subscriber_(p.subscriber(partition)) {
+    if (reader_ == nullptr) {
+      throw DdsError(std::string("cannot create the reader of ") + Topic::kName +
+                     (partition.empty() ? "" : " in partition " + partition) +
+                     (security()
+                          ? " (not allowed by the permissions of '" + security()->identity + "'?)"
+                          : ""));
+    }
     reader_->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
   }
   ~Reader() {

@@ -56,6 +56,8 @@ const char* to_string(EventReason reason) {
       return "not every process was there";
     case EventReason::kRecorderSilent:
       return "the recorder stopped recording";
+    case EventReason::kNotItsId:
+      return "sent by a writer bound to another controller";
   }
   return "?";
 }
@@ -83,6 +85,10 @@ std::string describe(const LoopEvent& e) {
       return at + "select refused" + req + ": " +
              (e.controller.empty() ? "" : "'" + e.controller + "' ") + to_string(e.reason) + newest;
     case EventKind::kCommandRejected:
+      if (e.reason == EventReason::kNotItsId) {
+        return at + "commands claiming '" + e.controller + "' rejected: sent by a writer " +
+               (e.next.empty() ? "bound to no controller" : "bound to '" + e.next + "'");
+      }
       return at + "commands of '" + e.controller + "' rejected: " + to_string(e.reason);
     case EventKind::kStopped:
       return at + "plant stopped: " + to_string(e.reason);

@@ -1,0 +1,52 @@
+// One writer at a time for a one-writer stream (common/loop/sole_writer.h): the first is taken,
+// any other is ignored and counted while it is there, and a new one is taken once it has left.
+#include "aero/loop/sole_writer.h"
+
+#include <gtest/gtest.h>
+
+namespace aero::loop {
+namespace {
+
+WriterId writer(std::uint8_t n) {
+  WriterId id{};
+  id[15] = n;
+  return id;
+}
+
+using V = SoleWriter::Verdict;
+
+TEST(SoleWriter, TheFirstWriterIsTakenAndKept) {
+  SoleWriter s;
+  EXPECT_EQ(s.admit(writer(1), false), V::kNewWriter);
+  EXPECT_EQ(s.admit(writer(1), true), V::kTaken);
+  EXPECT_EQ(s.admit(writer(1), false), V::kTaken);  // its own samples, whatever discovery says
+  EXPECT_EQ(s.writers_taken(), 1u);
+  EXPECT_EQ(s.ignored_samples(), 0u);
+}
+
+TEST(SoleWriter, AnotherWriterIsIgnoredAndCountedWhileTheFirstIsThere) {
+  SoleWriter s;
+  s.admit(writer(1), false);
+  EXPECT_EQ(s.admit(writer(2), true), V::kIgnoredFirst);
+  EXPECT_EQ(s.admit(writer(2), true), V::kIgnored);
+  EXPECT_EQ(s.admit(writer(3), true), V::kIgnoredFirst);
+  EXPECT_EQ(s.admit(writer(1), true), V::kTaken);
+  EXPECT_EQ(s.ignored_samples(), 3u);
+  EXPECT_EQ(s.ignored_writers(), 2u);
+  EXPECT_FALSE(SoleWriter::taken(V::kIgnoredFirst));
+  EXPECT_FALSE(SoleWriter::taken(V::kIgnored));
+}
+
+TEST(SoleWriter, ANewWriterIsTakenOnceTheFirstHasLeft) {
+  // A restarted estimator: its new writer takes over when the old one left the domain.
+  SoleWriter s;
+  s.admit(writer(1), false);
+  EXPECT_EQ(s.admit(writer(2), true), V::kIgnoredFirst);
+  EXPECT_EQ(s.admit(writer(2), false), V::kNewWriter);
+  EXPECT_EQ(*s.current(), writer(2));
+  EXPECT_EQ(s.admit(writer(1), true), V::kIgnoredFirst);  // the old one back: now the other
+  EXPECT_EQ(s.writers_taken(), 2u);
+}
+
+}  // namespace
+}  // namespace aero::loop
