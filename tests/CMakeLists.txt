@@ -18,7 +18,10 @@ endforeach()
 target_link_libraries(setpoint_collector_test PRIVATE aero_service)
 # The performance bound's layer is linked by no other layer.
 target_link_libraries(bound_test PRIVATE aero_bound)
+# The security files' checks (OpenSSL), linked by the DDS layer only.
+target_link_libraries(security_files_test PRIVATE aero_secure)
 
 add_subdirectory(integration)
 add_subdirectory(hil)
 add_subdirectory(fault)
+add_subdirectory(security)

@@ -54,6 +54,9 @@ report::Summary summarize(const RunScore& score, const RunFacts& f) {
   s.set_outside_run(score.outside_run);
   s.set_repeats(score.repeats);
   for (const auto& [id, n] : score.unknown_writers) (*s.mutable_unknown_writers())[id] = n;
+  s.set_secured(f.secured);
+  for (const auto& [what, n] : f.refused_commands) (*s.mutable_refused_commands())[what] = n;
+  for (const auto& [what, n] : f.ignored_samples) (*s.mutable_ignored_samples())[what] = n;
   if (score.performance_index) s.set_pi(*score.performance_index);
   if (score.max_abs_pitch_rad) s.set_max_abs_pitch_deg(rad_to_deg(*score.max_abs_pitch_rad));
   for (const auto& e : f.events) s.add_events(e);
@@ -129,9 +132,10 @@ std::string summary_table(const report::Summary& s, const std::vector<std::strin
   const std::string speed =
       s.wall_s() > 0 ? fmt("%.1fx real time", s.duration_s() / s.wall_s()) : "n/a";
   std::snprintf(line, sizeof line,
-                "\nscenario %s, plant %s, %s, %.1f s at %.0f Hz: %llu periods, lost %llu, "
+                "\nscenario %s, plant %s, %s, %s, %.1f s at %.0f Hz: %llu periods, lost %llu, "
                 "failovers %u, max |pitch| %s, wall %.2f s (%s)\n",
-                s.scenario().c_str(), s.plant().c_str(), s.mode().c_str(), s.duration_s(),
+                s.scenario().c_str(), s.plant().c_str(), s.mode().c_str(),
+                s.secured() ? "secured" : "unsecured", s.duration_s(),
                 s.period_s() > 0 ? 1.0 / s.period_s() : 0.0,
                 static_cast<unsigned long long>(s.steps()),
                 static_cast<unsigned long long>(s.lost_samples()), s.failovers(), pitch.c_str(),

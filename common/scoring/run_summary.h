@@ -5,6 +5,7 @@
 // every period, and (on a simulated plant) the index could be computed. Otherwise `problems`
 // says, in words, what was lost and whose.
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,9 @@ struct RunFacts {
   std::vector<std::string> events;  // the plant's decisions, in words
   std::string digest;
   double wall_s = 0.0;
+  bool secured = false;                                   // the recorder ran with DDS-Security
+  std::map<std::string, std::uint64_t> refused_commands;  // "claimed <- bound": count
+  std::map<std::string, std::uint64_t> ignored_samples;   // stream: count
 };
 
 report::Summary summarize(const RunScore& score, const RunFacts& facts);

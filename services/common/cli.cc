@@ -12,12 +12,17 @@
 #include <thread>
 
 #include "aero/config/text_proto.h"
+#include "aero/dds/participant.h"
+#include "aero/secure/security_files.h"
 
 namespace aero::service {
 
 Args::Args(int argc, char** argv, std::string program, std::string summary,
            std::vector<Option> options)
     : program_(std::move(program)), summary_(std::move(summary)), options_(std::move(options)) {
+  options_.push_back({"--secure", "DIR", "",
+                      "DDS-Security: the lab's certificates and permissions (tools/aero secure "
+                      "init; default $AERO_SECURE_DIR, none: unsecured)"});
   for (const auto& o : options_) values_[o.name] = o.value_name.empty() ? "false" : o.default_value;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -163,10 +168,28 @@ int run_main(const std::function<int()>& body) {
   } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
+  } catch (const secure::SecurityError& e) {
+    spdlog::error("security: {}", e.what());
+    return 2;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;
   }
+}
+
+bool secure_as(const Args& args, const std::string& identity) {
+  return secure_as(args.get("--secure"), identity);
+}
+
+bool secure_as(std::string dir, const std::string& identity) {
+  if (dir.empty()) {
+    const char* env = std::getenv("AERO_SECURE_DIR");
+    if (env != nullptr) dir = env;
+  }
+  if (dir.empty()) return false;
+  dds::use_security(secure::files_for(dir, identity));
+  spdlog::info("DDS-Security on: identity '{}' of {}", identity, dir);
+  return true;
 }
 
 }  // namespace aero::service

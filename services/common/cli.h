@@ -23,6 +23,7 @@ struct Option {
 class Args {
  public:
   // Parses argv; prints usage and exits 0 on --help, 2 on an unknown option or missing value.
+  // Every program also takes --secure DIR (see secure_as).
   Args(int argc, char** argv, std::string program, std::string summary,
        std::vector<Option> options);
   const std::string& get(const std::string& name) const;
@@ -56,9 +57,18 @@ class StopSignal {
 // naming the option on a bad value.
 dds::LoopTiming loop_timing(const Args& args);
 
-// main()'s body: a configuration error (file, line, field) exits 2, any other error 1; each
-// is said once, by this process.
+// main()'s body: a configuration error (file, line, field) or a refused security file exits
+// 2, any other error 1; each is said once, by this process.
 int run_main(const std::function<int()>& body);
+
+// DDS-Security for this process: with --secure DIR (default: $AERO_SECURE_DIR), every
+// participant it creates authenticates as `identity` of the lab in DIR (tools/aero secure
+// init) and is held to that identity's permissions. Checks the files first; throws
+// secure::SecurityError naming the file and field refused. Returns whether it is secured.
+// Call it before the first participant is created.
+bool secure_as(const Args& args, const std::string& identity);
+// The same for a program without Args (aero_ctl): `dir` empty means $AERO_SECURE_DIR.
+bool secure_as(std::string dir, const std::string& identity);
 
 // How long a process's waitset waits: briefly during the start handshake (a match does not
 // wake it, and its peer report should go out soon), longer once the run has begun.

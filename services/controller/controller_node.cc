@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "aero/dds/convert.h"
+#include "aero/loop/command_authority.h"
 #include "aero/loop/start_barrier.h"
 #include "aero/service/cli.h"
 
@@ -20,9 +21,11 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
       timing_(timing),
       participant_("aero_controller_" + id_),
       state_(participant_, timing),
+      estimator_(participant_, "aero/state from the estimator"),
       applied_(participant_, timing),
       setpoint_(participant_),
-      command_(participant_, timing),
+      // Our own partition: with DDS-Security the permissions bind it to our certificate.
+      command_(participant_, timing, loop::command_partition(id_)),
       watch_(participant_),
       peers_(participant_, loop::StartBarrier::controller_process(id_), msg::ROLE_CONTROLLER) {
   peers_.watch(state_);
@@ -83,7 +86,8 @@ void ControllerNode::take_samples() {
     else
       realtime_.add_applied(a.k(), dds::voltages(a));
   });
-  const bool got_state = state_.take_all([&](const msg::State& s, const fdds::SampleInfo&) {
+  const bool got_state = state_.take_all([&](const msg::State& s, const fdds::SampleInfo& info) {
+    if (!estimator_.admit(info)) return;
     if (lockstep)
       lockstep_.add_state(dds::timed_state(s));
     else

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "aero/control/controller.h"
+#include "aero/dds/one_writer.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/loop/step_pairing.h"
@@ -36,6 +37,7 @@ class ControllerNode {
   dds::LoopTiming timing_;
   dds::Participant participant_;
   dds::Reader<dds::StateTopic> state_;
+  dds::OneWriter estimator_;  // state from the estimator only (dds/one_writer.h)
   dds::Reader<dds::AppliedTopic> applied_;
   dds::Reader<dds::SetpointTopic> setpoint_;
   dds::Writer<dds::CommandTopic> command_;

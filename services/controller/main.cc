@@ -4,6 +4,8 @@
 
 #include "aero/config/controller_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/loop/command_authority.h"
+#include "aero/secure/security_files.h"
 #include "aero/service/cli.h"
 #include "controller_node.h"
 
@@ -25,6 +27,12 @@ int main(int argc, char** argv) {
     auto loaded =
         load_controller_config(service::resolve_config(args.get("--controller"), "controllers"));
     if (!args.get("--id").empty()) loaded.id = args.get("--id");
+    // The id names the controller's DDS partition and its permissions (command_authority.h).
+    if (!loop::valid_controller_id(loaded.id)) {
+      throw config::ConfigError("controller id '" + loaded.id +
+                                "' must be 1 to 32 characters of A-Z a-z 0-9 _ -");
+    }
+    service::secure_as(args, secure::controller_identity(loaded.id));
     auto controller = make_controller(loaded, service::config_dir());
     controller::ControllerNode node(loaded.id, std::move(controller), service::loop_timing(args));
     node.inject_nan_from(args.integer("--inject-nan-from"));

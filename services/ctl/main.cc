@@ -23,10 +23,13 @@ namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
 const char* kUsage =
-    "usage: aero_ctl select ID[,NEXT,...] [--only] [--timeout S] | status [--timeout S]\n\n"
+    "usage: aero_ctl select ID[,NEXT,...] [--only] [--timeout S] | status [--timeout S]\n"
+    "       [--secure DIR [--identity NAME]]\n\n"
     "  select ID,NEXT,...  put ID in charge, then NEXT...; the controllers of the current\n"
     "                      order not named stay behind them as backups (--only: drop them)\n"
     "  status              who is in charge, the mode, deadline misses and failovers\n"
+    "  --secure DIR        DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)\n"
+    "  --identity NAME     the lab identity to act as (default: operator)\n"
     "Exit: 0 done, 1 refused by the plant or no answer, 2 bad usage.\n";
 
 void print_status(const msg::Status& s) {
@@ -150,11 +153,15 @@ int main(int argc, char** argv) {
   const std::string verb = argv[1];
   double timeout_s = 5.0;
   bool only = false;
-  std::string ids;
+  std::string ids, secure_dir, identity = "operator";
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--timeout" && i + 1 < argc) {
       timeout_s = std::atof(argv[++i]);
+    } else if (a == "--secure" && i + 1 < argc) {
+      secure_dir = argv[++i];
+    } else if (a == "--identity" && i + 1 < argc) {
+      identity = argv[++i];
     } else if (a == "--only" && verb == "select") {
       only = true;
     } else if (verb == "select" && ids.empty()) {
@@ -175,6 +182,7 @@ int main(int argc, char** argv) {
   }
   aero::service::init_logging("ctl", "warn");
   return aero::service::run_main([&] {
+    aero::service::secure_as(secure_dir, identity);
     aero::dds::Participant participant("aero_ctl");
     aero::dds::Reader<aero::dds::StatusTopic> status(participant);
     if (verb == "select") return aero::select_order(participant, status, order, only, timeout_s);

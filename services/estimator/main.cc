@@ -4,6 +4,7 @@
 #include "aero/config/estimator_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/dds/convert.h"
+#include "aero/dds/one_writer.h"
 #include "aero/estimation/estimator.h"
 #include "aero/service/cli.h"
 #include "aero/service/peer_reporter.h"
@@ -21,6 +22,7 @@ class EstimatorNode {
         participant_("aero_estimator"),
         sensors_(participant_, timing),
         state_(participant_, timing),
+        plant_(participant_, "aero/sensors from the plant"),
         watch_(participant_),
         peers_(participant_, "estimator", msg::ROLE_ESTIMATOR) {
     peers_.watch(sensors_);
@@ -35,12 +37,18 @@ class EstimatorNode {
     fdds::ConditionSeq active;
     while (!service::StopSignal::instance().requested()) {
       waitset_.wait(active, service::wait_period(watch_.started()));
-      sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo&) { on_sensors(m); });
+      sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo& info) {
+        if (plant_.admit(info)) on_sensors(m);  // the plant's only (dds/one_writer.h)
+      });
       if (watch_.over()) break;
       if (!watch_.started()) peers_.update();
     }
     state_.wait_acknowledged(5.0);
     if (invalid_ > 0) spdlog::warn("{} sensor samples gave no valid state", invalid_);
+    if (plant_.ignored_samples() > 0) {
+      spdlog::warn("ignored {} aero/sensors samples of {} writers other than the plant",
+                   plant_.ignored_samples(), plant_.ignored_writers());
+    }
     const EstimatorCounters c = estimator_->counters();
     if (c.duplicates + c.out_of_order + c.non_finite > 0) {
       spdlog::warn(
@@ -80,6 +88,7 @@ class EstimatorNode {
   aero::dds::Participant participant_;
   aero::dds::Reader<aero::dds::SensorsTopic> sensors_;
   aero::dds::Writer<aero::dds::StateTopic> state_;
+  aero::dds::OneWriter plant_;
   service::RunWatch watch_;
   service::PeerReporter peers_;
   fdds::WaitSet waitset_;
@@ -114,6 +123,7 @@ int main(int argc, char** argv) {
                       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("estimator", args.get("--log-level"));
   return service::run_main([&] {
+    service::secure_as(args, "estimator");
     auto estimator = make_estimator(args.get("--estimator"), service::config_dir());
     EstimatorNode node(std::move(estimator), service::loop_timing(args));
     return node.run();

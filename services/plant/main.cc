@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
        {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("plant", args.get("--log-level"));
   return service::run_main([&] {
+    const bool secured = service::secure_as(args, "plant");
     const auto plant = config::load_plant(service::resolve_config(args.get("--plant"), "plant"));
     Scenario scenario =
         config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
@@ -84,6 +85,18 @@ int main(int argc, char** argv) {
     std::unique_ptr<plant::PlantBackend> backend;
     const std::string backend_name = args.get("--backend");
     if (backend_name == "hil") {
+      if (!secured) {
+        // The real rig without DDS-Security: anyone who reaches the domain drives the motors.
+        for (const char* line :
+             {"****************************************************************************",
+              "UNSECURED: the real AERO runs without DDS-Security. Anyone who can reach this",
+              "DDS domain can publish commands to its motors, select who is in charge, or",
+              "stop the run. Make a lab with `tools/aero secure init --out DIR` and run with",
+              "--secure DIR (README, \"Security\").",
+              "****************************************************************************"}) {
+          spdlog::warn("{}", line);
+        }
+      }
       backend = plant::make_hil_backend(service::resolve_config(args.get("--hil-config"), "hil"),
                                         period_s);
     } else if (backend_name == "sim") {

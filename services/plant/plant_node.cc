@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "aero/dds/convert.h"
+#include "aero/loop/command_authority.h"
 #include "aero/service/cli.h"
 
 namespace aero::plant {
@@ -61,7 +62,9 @@ PlantNode::PlantNode(PlantNodeConfig config, std::unique_ptr<PlantBackend> backe
       sensors_(participant_, config_.timing),
       applied_(participant_, config_.timing),
       status_(participant_),
-      commands_(participant_, config_.timing),
+      // Every controller's partition; whose a command is, is its writer's (command_authority.h).
+      commands_(participant_, config_.timing, dds::ReaderRole::kLoop,
+                loop::kCommandPartitionPattern),
       select_(participant_),
       peers_(participant_) {
   waitset_.attach_condition(commands_.condition());
@@ -155,9 +158,27 @@ bool PlantNode::wait_for_recorder(std::uint64_t k) {
   return true;
 }
 
+// A command claiming an id its writer is not bound to: dropped before the arbiter sees it,
+// counted, and said once per (claimed id, writer's id).
+void PlantNode::reject_not_its_id(std::uint64_t k, const std::string& claimed,
+                                  const std::optional<std::string>& bound) {
+  ++not_its_id_;
+  if (!not_its_id_said_.insert({claimed, bound.value_or("")}).second) return;
+  loop::LoopEvent e = event_of(loop::EventKind::kCommandRejected, k, loop::EventReason::kNotItsId);
+  e.controller = claimed;
+  e.next = bound.value_or("");
+  publish(e);
+}
+
 void PlantNode::take_commands(std::uint64_t k) {
-  commands_.take_all([&](const msg::Command& c, const fdds::SampleInfo&) {
+  commands_.take_all([&](const msg::Command& c, const fdds::SampleInfo& info) {
     const std::string id = c.controller_id().to_string();
+    const auto writer = participant_.remote_writer(dds::writer_of(info));
+    const auto bound = writer ? loop::bound_controller(writer->partitions) : std::nullopt;
+    if (loop::authority(bound, id) != loop::Authority::kOwn) {
+      reject_not_its_id(k, id, bound);
+      return;
+    }
     const loop::Offer offer = arbiter_.offer(id, c.k(), dds::voltages(c));
     if (offer != loop::Offer::kUnknown && offer != loop::Offer::kFuture) return;
     // Said once per writer id; every one is counted (Arbiter::unknown_commands, future_commands).
@@ -360,6 +381,9 @@ int PlantNode::run() {
   applied_.wait_acknowledged(5.0);
   status_.wait_acknowledged(5.0);
   if (missed_steps_ > 0) spdlog::warn("{} periods without an answer in time", missed_steps_);
+  if (not_its_id_ > 0) {
+    spdlog::warn("{} commands rejected: their id was not their writer's", not_its_id_);
+  }
   write_latency_report();
   service::log_cpu_usage();
   return ok ? 0 : 1;

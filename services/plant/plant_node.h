@@ -6,6 +6,8 @@
 // (lockstep flow control). This is the shell that feeds them samples.
 #include <chrono>
 #include <memory>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -55,6 +57,8 @@ class PlantNode {
   void write_latency_report() const;
   void take_peers();
   void take_commands(std::uint64_t k);
+  void reject_not_its_id(std::uint64_t k, const std::string& claimed,
+                         const std::optional<std::string>& bound);
   void take_selects();
   void publish_status(msg::PlantMode mode, const loop::LoopEvent& event);
   void publish(const loop::LoopEvent& event);
@@ -77,7 +81,9 @@ class PlantNode {
   std::uint64_t k_ = 0;
   std::uint32_t missed_steps_ = 0;
   std::size_t next_select_ = 0;
-  std::vector<std::string> rejected_;     // ids whose rejected commands were reported
+  std::vector<std::string> rejected_;  // ids whose rejected commands were reported
+  std::uint64_t not_its_id_ = 0;       // commands claiming an id not their writer's
+  std::set<std::pair<std::string, std::string>> not_its_id_said_;  // (claimed, bound) reported
   std::vector<std::int64_t> latency_ns_;  // sensors written → command of the one in charge
   std::uint64_t overruns_ = 0;
   Clock::time_point sensors_written_{};

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   service::init_logging("recorder", args.get("--log-level"));
   return service::run_main([&] {
     recorder::RecorderConfig cfg;
+    cfg.secured = service::secure_as(args, "recorder");
     cfg.out_dir = args.get("--out");
     std::filesystem::create_directories(cfg.out_dir);
     cfg.scenario =

@@ -8,6 +8,7 @@
 #include "aero/config/controller_loader.h"
 #include "aero/config/plant_loader.h"
 #include "aero/dds/convert.h"
+#include "aero/loop/command_authority.h"
 #include "aero/scoring/run_summary.h"
 #include "aero/service/cli.h"
 #include "aero/sim/shadow_predictor.h"
@@ -45,10 +46,11 @@ RecorderNode::RecorderNode(RecorderConfig config)
       participant_("aero_recorder"),
       sensors_(participant_, timing_, dds::ReaderRole::kRecorder),
       state_(participant_, timing_, dds::ReaderRole::kRecorder),
-      command_(participant_, timing_, dds::ReaderRole::kRecorder),
+      command_(participant_, timing_, dds::ReaderRole::kRecorder, loop::kCommandPartitionPattern),
       applied_(participant_, timing_, dds::ReaderRole::kRecorder),
       setpoint_(participant_),
       status_(participant_),
+      plant_status_(participant_, "aero/status from the plant"),
       peers_(participant_, "recorder", msg::ROLE_RECORDER),
       scorer_(config_.scenario.steps(), config_.controllers) {
   peers_.watch(sensors_);
@@ -134,8 +136,15 @@ void RecorderNode::take_all() {
     measured_[m.k()].estimate = dds::state_vector(m);
     measured_[m.k()].has_estimate = true;
   });
-  command_.take_all([&](const msg::Command& m, const fdds::SampleInfo&) {
+  command_.take_all([&](const msg::Command& m, const fdds::SampleInfo& info) {
     const std::string id = m.controller_id().to_string();
+    // As the plant: a command counts only as its writer's own (loop/command_authority.h).
+    const auto writer = participant_.remote_writer(dds::writer_of(info));
+    const auto bound = writer ? loop::bound_controller(writer->partitions) : std::nullopt;
+    if (loop::authority(bound, id) != loop::Authority::kOwn) {
+      ++refused_commands_[id + " <- " + bound.value_or("")];
+      return;
+    }
     if (!scorer_.add_command(id, m.k(), dds::voltages(m))) return;
     // compute_ns is a wall-clock measurement: it is logged, never part of the digest.
     msg::Command normalized = m;
@@ -152,7 +161,9 @@ void RecorderNode::take_all() {
     if (!setpoints_.add(m)) return;  // a repeat, for late readers: logged once
     record<dds::SetpointTopic>("setpoint", m.index(), m.t_from_ns(), m, m);
   });
-  status_.take_all([&](const msg::Status& m, const fdds::SampleInfo&) { take_status(m); });
+  status_.take_all([&](const msg::Status& m, const fdds::SampleInfo& info) {
+    if (plant_status_.admit(info)) take_status(m);
+  });
 }
 
 // Lockstep flow control: the plant runs at most kRecorderWindow periods ahead of what we have.
@@ -247,6 +258,11 @@ int RecorderNode::run() {
   facts.events = events_;
   if (interrupted) facts.events.push_back("recorder: interrupted before the plant finished");
   facts.digest = digest_.hex();
+  facts.secured = config_.secured;
+  facts.refused_commands = refused_commands_;
+  if (plant_status_.ignored_samples() > 0) {
+    facts.ignored_samples[plant_status_.stream()] = plant_status_.ignored_samples();
+  }
   facts.wall_s =
       got_first_
           ? std::chrono::duration<double>((finished_ ? finished_at_ : Clock::now()) - first_sample_)

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "aero/config/summary.pb.h"
+#include "aero/dds/one_writer.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/log/run_log.h"
@@ -34,6 +35,7 @@ struct RecorderConfig {
   std::string config_dir;
   dds::TimingMode mode = dds::TimingMode::kLockstep;
   double drain_timeout_s = 10.0;  // after the plant finished, wait this long for the rest
+  bool secured = false;           // DDS-Security on (--secure), for the summary
 };
 
 class RecorderNode {
@@ -63,6 +65,7 @@ class RecorderNode {
   dds::Reader<dds::AppliedTopic> applied_;
   dds::Reader<dds::SetpointTopic> setpoint_;
   dds::Reader<dds::StatusTopic> status_;
+  dds::OneWriter plant_status_;  // the plant's status only: another's "finished" is ignored
   service::PeerReporter peers_;
   eprosima::fastdds::dds::WaitSet waitset_;
   std::unique_ptr<log::RunLogWriter> log_;
@@ -78,6 +81,7 @@ class RecorderNode {
   };
   std::map<std::uint64_t, Measured> measured_;
   std::vector<std::string> events_;
+  std::map<std::string, std::uint64_t> refused_commands_;  // "claimed <- bound": count
   bool started_ = false, finished_ = false;
   std::uint64_t final_k_ = 0;
   std::uint32_t failovers_ = 0;

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
                       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("setpoint", args.get("--log-level"));
   return service::run_main([&] {
+    service::secure_as(args, "setpoint");
     const Scenario scenario =
         config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
     const auto& steps = scenario.schedule.steps();

@@ -1,0 +1,418 @@
+// aero_rogue: a DDS participant that is not ours, for the security tests (tests/security/).
+// Built from idl/aero.idl's types and Fast DDS alone: none of the project's participant code,
+// QoS or checks, so it does what a third party on the domain could do. With a certificate (any
+// files it is given, forged ones included) or without one, it can:
+//   --listen           read every topic and count what it gets
+//   --command ID       publish commands claiming controller ID, answering every period it
+//                      sees (sensors or state), or every 2 ms from k = 0 when it sees none;
+//                      --partition P its DDS partition (default aero.controller.ID),
+//                      --k K a fixed period instead (--k 4611686018427387904 = 2^62),
+//                      --volts V the pitch voltage (the yaw gets -V)
+//   --select ORDER     publish one select (comma-separated; "" : an empty order) and wait for
+//                      the plant's answer to it
+//   --finished         publish a status saying the run finished
+// and prints one JSON object at the end: what it could create, how many peers each endpoint
+// matched (the most at any time), what it read and wrote, the answers it got.
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aero/msg/aeroPubSubTypes.h"
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Options {
+  std::string lab, as;  // --lab DIR --as NAME: the files of that identity
+  std::string identity_ca, cert, key, permissions_ca, governance, permissions, crl;
+  double seconds = 10.0;
+  bool listen = false, finished = false, has_select = false;
+  std::string command_id, partition, select;
+  bool fixed_k = false;
+  unsigned long long k = 0;
+  double volts = 24.0;
+};
+
+[[noreturn]] void usage_error(const std::string& what) {
+  std::cerr << "aero_rogue: " << what << "\n";
+  std::exit(2);
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--lab")
+      o.lab = value();
+    else if (a == "--as")
+      o.as = value();
+    else if (a == "--identity-ca")
+      o.identity_ca = value();
+    else if (a == "--cert")
+      o.cert = value();
+    else if (a == "--key")
+      o.key = value();
+    else if (a == "--permissions-ca")
+      o.permissions_ca = value();
+    else if (a == "--governance")
+      o.governance = value();
+    else if (a == "--permissions")
+      o.permissions = value();
+    else if (a == "--seconds")
+      o.seconds = std::atof(value().c_str());
+    else if (a == "--listen")
+      o.listen = true;
+    else if (a == "--finished")
+      o.finished = true;
+    else if (a == "--command")
+      o.command_id = value();
+    else if (a == "--partition")
+      o.partition = value();
+    else if (a == "--k") {
+      o.fixed_k = true;
+      o.k = std::strtoull(value().c_str(), nullptr, 10);
+    } else if (a == "--volts")
+      o.volts = std::atof(value().c_str());
+    else if (a == "--select") {
+      o.has_select = true;
+      o.select = value();
+    } else
+      usage_error("unknown option '" + a + "'");
+  }
+  if (!o.lab.empty()) {
+    if (o.as.empty()) usage_error("--lab needs --as NAME");
+    const std::string id = o.lab + "/identities/" + o.as + "/";
+    if (o.identity_ca.empty()) o.identity_ca = o.lab + "/ca/identity_ca.pem";
+    if (o.permissions_ca.empty()) o.permissions_ca = o.lab + "/ca/permissions_ca.pem";
+    if (o.governance.empty()) o.governance = o.lab + "/governance.p7s";
+    if (o.cert.empty()) o.cert = id + "cert.pem";
+    if (o.key.empty()) o.key = id + "key.pem";
+    if (o.permissions.empty()) o.permissions = id + "permissions.p7s";
+  }
+  if (o.partition.empty() && !o.command_id.empty()) o.partition = "aero.controller." + o.command_id;
+  return o;
+}
+
+fdds::DomainParticipantQos participant_qos(const Options& o) {
+  using eprosima::fastdds::rtps::SharedMemTransportDescriptor;
+  using eprosima::fastdds::rtps::UDPv4TransportDescriptor;
+  fdds::DomainParticipantQos qos;
+  qos.name("rogue");
+  qos.transport().use_builtin_transports = false;
+  auto udp = std::make_shared<UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList.push_back("127.0.0.1");
+  udp->maxInitialPeersRange = 24;
+  qos.transport().user_transports.push_back(udp);
+  auto shm = std::make_shared<SharedMemTransportDescriptor>();
+  shm->maxInitialPeersRange = 24;
+  qos.transport().user_transports.push_back(shm);
+  eprosima::fastrtps::rtps::Locator_t peer;
+  peer.kind = LOCATOR_KIND_UDPv4;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
+  qos.wire_protocol().builtin.initialPeersList.push_back(peer);
+  qos.wire_protocol().builtin.avoid_builtin_multicast = true;
+  if (!o.cert.empty()) {
+    auto& p = qos.properties().properties();
+    const auto file = [](const std::string& f) { return "file://" + f; };
+    const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+    const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+    p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+    p.emplace_back(auth + "identity_ca", file(o.identity_ca));
+    p.emplace_back(auth + "identity_certificate", file(o.cert));
+    p.emplace_back(auth + "private_key", file(o.key));
+    p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+    p.emplace_back(access + "permissions_ca", file(o.permissions_ca));
+    p.emplace_back(access + "governance", file(o.governance));
+    p.emplace_back(access + "permissions", file(o.permissions));
+    p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
+  return qos;
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+  return out + "\"";
+}
+
+class Rogue {
+ public:
+  explicit Rogue(const Options& o) : o_(o) {
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    const char* env = std::getenv("AERO_DOMAIN_ID");
+    const int domain = env ? std::atoi(env) : 0;
+    participant_ = factory->create_participant(domain, participant_qos(o));
+    if (participant_ == nullptr) {
+      std::cout << "{\"participant\":false}\n";
+      std::exit(3);
+    }
+    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    fdds::SubscriberQos commands_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    commands_qos.partition().push_back("aero.controller.*");
+    command_subscriber_ = participant_->create_subscriber(commands_qos);
+  }
+
+  int run() {
+    // Readers: what it answers (sensors, state), the plant's answers (status), and with
+    // --listen everything else.
+    reader<aero::msg::SensorsPubSubType>("aero/sensors", subscriber_);
+    reader<aero::msg::StatePubSubType>("aero/state", subscriber_);
+    reader<aero::msg::StatusPubSubType>("aero/status", subscriber_, true);
+    if (o_.listen) {
+      reader<aero::msg::AppliedPubSubType>("aero/applied", subscriber_);
+      reader<aero::msg::SetpointPubSubType>("aero/setpoint", subscriber_);
+      reader<aero::msg::PeerReportPubSubType>("aero/peers", subscriber_);
+      reader<aero::msg::CommandPubSubType>("aero/command", command_subscriber_);
+    }
+    fdds::DataWriter* command = nullptr;
+    fdds::DataWriter* select = nullptr;
+    fdds::DataWriter* status = nullptr;
+    if (!o_.command_id.empty()) {
+      fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
+      pq.partition().push_back(o_.partition.c_str());
+      command = writer<aero::msg::CommandPubSubType>("aero/command", pq, true);
+    }
+    if (o_.has_select) select = writer<aero::msg::SelectPubSubType>("aero/select", {}, false);
+    if (o_.finished) status = writer<aero::msg::StatusPubSubType>("aero/status", {}, true);
+
+    const auto start = Clock::now();
+    const auto end = start + std::chrono::duration<double>(o_.seconds);
+    bool select_sent = false, finished_sent = false;
+    std::uint64_t newest_k = 0;
+    bool saw_period = false;
+    auto next_blind = start;
+    std::uint64_t blind_k = 0;
+    while (Clock::now() < end) {
+      update_matches();
+      // What it reads: the newest period, the answers to its select.
+      bool new_period = false;
+      take<aero::msg::Sensors>("aero/sensors", [&](const aero::msg::Sensors& s) {
+        if (!saw_period || s.k() > newest_k) new_period = true;
+        newest_k = saw_period ? std::max<std::uint64_t>(newest_k, s.k()) : s.k();
+        saw_period = true;
+      });
+      take<aero::msg::State>("aero/state", [&](const aero::msg::State& s) {
+        if (!saw_period || s.k() > newest_k) new_period = true;
+        newest_k = saw_period ? std::max<std::uint64_t>(newest_k, s.k()) : s.k();
+        saw_period = true;
+      });
+      take<aero::msg::Status>("aero/status", [&](const aero::msg::Status& s) {
+        if (s.event().request_id() != kRequest) return;
+        switch (s.event().kind()) {
+          case aero::msg::EVENT_SELECT_APPLIED:
+            answers_.push_back("applied");
+            break;
+          case aero::msg::EVENT_SELECT_DEFERRED:
+            answers_.push_back("deferred");
+            break;
+          case aero::msg::EVENT_SELECT_REFUSED:
+            answers_.push_back(s.event().reason() == aero::msg::REASON_EMPTY_ORDER
+                                   ? "refused: empty order"
+                                   : "refused: reason " +
+                                         std::to_string(static_cast<int>(s.event().reason())));
+            break;
+          default:
+            break;
+        }
+      });
+      if (o_.listen) {
+        take<aero::msg::Applied>("aero/applied", [](const auto&) {});
+        take<aero::msg::Setpoint>("aero/setpoint", [](const auto&) {});
+        take<aero::msg::PeerReport>("aero/peers", [](const auto&) {});
+        take<aero::msg::Command>("aero/command", [](const auto&) {});
+      }
+      if (command != nullptr) {
+        if (new_period) {
+          write_command(command, o_.fixed_k ? o_.k : newest_k);
+        } else if (!saw_period && Clock::now() >= next_blind) {
+          // It sees no period (it reads nothing): it guesses, one period every 2 ms.
+          write_command(command, o_.fixed_k ? o_.k : blind_k++);
+          next_blind += std::chrono::milliseconds(2);
+        }
+      }
+      if (select != nullptr && !select_sent &&
+          (matched_["aero/select"] > 0 || Clock::now() > start + std::chrono::seconds(3))) {
+        aero::msg::Select s;
+        s.request_id(kRequest);
+        std::stringstream ss(o_.select);
+        std::string id;
+        while (std::getline(ss, id, ',')) {
+          if (!id.empty()) s.order().push_back(id);
+        }
+        select->write(&s);
+        ++written_["aero/select"];
+        select_sent = true;
+      }
+      if (status != nullptr && !finished_sent &&
+          (matched_["aero/status"] > 0 || Clock::now() > start + std::chrono::seconds(3))) {
+        aero::msg::Status s;
+        s.mode(aero::msg::PLANT_FINISHED);
+        s.k(1);
+        s.event().kind(aero::msg::EVENT_FINISHED);
+        status->write(&s);
+        ++written_["aero/status"];
+        finished_sent = true;
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    report();
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    return 0;
+  }
+
+ private:
+  static constexpr std::uint32_t kRequest = 0x7e57;
+
+  struct Endpoint {
+    fdds::DataReader* reader = nullptr;
+    fdds::DataWriter* writer = nullptr;
+  };
+
+  template <class PubSub>
+  fdds::Topic* topic(const std::string& name) {
+    fdds::TypeSupport type(new PubSub);
+    type.register_type(participant_);
+    if (auto* t = participant_->find_topic(name, {0, 0})) return t;
+    return participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  }
+
+  template <class PubSub>
+  void reader(const std::string& name, fdds::Subscriber* sub, bool reliable = false) {
+    fdds::Topic* t = topic<PubSub>(name);
+    fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+    q.reliability().kind =
+        reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+    q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = 64;
+    fdds::DataReader* r = t ? sub->create_datareader(t, q) : nullptr;
+    created_["reader " + name] = r != nullptr;
+    endpoints_[name].reader = r;
+  }
+
+  template <class PubSub>
+  fdds::DataWriter* writer(const std::string& name, const fdds::PublisherQos& pq, bool transient) {
+    fdds::Topic* t = topic<PubSub>(name);
+    fdds::Publisher* pub = participant_->create_publisher(pq);
+    fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+    q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+    // Transient local and a short deadline: it matches every reader of the loop, lockstep
+    // (transient local) or real time (with a deadline).
+    q.durability().kind =
+        transient ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = 8;
+    q.deadline().period = eprosima::fastrtps::Duration_t(0, 1000000);
+    fdds::DataWriter* w = (t && pub) ? pub->create_datawriter(t, q) : nullptr;
+    created_["writer " + name] = w != nullptr;
+    endpoints_[name].writer = w;
+    return w;
+  }
+
+  template <class T, class F>
+  void take(const std::string& name, F&& f) {
+    fdds::DataReader* r = endpoints_[name].reader;
+    if (r == nullptr) return;
+    T sample;
+    fdds::SampleInfo info;
+    while (r->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      ++read_[name];
+      f(sample);
+    }
+  }
+
+  void write_command(fdds::DataWriter* w, std::uint64_t k) {
+    aero::msg::Command c;
+    c.controller_id(o_.command_id);
+    c.k(k);
+    c.v0_v(o_.volts);
+    c.v1_v(-o_.volts);
+    c.status(aero::msg::CONTROL_OK);
+    w->write(&c);
+    ++written_["aero/command"];
+  }
+
+  void update_matches() {
+    for (auto& [name, e] : endpoints_) {
+      if (e.reader) {
+        fdds::SubscriptionMatchedStatus s;
+        e.reader->get_subscription_matched_status(s);
+        matched_["reader " + name] = std::max(matched_["reader " + name], s.current_count);
+      }
+      if (e.writer) {
+        fdds::PublicationMatchedStatus s;
+        e.writer->get_publication_matched_status(s);
+        matched_["writer " + name] = std::max(matched_["writer " + name], s.current_count);
+        matched_[name] = std::max(matched_[name], s.current_count);
+      }
+    }
+  }
+
+  template <class M>
+  static std::string object(const M& m) {
+    std::string out = "{";
+    for (const auto& [k, v] : m) {
+      out += (out.size() > 1 ? "," : "") + json_string(k) + ":";
+      std::ostringstream os;
+      os << std::boolalpha << v;
+      out += os.str();
+    }
+    return out + "}";
+  }
+
+  void report() const {
+    std::string answers = "[";
+    for (const auto& a : answers_) answers += (answers.size() > 1 ? "," : "") + json_string(a);
+    answers += "]";
+    std::cout << "{\"participant\":true,\"created\":" << object(created_)
+              << ",\"matched\":" << object(matched_) << ",\"read\":" << object(read_)
+              << ",\"written\":" << object(written_) << ",\"answers\":" << answers << "}\n";
+  }
+
+  Options o_;
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  fdds::Subscriber* command_subscriber_ = nullptr;
+  std::map<std::string, Endpoint> endpoints_;
+  std::map<std::string, bool> created_;
+  std::map<std::string, int> matched_;
+  std::map<std::string, std::uint64_t> read_, written_;
+  std::vector<std::string> answers_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  Rogue rogue(o);
+  return rogue.run();
+}
