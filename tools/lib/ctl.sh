@@ -20,6 +20,8 @@ fi
 [[ -f "$run/launcher.pid" ]] || { echo "aero ctl: no run at $run (start one with tools/aero run)" >&2; exit 1; }
 pid=$(cat "$run/launcher.pid")
 export AERO_DOMAIN_ID="$(cat "$run/domain" 2>/dev/null || echo 0)"
+# A secured run: the operator's identity of the same lab (unless AERO_SECURE_DIR says another).
+if [[ -z "${AERO_SECURE_DIR:-}" && -f "$run/secure" ]]; then export AERO_SECURE_DIR="$(cat "$run/secure")"; fi
 kill -0 "$pid" 2>/dev/null || { echo "aero ctl: the run in $run is over" >&2; exit 1; }
 if [[ "$(readlink /proc/$pid/ns/net)" != "$(readlink /proc/self/ns/net)" ]]; then
   exec nsenter --net="/proc/$pid/ns/net" "$BUILD/bin/aero_ctl" "$@"

@@ -39,6 +39,9 @@ options:
   --out DIR           output directory (default: out/<scenario>-<plant>-<controller>)
   --step-timeout S    lockstep: wall time the controller in charge gets per period (default 1)
   --start-timeout S   wall time to wait for every process at start (default 30)
+  --secure DIR        DDS-Security: every process authenticates with its role's
+                      certificate of the lab in DIR (tools/aero secure init) and is held
+                      to its permissions (default: $AERO_SECURE_DIR; none: unsecured)
   --no-netns          do not make a private network namespace (the DDS profile stays
                       loopback-only); needed to reach the run from another shell
   --help              this text
@@ -52,7 +55,7 @@ list_names() { ls "$CONFIG/$1" 2>/dev/null | sed -n 's/\.pbtxt$//p' | tr '\n' ' 
 
 scenario=test1 plant=nonlinear controller=cascade estimator=passthrough out="" netns=1
 shadow="" mode=lockstep rate="" deadline="" sensors=ideal hil_config=aero
-step_timeout=1 start_timeout=30
+step_timeout=1 start_timeout=30 secure="${AERO_SECURE_DIR:-}"
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --scenario) scenario="$2"; shift 2 ;;
@@ -68,6 +71,7 @@ while [[ $# -gt 0 ]]; do
     --out) out="$2"; shift 2 ;;
     --step-timeout) step_timeout="$2"; shift 2 ;;
     --start-timeout) start_timeout="$2"; shift 2 ;;
+    --secure) secure="$2"; shift 2 ;;
     --no-netns) netns=0; shift ;;
     --inside-netns) netns=2; shift ;;
     --help|-h) usage; exit 0 ;;
@@ -95,6 +99,21 @@ IFS=',' read -r -a shadows <<< "$shadow"
 for c in "$controller" "${shadows[@]}"; do check_name controllers "$c"; done
 ((${#shadows[@]} + 1 <= 8)) || { echo "aero run: at most 8 controllers" >&2; exit 2; }
 [[ -z "$rate" || $mode == realtime ]] || { echo "aero run: --rate needs --realtime" >&2; exit 2; }
+if [[ -n "$secure" ]]; then
+  [[ -f "$secure/ca/identity_ca.pem" && -f "$secure/governance.p7s" ]] ||
+    { echo "aero run: --secure $secure is not a lab (tools/aero secure init --out DIR)" >&2; exit 2; }
+  secure="$(cd "$secure" && pwd)"
+elif [[ "$plant" == hil ]]; then
+  # The real rig without DDS-Security: say it where nobody can miss it (the plant says it too).
+  cat >&2 <<'WARN'
+aero run: ************************************************************************
+aero run: UNSECURED: the real AERO runs without DDS-Security. Anyone who can reach
+aero run: this DDS domain can command its motors, select who is in charge or stop
+aero run: the run. Make a lab (tools/aero secure init --out DIR) and run with
+aero run: --secure DIR (README, "Security").
+aero run: ************************************************************************
+WARN
+fi
 default_out=0
 [[ -n "$out" ]] || { out="$ROOT/out/$(basename "$scenario" .pbtxt)-$(basename "$plant" .pbtxt)-$(basename "$controller" .pbtxt)"; default_out=1; }
 # A bad --out is an error, never a run written somewhere else.
@@ -108,6 +127,7 @@ if [[ $netns == 1 ]]; then
     args=(--inside-netns --scenario "$scenario" --plant "$plant" --controller "$controller"
           --estimator "$estimator" --sensors "$sensors" --hil-config "$hil_config" --out "$out" --step-timeout "$step_timeout"
           --start-timeout "$start_timeout")
+    [[ -n "$secure" ]] && args+=(--secure "$secure")
     [[ -n "$shadow" ]] && args+=(--shadow "$shadow")
     [[ $mode == realtime ]] && args+=(--realtime)
     [[ -n "$deadline" ]] && args+=(--deadline "$deadline")
@@ -128,6 +148,17 @@ controller_id() {
 names=("$controller" "${shadows[@]}")
 ids=()
 for c in "${names[@]}"; do ids+=("$(controller_id "$c")"); done
+# Secured: every process's identity must be in the lab, or it would stop at start.
+sec=()
+if [[ -n "$secure" ]]; then
+  sec=(--secure "$secure")
+  for who in plant estimator setpoint recorder "${ids[@]/#/controller.}"; do
+    [[ -d "$secure/identities/$who" ]] || {
+      echo "aero run: the lab $secure has no identity '$who' (tools/aero secure add --dir $secure --controller ${who#controller.})" >&2
+      exit 2
+    }
+  done
+fi
 order=$(IFS=,; echo "${ids[*]}")
 timing=(--mode "$mode")
 [[ -n "$rate" ]] && timing+=(--rate "$rate")
@@ -138,6 +169,7 @@ period=0.002
 # For `tools/aero ctl`: where this run lives (its network namespace and DDS domain).
 echo $$ > "$out/launcher.pid"
 echo "${AERO_DOMAIN_ID:-0}" > "$out/domain"
+if [[ -n "$secure" ]]; then echo "$secure" > "$out/secure"; else rm -f "$out/secure"; fi
 # out/current: the newest run in the project's own out/ (what `aero ctl` talks to by default);
 # a run written elsewhere (a test's temporary directory) never repoints it.
 if [[ $default_out == 1 || "$out" == "$ROOT/out/"* ]]; then
@@ -174,11 +206,11 @@ start() {  # name command...
 
 "$BIN/aero_recorder" --out "$out" --scenario "$scenario" --plant "$plant" \
   --estimator "$estimator" --controllers "$order" --controller-configs "$(IFS=,; echo "${names[*]}")" \
-  "${timing[@]}" >"$out/logs/recorder.log" 2>&1 &
+  "${timing[@]}" "${sec[@]}" >"$out/logs/recorder.log" 2>&1 &
 recorder=$!
 pids+=($recorder)
-start setpoint "$BIN/aero_setpoint" --scenario "$scenario"
-start estimator "$BIN/aero_estimator" --estimator "$estimator" --mode "$mode" --period "$period"
+start setpoint "$BIN/aero_setpoint" --scenario "$scenario" "${sec[@]}"
+start estimator "$BIN/aero_estimator" --estimator "$estimator" --mode "$mode" --period "$period" "${sec[@]}"
 # Fault injection for the tests: AERO_FAULT_NAN=ID:K makes controller ID send NaN from K on;
 # AERO_FAULT_LATE=ID:S starts controller ID S seconds after the others.
 for i in "${!names[@]}"; do
@@ -186,17 +218,18 @@ for i in "${!names[@]}"; do
   [[ "${AERO_FAULT_NAN:-}" == "${ids[$i]}:"* ]] && fault=(--inject-nan-from "${AERO_FAULT_NAN#*:}")
   [[ "${AERO_FAULT_LATE:-}" == "${ids[$i]}:"* ]] && late=(bash -c 'sleep "$0"; exec "$@"' "${AERO_FAULT_LATE#*:}")
   start "controller-${ids[$i]}" "${late[@]}" "$BIN/aero_controller" --controller "${names[$i]}" \
-    --id "${ids[$i]}" --mode "$mode" --period "$period" "${fault[@]}"
+    --id "${ids[$i]}" --mode "$mode" --period "$period" "${fault[@]}" "${sec[@]}"
 done
 plant_model=(--plant "$plant")
 [[ "$plant" == hil ]] && plant_model=()
 "${rt[@]}" "$BIN/aero_plant" "${plant_model[@]}" "${backend[@]}" --sensors "$sensors" --scenario "$scenario" --controllers "$order" \
   "${timing[@]}" "${plant_timing[@]}" --latency-out "$out/latency.json" \
-  --step-timeout "$step_timeout" --start-timeout "$start_timeout" >"$out/logs/plant.log" 2>&1 &
+  --step-timeout "$step_timeout" --start-timeout "$start_timeout" "${sec[@]}" >"$out/logs/plant.log" 2>&1 &
 plant_pid=$!
 pids+=($plant_pid)
 
-echo "aero run: $scenario on the $plant plant, ${ids[0]} in charge${shadow:+, shadows $shadow}, $mode; logs in $out/logs" >&2
+security="unsecured"; [[ -n "$secure" ]] && security="secured ($secure)"
+echo "aero run: $scenario on the $plant plant, ${ids[0]} in charge${shadow:+, shadows $shadow}, $mode, $security; logs in $out/logs" >&2
 wait "$plant_pid"; plant_rc=$?
 # A plant that failed ends no run: the recorder would wait for a finish that never comes.
 ((plant_rc != 0)) && kill -TERM "$recorder" 2>/dev/null
