@@ -14,19 +14,23 @@ namespace aero::dds {
 
 class OneWriter {
  public:
-  // `stream`: what it is, for the log ("aero/sensors from the plant").
-  OneWriter(const Participant& p, std::string stream)
-      : participant_(p), stream_(std::move(stream)) {}
+  // `stream`: what it is, for the log ("aero/sensors from the plant"); `process`: the name the
+  // writer's participant must have ("aero_plant").
+  OneWriter(const Participant& p, std::string stream, std::string process)
+      : participant_(p), stream_(std::move(stream)), process_(std::move(process)) {}
 
   // True when the sample is from the stream's writer and is to be taken.
   bool admit(const fdds::SampleInfo& info) {
+    const loop::WriterId id = writer_of(info);
+    const auto writer = participant_.remote_writer(id);
+    const bool of_the_process = writer && writer->participant == process_;
     const bool present = sole_.current() && participant_.writer_present(*sole_.current());
-    const auto verdict = sole_.admit(writer_of(info), present);
+    const auto verdict = sole_.admit(id, of_the_process, present);
     if (verdict == loop::SoleWriter::Verdict::kNewWriter && sole_.writers_taken() > 1) {
       spdlog::info("{}: the writer changed (the last one left the domain)", stream_);
     } else if (verdict == loop::SoleWriter::Verdict::kIgnoredFirst) {
-      spdlog::warn("{}: ignoring a second writer while the first is there ({} writers ignored)",
-                   stream_, sole_.ignored_writers());
+      spdlog::warn("{}: ignoring a writer of participant '{}' ({} writers ignored so far)", stream_,
+                   writer ? writer->participant : std::string("?"), sole_.ignored_writers());
     }
     return loop::SoleWriter::taken(verdict);
   }
@@ -36,7 +40,7 @@ class OneWriter {
 
  private:
   const Participant& participant_;
-  std::string stream_;
+  std::string stream_, process_;
   loop::SoleWriter sole_;
 };
 

@@ -73,6 +73,20 @@ loop::WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handl
   return id;
 }
 
+void Participant::Directory::on_participant_discovery(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  Prefix prefix{};
+  std::copy(info.info.m_guid.guidPrefix.value, info.info.m_guid.guidPrefix.value + 12,
+            prefix.begin());
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
+    participants_.erase(prefix);
+  } else {
+    participants_[prefix] = info.info.m_participantName.to_string();
+  }
+}
+
 void Participant::Directory::on_publisher_discovery(
     fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) {
   using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
@@ -85,6 +99,10 @@ void Participant::Directory::on_publisher_discovery(
   }
   // Discovered, or its QoS changed: a writer's partitions can change while it lives.
   RemoteWriter w;
+  Prefix prefix{};
+  std::copy(id.begin(), id.begin() + 12, prefix.begin());
+  const auto named = participants_.find(prefix);
+  if (named != participants_.end()) w.participant = named->second;
   w.topic = info.info.topicName().to_string();
   w.partitions = info.info.m_qos.m_partition.getNames();
   writers_[id] = std::move(w);

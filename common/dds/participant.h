@@ -59,8 +59,13 @@ void use_security(const secure::SecurityFiles& files);
 // The files in use, or none (the plain, unsecured profile).
 const std::optional<secure::SecurityFiles>& security();
 
+// The participant names of the processes whose streams have one writer (dds/one_writer.h).
+inline constexpr const char* kPlantParticipant = "aero_plant";
+inline constexpr const char* kEstimatorParticipant = "aero_estimator";
+
 // A remote writer as discovery described it.
 struct RemoteWriter {
+  std::string participant;  // the name its participant gave itself ("aero_plant", ...)
   std::string topic;
   std::vector<std::string> partitions;
   bool present = true;  // false once it (or its participant) has left the domain
@@ -98,12 +103,17 @@ class Participant {
   // Discovery's callbacks come on Fast DDS's threads: the directory has its own lock.
   class Directory : public fdds::DomainParticipantListener {
    public:
+    void on_participant_discovery(
+        fdds::DomainParticipant*,
+        eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
     void on_publisher_discovery(fdds::DomainParticipant*,
                                 eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
     std::optional<RemoteWriter> find(const loop::WriterId& id) const;
 
    private:
+    using Prefix = std::array<std::uint8_t, 12>;
     mutable std::mutex mutex_;
+    std::map<Prefix, std::string> participants_;  // by GUID prefix: the name it announced
     std::map<loop::WriterId, RemoteWriter> writers_;
   };
 

@@ -1,11 +1,12 @@
 #pragma once
 // A stream that has one writer in a correct run (the plant's sensors and status, the
-// estimator's state): its reader takes samples from one writer at a time and ignores, counts
-// and names every other. The first writer heard from is taken; it stays until it has left the
-// domain (a restarted estimator is a new writer, taken once the old one is gone). With
-// DDS-Security only the certified role can write the topic at all; without it this keeps a
-// second publisher from mixing its samples into the stream, but cannot tell which of two is
-// the real one (docs/DESIGN.md, "DDS-Security").
+// estimator's state): its reader takes samples from one writer at a time, of the process the
+// stream comes from, and ignores and counts every other. Of the writers of that process, the
+// first heard from is taken; it stays until it has left the domain (a restarted estimator is a
+// new writer, taken once the old one is gone). Which process a writer belongs to is what its
+// participant says of itself: with DDS-Security only the certified role can write the topic at
+// all; without it a third party that names itself as ours is not told apart (docs/DESIGN.md,
+// "DDS-Security").
 //
 // Pure logic: writers are opaque 16-byte ids (a DDS GUID); whether the current one is still
 // there comes from the caller.
@@ -27,11 +28,12 @@ class SoleWriter {
     kIgnored,       // a later sample of such a writer
   };
 
-  // A sample from `writer`; `current_present`: whether the writer taken so far is still in the
+  // A sample from `writer`; `of_the_process`: whether the writer belongs to the process the
+  // stream comes from; `current_present`: whether the writer taken so far is still in the
   // domain (not looked at when there is none yet).
-  Verdict admit(const WriterId& writer, bool current_present) {
-    if (current_ && *current_ == writer) return Verdict::kTaken;
-    if (!current_ || !current_present) {
+  Verdict admit(const WriterId& writer, bool of_the_process, bool current_present) {
+    if (of_the_process && current_ && *current_ == writer) return Verdict::kTaken;
+    if (of_the_process && (!current_ || !current_present)) {
       current_ = writer;
       ++writers_taken_;
       return Verdict::kNewWriter;

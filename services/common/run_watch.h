@@ -11,7 +11,8 @@ namespace aero::service {
 
 class RunWatch {
  public:
-  explicit RunWatch(dds::Participant& p) : status_(p), plant_(p, "aero/status from the plant") {}
+  explicit RunWatch(dds::Participant& p)
+      : status_(p), plant_(p, "aero/status from the plant", dds::kPlantParticipant) {}
 
   // Takes new status samples; true once the plant said the run is over.
   bool over() {

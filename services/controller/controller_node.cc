@@ -21,7 +21,7 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
       timing_(timing),
       participant_("aero_controller_" + id_),
       state_(participant_, timing),
-      estimator_(participant_, "aero/state from the estimator"),
+      estimator_(participant_, "aero/state from the estimator", dds::kEstimatorParticipant),
       applied_(participant_, timing),
       setpoint_(participant_),
       // Our own partition: with DDS-Security the permissions bind it to our certificate.

@@ -19,10 +19,10 @@ class EstimatorNode {
  public:
   EstimatorNode(std::unique_ptr<StateEstimator> estimator, const aero::dds::LoopTiming& timing)
       : estimator_(std::move(estimator)),
-        participant_("aero_estimator"),
+        participant_(aero::dds::kEstimatorParticipant),
         sensors_(participant_, timing),
         state_(participant_, timing),
-        plant_(participant_, "aero/sensors from the plant"),
+        plant_(participant_, "aero/sensors from the plant", aero::dds::kPlantParticipant),
         watch_(participant_),
         peers_(participant_, "estimator", msg::ROLE_ESTIMATOR) {
     peers_.watch(sensors_);

@@ -58,7 +58,7 @@ PlantNode::PlantNode(PlantNodeConfig config, std::unique_ptr<PlantBackend> backe
       recorder_(config_.timing.mode == dds::TimingMode::kLockstep && backend_->can_pause()
                     ? config_.recorder_window
                     : 0),
-      participant_("aero_plant"),
+      participant_(dds::kPlantParticipant),
       sensors_(participant_, config_.timing),
       applied_(participant_, config_.timing),
       status_(participant_),

@@ -50,7 +50,7 @@ RecorderNode::RecorderNode(RecorderConfig config)
       applied_(participant_, timing_, dds::ReaderRole::kRecorder),
       setpoint_(participant_),
       status_(participant_),
-      plant_status_(participant_, "aero/status from the plant"),
+      plant_status_(participant_, "aero/status from the plant", dds::kPlantParticipant),
       peers_(participant_, "recorder", msg::ROLE_RECORDER),
       scorer_(config_.scenario.steps(), config_.controllers) {
   peers_.watch(sensors_);

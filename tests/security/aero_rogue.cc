@@ -24,14 +24,17 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -162,6 +165,37 @@ std::string json_string(const std::string& s) {
   return out + "\"";
 }
 
+// The peers an endpoint matched that are not in this participant (its own reader of a topic
+// it writes would count otherwise), and the most at any time.
+class Matches : public fdds::DataReaderListener, public fdds::DataWriterListener {
+ public:
+  explicit Matches(const eprosima::fastrtps::rtps::GuidPrefix_t& own) : own_(own) {}
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& s) override {
+    count(s.last_publication_handle, s.current_count_change);
+  }
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
+    count(s.last_subscription_handle, s.current_count_change);
+  }
+  int most() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return most_;
+  }
+
+ private:
+  void count(const eprosima::fastrtps::rtps::InstanceHandle_t& h, int change) {
+    eprosima::fastrtps::rtps::GUID_t guid;
+    eprosima::fastrtps::rtps::iHandle2GUID(guid, h);
+    if (guid.guidPrefix == own_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    now_ += change;
+    most_ = std::max(most_, now_);
+  }
+  eprosima::fastrtps::rtps::GuidPrefix_t own_;
+  mutable std::mutex mutex_;
+  int now_ = 0, most_ = 0;
+};
+
 class Rogue {
  public:
   explicit Rogue(const Options& o) : o_(o) {
@@ -209,7 +243,17 @@ class Rogue {
     bool saw_period = false;
     auto next_blind = start;
     std::uint64_t blind_k = 0;
+    // It waits on what it answers, so it answers as soon as a period begins.
+    fdds::WaitSet waitset;
+    for (const char* name : {"aero/sensors", "aero/state"}) {
+      if (fdds::DataReader* r = endpoints_[name].reader) {
+        r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
+        waitset.attach_condition(r->get_statuscondition());
+      }
+    }
+    fdds::ConditionSeq active;
     while (Clock::now() < end) {
+      waitset.wait(active, eprosima::fastrtps::Duration_t(0, 1000000));
       update_matches();
       // What it reads: the newest period, the answers to its select.
       bool new_period = false;
@@ -258,7 +302,7 @@ class Rogue {
         }
       }
       if (select != nullptr && !select_sent &&
-          (matched_["aero/select"] > 0 || Clock::now() > start + std::chrono::seconds(3))) {
+          (writer_matched("aero/select") > 0 || Clock::now() > start + std::chrono::seconds(3))) {
         aero::msg::Select s;
         s.request_id(kRequest);
         std::stringstream ss(o_.select);
@@ -271,7 +315,7 @@ class Rogue {
         select_sent = true;
       }
       if (status != nullptr && !finished_sent &&
-          (matched_["aero/status"] > 0 || Clock::now() > start + std::chrono::seconds(3))) {
+          (writer_matched("aero/status") > 0 || Clock::now() > start + std::chrono::seconds(3))) {
         aero::msg::Status s;
         s.mode(aero::msg::PLANT_FINISHED);
         s.k(1);
@@ -280,7 +324,6 @@ class Rogue {
         ++written_["aero/status"];
         finished_sent = true;
       }
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     report();
     participant_->delete_contained_entities();
@@ -294,6 +337,7 @@ class Rogue {
   struct Endpoint {
     fdds::DataReader* reader = nullptr;
     fdds::DataWriter* writer = nullptr;
+    std::unique_ptr<Matches> reader_matches, writer_matches;
   };
 
   template <class PubSub>
@@ -313,9 +357,13 @@ class Rogue {
     q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
     q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     q.history().depth = 64;
-    fdds::DataReader* r = t ? sub->create_datareader(t, q) : nullptr;
+    auto& e = endpoints_[name];
+    e.reader_matches = std::make_unique<Matches>(participant_->guid().guidPrefix);
+    fdds::DataReader* r = t ? sub->create_datareader(t, q, e.reader_matches.get(),
+                                                     fdds::StatusMask::subscription_matched())
+                            : nullptr;
     created_["reader " + name] = r != nullptr;
-    endpoints_[name].reader = r;
+    e.reader = r;
   }
 
   template <class PubSub>
@@ -331,9 +379,14 @@ class Rogue {
     q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     q.history().depth = 8;
     q.deadline().period = eprosima::fastrtps::Duration_t(0, 1000000);
-    fdds::DataWriter* w = (t && pub) ? pub->create_datawriter(t, q) : nullptr;
+    auto& e = endpoints_[name];
+    e.writer_matches = std::make_unique<Matches>(participant_->guid().guidPrefix);
+    fdds::DataWriter* w = (t && pub)
+                              ? pub->create_datawriter(t, q, e.writer_matches.get(),
+                                                       fdds::StatusMask::publication_matched())
+                              : nullptr;
     created_["writer " + name] = w != nullptr;
-    endpoints_[name].writer = w;
+    e.writer = w;
     return w;
   }
 
@@ -344,7 +397,9 @@ class Rogue {
     T sample;
     fdds::SampleInfo info;
     while (r->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
+      eprosima::fastrtps::rtps::GUID_t from;
+      eprosima::fastrtps::rtps::iHandle2GUID(from, info.publication_handle);
+      if (!info.valid_data || from.guidPrefix == participant_->guid().guidPrefix) continue;
       ++read_[name];
       f(sample);
     }
@@ -363,18 +418,13 @@ class Rogue {
 
   void update_matches() {
     for (auto& [name, e] : endpoints_) {
-      if (e.reader) {
-        fdds::SubscriptionMatchedStatus s;
-        e.reader->get_subscription_matched_status(s);
-        matched_["reader " + name] = std::max(matched_["reader " + name], s.current_count);
-      }
-      if (e.writer) {
-        fdds::PublicationMatchedStatus s;
-        e.writer->get_publication_matched_status(s);
-        matched_["writer " + name] = std::max(matched_["writer " + name], s.current_count);
-        matched_[name] = std::max(matched_[name], s.current_count);
-      }
+      if (e.reader) matched_["reader " + name] = e.reader_matches->most();
+      if (e.writer) matched_["writer " + name] = e.writer_matches->most();
     }
+  }
+  int writer_matched(const std::string& name) {
+    const auto it = matched_.find("writer " + name);
+    return it == matched_.end() ? 0 : it->second;
   }
 
   template <class M>

@@ -112,7 +112,7 @@ domains() {
   echo "<domains><id_range><min>$DOMAINS_MIN</min><max>$DOMAINS_MAX</max></id_range></domains>"
 }
 
-topics() { local t; for t in "$@"; do echo "<topic>$t</topic>"; done; }
+topics() { printf "<topic>%s</topic>" "$@"; }
 
 # publish TOPICS / subscribe TOPICS inside one allow_rule, in the default partition.
 rule() {  # "pub topics" "sub topics"
@@ -403,7 +403,9 @@ cmd_show() {
   for id in "$DIR"/identities/*/; do
     id=$(basename "$id")
     verdict=$(openssl verify -CAfile "$DIR/ca/identity_ca.pem" "${crl[@]}" \
-      "$DIR/identities/$id/cert.pem" 2>&1 | tail -n1 | sed 's/^.*: //')
+      "$DIR/identities/$id/cert.pem" 2>&1 || true)
+    # "...: OK", or the first error ("error 23 at 0 depth lookup: certificate revoked").
+    verdict=$(grep -m1 -E ': OK$|^error' <<< "$verdict" | sed 's/^.*: //')
     printf '%-28s %-26s %s\n' "$id" \
       "$(openssl x509 -in "$DIR/identities/$id/cert.pem" -noout -enddate | cut -d= -f2)" "$verdict"
   done
