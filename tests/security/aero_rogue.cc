@@ -11,6 +11,9 @@
 //   --select ORDER     publish one select (comma-separated; "" : an empty order) and wait for
 //                      the plant's answer to it
 //   --finished         publish a status saying the run finished
+// Its files: --lab DIR --as NAME (that identity's, as tools/aero secure lays them out) or each
+// on its own (--identity-ca, --cert, --key, --permissions-ca, --governance, --permissions;
+// --crl a revocation list, none unless given),
 // and prints one JSON object at the end: what it could create, how many peers each endpoint
 // matched (the most at any time), what it read and wrote, the answers it got.
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
@@ -88,6 +91,8 @@ Options parse(int argc, char** argv) {
       o.governance = value();
     else if (a == "--permissions")
       o.permissions = value();
+    else if (a == "--crl")
+      o.crl = value();
     else if (a == "--seconds")
       o.seconds = std::atof(value().c_str());
     else if (a == "--listen")
@@ -155,6 +160,7 @@ fdds::DomainParticipantQos participant_qos(const Options& o) {
     p.emplace_back(access + "governance", file(o.governance));
     p.emplace_back(access + "permissions", file(o.permissions));
     p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    if (!o.crl.empty()) p.emplace_back(auth + "identity_crl", file(o.crl));
   }
   return qos;
 }
