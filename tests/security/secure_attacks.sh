@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# The attacks of issue 11, by participants that are not ours, there from period 0, against a
+# secured lockstep run; and the same without security, to show each would have worked.
+#
+# Secured, each of these fails, and the voltages applied are bit for bit those of a run with
+# no attacker at all:
+#   no certificate, commanding as cascade and saying the run is finished: matches nothing;
+#   a revoked certificate (it does not check its own revocation; we do): matches nothing;
+#   the setpoint's certificate (no command permission), skipping its own permission check
+#     (a forged governance), commanding as cascade: its commands never reach the plant;
+#   controller lqr's certificate commanding as cascade: refused, said, counted;
+#   controller lqr's certificate with k = 2^62: rejected as a future period, said;
+#   the recorder's certificate (no select permission), skipping its check, selecting lqr: not
+#     obeyed, not answered; the operator's select is.
+# Unsecured: the hijack reaches the motors; the fake "finished", the empty select and the
+# k = 2^62 command still fail (the hardening that holds without DDS-Security).
+source "$(dirname "$0")/lib.sh"
+lab="$TMP/lab"
+make_lab "$lab" --controller spare
+"$SECURE" revoke --dir "$lab" controller.spare 2>/dev/null
+forge_governance "$lab" "$TMP/forged.p7s"
+hover "$TMP/hover12.pbtxt" 12.0
+run=(--scenario "$TMP/hover12.pbtxt" --active cascade --shadow lqr)
+steps=6000
+
+# No attacker: the voltages every attack below must leave as they are.
+aero_run "${run[@]}" --out "$TMP/clean" >"$TMP/clean.stdout" 2>&1 || fail "the clean run failed: $(cat "$TMP/clean.stdout")"
+export_applied "$TMP/clean" "$TMP/clean.csv"
+
+# ---- secured ----
+out="$TMP/secured"
+launch_bg "$out" "${run[@]}" --secure "$lab"
+rogue_bg "$out" nocert --command cascade --finished --seconds 16
+rogue_bg "$out" revoked --lab "$lab" --as controller.spare --command cascade --partition aero.controller.spare --seconds 16
+rogue_bg "$out" nopermission --lab "$lab" --as setpoint --governance "$TMP/forged.p7s" --command cascade --seconds 16
+rogue_bg "$out" impostor --lab "$lab" --as controller.lqr --command cascade --partition aero.controller.lqr --seconds 16
+rogue_bg "$out" future --lab "$lab" --as controller.lqr --command lqr --k "$TWO62" --seconds 16
+rogue_bg "$out" noselect --lab "$lab" --as recorder --governance "$TMP/forged.p7s" --select lqr --seconds 16
+# The operator, once the loop runs: the same order, answered and applied.
+for _ in $(seq 1 300); do grep -q "running .* steps" "$out/logs/plant.log" 2>/dev/null && break; sleep 0.1; done
+ctl_rc=0
+in_run "$out" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$BIN/aero_ctl" select cascade,lqr --secure "$lab" \
+  --timeout 10 >"$TMP/ctl.out" 2>&1 || ctl_rc=$?
+wait_run; wait_rogues
+s="$out/summary.json"
+[[ $RC == 0 && $(json "$s" .ok) == true && $(json "$s" .lost_samples) == 0 ]] ||
+  fail "the attacked secured run is not ok (exit $RC): $(problems "$s" | tr '\n' ';') $(events "$s")"
+[[ $(json "$s" .secured) == true && $(json "$s" .failovers) == 0 ]] || fail "secured $(json "$s" .secured), failovers $(json "$s" .failovers)"
+[[ $(json "$s" .controllers.cascade.periods_in_charge) == $steps ]] || fail "cascade lost the motors: $(events "$s")"
+export_applied "$out" "$TMP/secured.csv"
+cmp -s "$TMP/clean.csv" "$TMP/secured.csv" ||
+  fail "the attacks changed the voltages applied: $(diff "$TMP/clean.csv" "$TMP/secured.csv" | head -n 4 | tr '\n' ';')"
+# Without a certificate, or with a revoked one: nothing of ours matched (the only other
+# participant without one is the other rogue).
+for r in nocert revoked; do
+  [[ $(rogue "$out" $r '.written["aero/command"] // 0') -gt 100 ]] || fail "$r did not attack: $(tail -n1 "$out/$r.json")"
+  [[ $(rogue "$out" $r '.read | del(.["aero/command"]) | length') == 0 ]] || fail "$r read the loop: $(tail -n1 "$out/$r.json")"
+done
+[[ $(rogue "$out" revoked '[.matched[]] | add') == 0 ]] || fail "a revoked certificate matched: $(tail -n1 "$out/revoked.json")"
+[[ $(json "$s" '.ignored_samples | length') == 0 ]] || fail "a fake status reached a process: $(json "$s" .ignored_samples)"
+# No command permission, its own check skipped: its writer exists, and no reader of ours took it.
+[[ $(rogue "$out" nopermission '.created["writer aero/command"]') == true &&
+   $(rogue "$out" nopermission '.written["aero/command"] // 0') -gt 100 ]] || fail "nopermission did not attack"
+[[ $(rogue "$out" nopermission '.matched["writer aero/command"]') == 0 ]] ||
+  fail "commands without the permission matched a reader: $(tail -n1 "$out/nopermission.json")"
+# lqr's certificate commanding as cascade: refused by the plant and the recorder, said.
+[[ $(rogue "$out" impostor '.matched["writer aero/command"]') == 2 ]] || fail "the impostor did not reach the plant and recorder"
+json "$s" '.events[]' | grep -q "commands claiming 'cascade' rejected: sent by a writer bound to 'lqr'" ||
+  fail "the impostor was not said: $(events "$s")"
+[[ $(json "$s" '.refused_commands["cascade <- lqr"] // 0') -gt 0 ]] || fail "the impostor's commands were not counted"
+# k = 2^62 from lqr's own certificate: a future period, rejected and said.
+json "$s" '.events[]' | grep -q "commands of 'lqr' rejected: answers a period the plant has not reached" ||
+  fail "the 2^62 command was not said: $(events "$s")"
+# A select without the permission: not matched, never answered; the operator's is.
+[[ $(rogue "$out" noselect '.matched["writer aero/select"]') == 0 &&
+   $(rogue "$out" noselect '.answers | length') == 0 ]] || fail "a select without permission: $(tail -n1 "$out/noselect.json")"
+json "$s" '.events[]' | grep -q "request 32343" && fail "the plant answered the select without permission"
+[[ $ctl_rc == 0 ]] && grep -q "in charge cascade" "$TMP/ctl.out" || fail "the operator's select: exit $ctl_rc, $(cat "$TMP/ctl.out")"
+
+# ---- unsecured: the same participant without a certificate ----
+out="$TMP/plain"
+launch_bg "$out" "${run[@]}"
+rogue_bg "$out" hijack --command cascade --finished --select "" --seconds 16
+rogue_bg "$out" future --command cascade --k "$TWO62" --seconds 16
+wait_run; wait_rogues
+s="$out/summary.json"
+export_applied "$out" "$TMP/plain.csv"
+hijacked=$(awk -F, 'NR > 1 && $3 == 24 { n++ } END { print n + 0 }' "$TMP/plain.csv")
+((hijacked > 0)) || fail "the hijack did not reach the motors without security (so its absence above proves nothing)"
+# What holds without security: the fake finish is ignored, the empty select refused and
+# answered, the 2^62 command rejected without hiding the real ones.
+[[ $(json "$s" .steps) == $steps && $(json "$s" .lost_samples) == 0 ]] ||
+  fail "the fake finish stopped the unsecured run: $(problems "$s" | tr '\n' ';')"
+[[ $(json "$s" '.ignored_samples["aero/status from the plant"] // 0') -gt 0 ]] || fail "the fake status was not counted"
+[[ $(rogue "$out" hijack '.answers | join(",")') == "refused: empty order" ]] ||
+  fail "the empty select was not refused to its sender: $(tail -n1 "$out/hijack.json")"
+json "$s" '.events[]' | grep -q "select refused (request 32343): names no controller" || fail "the empty select was not said"
+json "$s" '.events[]' | grep -q "commands of 'cascade' rejected: answers a period the plant has not reached" ||
+  fail "the 2^62 command was not rejected: $(events "$s")"
+[[ $(json "$s" .failovers) == 0 ]] || fail "the 2^62 command failed cascade over: $(events "$s")"
+pass "secured: 6 attackers, the voltages of a clean run bit for bit; unsecured: the hijack drove $hijacked of $steps periods at 24 V, the fake finish, the empty select and k = 2^62 failed"
