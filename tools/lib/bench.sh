@@ -31,6 +31,8 @@ Writes DIR/bench.json:
             shows the stalls when the hypervisor takes a vCPU away
   core      in-process: controller step and estimator update times, MPC QP iterations,
             the system-identification analysis of a 120 s log
+  security  DDS-Security's cost: loop latency (500 Hz, 1 controller) and lockstep speed
+            (Test 1) secured against plain, as ratios (tools/aero bench_secure)
 --quick runs the loop at 500 Hz only and lockstep with 1 controller (for a smoke check).
 USAGE
       exit 0 ;;
@@ -142,4 +144,10 @@ for f in "$out"/loop_*.json "$out"/lockstep_*.json "$out"/recorder_*.json; do
      elif ($n | startswith("lockstep")) then .lockstep[$n] = $v[0]
      else .recorder[$n] = $v[0] end' "$out/bench.json" > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
 done
+# What DDS-Security costs, secured against plain (tools/lib/bench_secure.sh).
+if ((quick == 0)); then
+  "$ROOT/tools/lib/bench_secure.sh" --out "$out/security" >/dev/null
+  jq --slurpfile s "$out/security/security.json" '.security = $s[0]' "$out/bench.json" \
+    > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
+fi
 cat "$out/bench.json"

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# tools/aero bench_secure (and the "security" part of tools/aero bench): what DDS-Security
+# costs, secured against plain in one run on one machine: the real-time loop's latency at
+# 500 Hz with one controller, the lockstep speed of Test 1, the start-up. Ratios secured/plain:
+# compare them within a run, not across machines.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+out="$ROOT/out/bench/security"
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --out) out="$2"; shift 2 ;;
+    --help|-h)
+      cat <<'USAGE'
+usage: tools/aero bench_secure [--out DIR]
+
+Writes DIR/security.json: for the plain and the secured profile (a lab made in DIR/lab),
+  loop_500hz_1   real time, 500 Hz, 1 controller, 10 s: latency p50/p99/max (sensors written
+                 -> command at the plant), periods answered in the window, CPU per process
+  lockstep_1     Test 1 (80 s) in lockstep, 1 controller: wall time, real-time factor
+  startup_ms     plant start to period 0 (every process matched: for the secured profile,
+                 authenticated and permitted)
+and the ratios secured / plain of each.
+USAGE
+      exit 0 ;;
+    *) echo "aero bench_secure: unknown option '$1'" >&2; exit 2 ;;
+  esac
+done
+mkdir -p "$out"
+launch="$ROOT/tools/lib/launch.sh"
+lab="$out/lab"
+[[ -f "$lab/ca/identity_ca.pem" ]] || "$ROOT/tools/lib/secure.sh" init --out "$lab" 2>/dev/null
+
+startup_ms() { sed -n 's/.*every process matched in \([0-9]*\) ms.*/\1/p' "$1/logs/plant.log" | head -n1; }
+cpu_json() {  # run dir -> {"process": cpu_fraction_of_one_core}
+  local dir="$1" wall; wall=$(jq .wall_s "$dir/summary.json")
+  for f in "$dir"/logs/*.log; do
+    local line; line=$(grep -o 'cpu: user [0-9.]* s, system [0-9.]* s' "$f" | tail -n1) || true
+    [[ -n "$line" ]] || continue
+    echo "$line" | awk -v n="$(basename "$f" .log)" -v w="$wall" \
+      '{ printf "\"%s\": %.3f\n", n, ($3 + $6) / (w > 0 ? w : 1) }'
+  done | paste -sd, | sed 's/^/{/; s/$/}/'
+}
+
+for profile in plain secured; do
+  sec=(); [[ $profile == secured ]] && sec=(--secure "$lab")
+  echo "aero bench_secure: $profile: loop 500 Hz, 1 controller, 10 s" >&2
+  # A 50-period deadline, as tools/aero bench: the VM's stalls would end the measurement.
+  "$launch" --scenario bench10 --realtime --rate 500 --deadline 50 "${sec[@]}" \
+    --out "$out/$profile/loop" >/dev/null 2>&1 || true
+  jq -n --argjson lat "$(cat "$out/$profile/loop/latency.json" 2>/dev/null || echo null)" \
+    --slurpfile s "$out/$profile/loop/summary.json" --argjson cpu "$(cpu_json "$out/$profile/loop")" \
+    '{latency_us: (if $lat then {p50: $lat.p50_us, p99: $lat.p99_us, max: $lat.max_us} else null end),
+      periods_answered_in_window: $lat.periods, periods: $lat.run_periods,
+      lost_samples: $s[0].lost_samples, secured: $s[0].secured,
+      startup_ms: '"$(startup_ms "$out/$profile/loop")"', cpu_fraction_of_one_core: $cpu}' \
+    > "$out/$profile/loop.json"
+  echo "aero bench_secure: $profile: lockstep Test 1, 1 controller" >&2
+  "$launch" --scenario test1 "${sec[@]}" --out "$out/$profile/lockstep" >/dev/null 2>&1 || true
+  jq '{wall_s: .wall_s, realtime_factor: (.duration_s / .wall_s), lost_samples: .lost_samples,
+       ok: .ok, secured: .secured, startup_ms: '"$(startup_ms "$out/$profile/lockstep")"'}' \
+    "$out/$profile/lockstep/summary.json" > "$out/$profile/lockstep.json"
+done
+
+# Ratios secured / plain; null when either side could not be measured.
+jq -n --slurpfile pl "$out/plain/loop.json" --slurpfile sl "$out/secured/loop.json" \
+  --slurpfile pk "$out/plain/lockstep.json" --slurpfile sk "$out/secured/lockstep.json" '
+  def ratio(a; b): if (a == null or b == null or b == 0) then null else a / b end;
+  {plain: {loop_500hz_1: $pl[0], lockstep_1: $pk[0]},
+   secured: {loop_500hz_1: $sl[0], lockstep_1: $sk[0]},
+   secured_over_plain: {
+     loop_latency_p50: ratio($sl[0].latency_us.p50; $pl[0].latency_us.p50),
+     loop_latency_p99: ratio($sl[0].latency_us.p99; $pl[0].latency_us.p99),
+     lockstep_wall: ratio($sk[0].wall_s; $pk[0].wall_s),
+     startup: ratio($sk[0].startup_ms; $pk[0].startup_ms)}}' > "$out/security.json"
+cat "$out/security.json"
