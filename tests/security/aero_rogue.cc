@@ -15,12 +15,15 @@
 // on its own (--identity-ca, --cert, --key, --permissions-ca, --governance, --permissions;
 // --crl a revocation list, none unless given),
 // and prints one JSON object at the end: what it could create, how many peers each endpoint
-// matched (the most at any time), what it read and wrote, the answers it got.
+// matched (the most at any time), what it read and wrote, the answers it got. It stops after
+// --seconds S (default 600) or on SIGINT/SIGTERM.
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
@@ -51,10 +54,14 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+// SIGINT/SIGTERM end the attack: the report is printed all the same.
+std::atomic<bool> stop{false};
+void on_signal(int) { stop = true; }
+
 struct Options {
   std::string lab, as;  // --lab DIR --as NAME: the files of that identity
   std::string identity_ca, cert, key, permissions_ca, governance, permissions, crl;
-  double seconds = 10.0;
+  double seconds = 600.0;  // or until SIGINT/SIGTERM
   bool listen = false, finished = false, has_select = false;
   std::string command_id, partition, select;
   bool fixed_k = false;
@@ -258,7 +265,7 @@ class Rogue {
       }
     }
     fdds::ConditionSeq active;
-    while (Clock::now() < end) {
+    while (Clock::now() < end && !stop) {
       waitset.wait(active, eprosima::fastrtps::Duration_t(0, 1000000));
       update_matches();
       // What it reads: the newest period, the answers to its select.
@@ -468,6 +475,8 @@ class Rogue {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
   const Options o = parse(argc, argv);
   Rogue rogue(o);
   return rogue.run();

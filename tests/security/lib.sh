@@ -3,6 +3,26 @@
 source "$(dirname "${BASH_SOURCE[0]}")/../fault/lib.sh"
 : "${AERO_ROGUE:?set by ctest}"
 SECURE="$ROOT/tools/lib/secure.sh"
+# A failed test keeps its runs' logs, summaries and rogue reports (not the labs' keys) in
+# build/Testing/secure/<test>/, and says where: a run that failed cannot be looked at again.
+keep_on_failure() {
+  local rc=$? keep p
+  # Nothing outlives a test: its rogues, and a run still going (the launcher stops its own).
+  for p in "${ROGUES[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  if [[ -n "${RUN_PID:-}" ]] && kill -0 "$RUN_PID" 2>/dev/null; then
+    kill -INT "$RUN_PID" 2>/dev/null || true
+    wait "$RUN_PID" 2>/dev/null || true
+  fi
+  if ((rc != 0)); then
+    keep="$AERO_BUILD_DIR/Testing/secure/$(basename "$0" .sh)"
+    rm -rf "$keep" && mkdir -p "$keep"
+    (cd "$TMP" && find . \( -path '*/logs/*' -o -name '*.json' -o -name '*.err' -o -name '*.stdout' \
+      -o -name '*.out' \) -exec cp --parents {} "$keep" \; 2>/dev/null) || true
+    echo "logs of the failed runs: $keep" >&2
+  fi
+  rm -rf "$TMP"
+}
+trap keep_on_failure EXIT
 BIN="$AERO_BUILD_DIR/bin"
 TWO62=4611686018427387904  # 2^62: a command "from the future" that used to hide every real one
 
@@ -53,14 +73,31 @@ launch_bg() {
 
 # rogue_bg OUT NAME ARGS...: aero_rogue in the run's namespace and domain, in the background;
 # its report in OUT/NAME.json, its log in OUT/NAME.err; its pid appended to ROGUES.
+# nsenter and env exec: the pid is the rogue's own, so stop_rogues reaches it.
 ROGUES=()
 rogue_bg() {
   local out="$1" name="$2"; shift 2
-  in_run "$out" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_ROGUE" "$@" \
-    >"$out/$name.json" 2>"$out/$name.err" &
+  nsenter --net="/proc/$(cat "$out/launcher.pid")/ns/net" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" \
+    "$AERO_ROGUE" "$@" >"$out/$name.json" 2>"$out/$name.err" &
   ROGUES+=($!)
 }
-wait_rogues() { local p; for p in "${ROGUES[@]}"; do wait "$p" || true; done; ROGUES=(); }
+# stop_rogues: each rogue is told to stop (it prints its report) and waited for.
+stop_rogues() {
+  local p
+  for p in "${ROGUES[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  for p in "${ROGUES[@]}"; do wait "$p" || true; done
+  ROGUES=()
+}
+
+# wait_running OUT: until the run's plant has begun period 0.
+wait_running() {
+  for _ in $(seq 1 600); do
+    grep -q "running .* steps" "$1/logs/plant.log" 2>/dev/null && return 0
+    kill -0 "$RUN_PID" 2>/dev/null || fail "the run ended before it ran: $(tail -n 5 "$1/logs/plant.log")"
+    sleep 0.1
+  done
+  fail "the run did not start: $(tail -n 5 "$1/logs/plant.log")"
+}
 
 # rogue OUT NAME JQ: one value of a rogue's report (its last line: Fast DDS may log before).
 rogue() { tail -n 1 "$1/$2.json" | jq -r "$3"; }

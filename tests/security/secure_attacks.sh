@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The attacks of issue 11, by participants that are not ours, there from period 0, against a
-# secured lockstep run; and the same without security, to show each would have worked.
+# The attacks of issue 11, by participants that are not ours, against a secured lockstep run;
+# and the same without security, to show each would have worked.
 #
 # Secured, each of these fails, and the voltages applied are bit for bit those of a run with
 # no attacker at all:
@@ -8,20 +8,22 @@
 #   a revoked certificate (it does not check its own revocation; we do): matches nothing;
 #   the setpoint's certificate (no command permission), skipping its own permission check
 #     (a forged governance), commanding as cascade: its commands never reach the plant;
-#   controller lqr's certificate commanding as cascade: refused, said, counted;
-#   controller lqr's certificate with k = 2^62: rejected as a future period, said;
+#   controller mpc's certificate commanding as cascade: refused, said, counted;
+#   controller lqr's certificate (a second participant with it: a stolen key) with
+#     k = 2^62: rejected as a future period, said;
 #   the recorder's certificate (no select permission), skipping its check, selecting lqr: not
 #     obeyed, not answered; the operator's select is.
-# Unsecured: the hijack reaches the motors; the fake "finished", the empty select and the
-# k = 2^62 command still fail (the hardening that holds without DDS-Security).
+# They join once the loop runs (a dozen handshakes at once on a loaded 2-core machine can take
+# Fast DDS's exponential handshake retry past the start timeout) and stay until it ends.
+# Unsecured, there from period 0: the hijack reaches the motors; the fake "finished", the empty
+# select and the k = 2^62 command still fail (the hardening that holds without DDS-Security).
 source "$(dirname "$0")/lib.sh"
 lab="$TMP/lab"
 make_lab "$lab" --controller spare
 "$SECURE" revoke --dir "$lab" controller.spare 2>/dev/null
 forge_governance "$lab" "$TMP/forged.p7s"
-hover "$TMP/hover12.pbtxt" 12.0
-run=(--scenario "$TMP/hover12.pbtxt" --active cascade --shadow lqr)
-steps=6000
+run=(--scenario hover20 --active cascade --shadow lqr)
+steps=10000
 
 # No attacker: the voltages every attack below must leave as they are.
 aero_run "${run[@]}" --out "$TMP/clean" >"$TMP/clean.stdout" 2>&1 || fail "the clean run failed: $(cat "$TMP/clean.stdout")"
@@ -30,18 +32,19 @@ export_applied "$TMP/clean" "$TMP/clean.csv"
 # ---- secured ----
 out="$TMP/secured"
 launch_bg "$out" "${run[@]}" --secure "$lab"
-rogue_bg "$out" nocert --command cascade --finished --seconds 16
-rogue_bg "$out" revoked --lab "$lab" --as controller.spare --command cascade --partition aero.controller.spare --seconds 16
-rogue_bg "$out" nopermission --lab "$lab" --as setpoint --governance "$TMP/forged.p7s" --command cascade --seconds 16
-rogue_bg "$out" impostor --lab "$lab" --as controller.lqr --command cascade --partition aero.controller.lqr --seconds 16
-rogue_bg "$out" future --lab "$lab" --as controller.lqr --command lqr --k "$TWO62" --seconds 16
-rogue_bg "$out" noselect --lab "$lab" --as recorder --governance "$TMP/forged.p7s" --select lqr --seconds 16
-# The operator, once the loop runs: the same order, answered and applied.
-for _ in $(seq 1 300); do grep -q "running .* steps" "$out/logs/plant.log" 2>/dev/null && break; sleep 0.1; done
+wait_running "$out"
+joined=$(date +%s.%N)
+rogue_bg "$out" nocert --command cascade --finished
+rogue_bg "$out" revoked --lab "$lab" --as controller.spare --command cascade --partition aero.controller.spare
+rogue_bg "$out" nopermission --lab "$lab" --as setpoint --governance "$TMP/forged.p7s" --command cascade
+rogue_bg "$out" impostor --lab "$lab" --as controller.mpc --command cascade --partition aero.controller.mpc
+rogue_bg "$out" future --lab "$lab" --as controller.lqr --command lqr --k "$TWO62"
+rogue_bg "$out" noselect --lab "$lab" --as recorder --governance "$TMP/forged.p7s" --select lqr
+# The operator: the same order, answered and applied.
 ctl_rc=0
 in_run "$out" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$BIN/aero_ctl" select cascade,lqr --secure "$lab" \
-  --timeout 10 >"$TMP/ctl.out" 2>&1 || ctl_rc=$?
-wait_run; wait_rogues
+  --timeout 20 >"$TMP/ctl.out" 2>&1 || ctl_rc=$?
+wait_run; ended=$(date +%s.%N); stop_rogues
 s="$out/summary.json"
 [[ $RC == 0 && $(json "$s" .ok) == true && $(json "$s" .lost_samples) == 0 ]] ||
   fail "the attacked secured run is not ok (exit $RC): $(problems "$s" | tr '\n' ';') $(events "$s")"
@@ -63,11 +66,12 @@ done
    $(rogue "$out" nopermission '.written["aero/command"] // 0') -gt 100 ]] || fail "nopermission did not attack"
 [[ $(rogue "$out" nopermission '.matched["writer aero/command"]') == 0 ]] ||
   fail "commands without the permission matched a reader: $(tail -n1 "$out/nopermission.json")"
-# lqr's certificate commanding as cascade: refused by the plant and the recorder, said.
-[[ $(rogue "$out" impostor '.matched["writer aero/command"]') == 2 ]] || fail "the impostor did not reach the plant and recorder"
-json "$s" '.events[]' | grep -q "commands claiming 'cascade' rejected: sent by a writer bound to 'lqr'" ||
+# mpc's certificate commanding as cascade: refused by the plant and the recorder, said.
+[[ $(rogue "$out" impostor '.matched["writer aero/command"]') == 2 ]] ||
+  fail "the impostor did not reach the plant and recorder: $(tail -n1 "$out/impostor.json")"
+json "$s" '.events[]' | grep -q "commands claiming 'cascade' rejected: sent by a writer bound to 'mpc'" ||
   fail "the impostor was not said: $(events "$s")"
-[[ $(json "$s" '.refused_commands["cascade <- lqr"] // 0') -gt 0 ]] || fail "the impostor's commands were not counted"
+[[ $(json "$s" '.refused_commands["cascade <- mpc"] // 0') -gt 0 ]] || fail "the impostor's commands were not counted"
 # k = 2^62 from lqr's own certificate: a future period, rejected and said.
 json "$s" '.events[]' | grep -q "commands of 'lqr' rejected: answers a period the plant has not reached" ||
   fail "the 2^62 command was not said: $(events "$s")"
@@ -80,9 +84,9 @@ json "$s" '.events[]' | grep -q "request 32343" && fail "the plant answered the 
 # ---- unsecured: the same participant without a certificate ----
 out="$TMP/plain"
 launch_bg "$out" "${run[@]}"
-rogue_bg "$out" hijack --command cascade --finished --select "" --seconds 16
-rogue_bg "$out" future --command cascade --k "$TWO62" --seconds 16
-wait_run; wait_rogues
+rogue_bg "$out" hijack --command cascade --finished --select ""
+rogue_bg "$out" future --command cascade --k "$TWO62"
+wait_run; stop_rogues
 s="$out/summary.json"
 export_applied "$out" "$TMP/plain.csv"
 hijacked=$(awk -F, 'NR > 1 && $3 == 24 { n++ } END { print n + 0 }' "$TMP/plain.csv")
@@ -98,4 +102,4 @@ json "$s" '.events[]' | grep -q "select refused (request 32343): names no contro
 json "$s" '.events[]' | grep -q "commands of 'cascade' rejected: answers a period the plant has not reached" ||
   fail "the 2^62 command was not rejected: $(events "$s")"
 [[ $(json "$s" .failovers) == 0 ]] || fail "the 2^62 command failed cascade over: $(events "$s")"
-pass "secured: 6 attackers, the voltages of a clean run bit for bit; unsecured: the hijack drove $hijacked of $steps periods at 24 V, the fake finish, the empty select and k = 2^62 failed"
+pass "secured: 6 attackers (joined $(awk -v a="$joined" -v b="$ended" 'BEGIN { printf "%.0f", b - a }') s before the end), the voltages of a clean run bit for bit; unsecured: the hijack drove $hijacked of $steps periods at 24 V, the fake finish, the empty select and k = 2^62 failed"

@@ -9,16 +9,16 @@ lab="$TMP/lab"
 make_lab "$lab"
 
 launch_bg "$TMP/plain" --scenario short --shadow lqr
-rogue_bg "$TMP/plain" listener --listen --seconds 8
-wait_run; wait_rogues
+rogue_bg "$TMP/plain" listener --listen
+wait_run; stop_rogues
 [[ $RC == 0 ]] || fail "the unsecured run failed: $(problems "$TMP/plain/summary.json" | tr '\n' ';')"
 [[ $(json "$TMP/plain/summary.json" .secured) == false ]] || fail "an unsecured run says it was secured"
 [[ $(rogue "$TMP/plain" listener '.read["aero/sensors"] // 0') -gt 0 ]] ||
   fail "the listener read nothing of an unsecured run: $(tail -n1 "$TMP/plain/listener.json")"
 
 AERO_SECURE_DIR="$lab" launch_bg "$TMP/secured" --scenario short --shadow lqr
-rogue_bg "$TMP/secured" listener --listen --seconds 12
-wait_run; wait_rogues
+rogue_bg "$TMP/secured" listener --listen
+wait_run; stop_rogues
 s="$TMP/secured/summary.json"
 [[ $RC == 0 && $(json "$s" .ok) == true ]] || fail "the secured run is not ok (exit $RC): $(problems "$s" | tr '\n' ';')"
 [[ $(json "$s" .lost_samples) == 0 && $(json "$s" .steps) == 3000 ]] || fail "lost $(json "$s" .lost_samples)"
