@@ -22,6 +22,8 @@ class OneWriter {
   // True when the sample is from the stream's writer and is to be taken.
   bool admit(const fdds::SampleInfo& info) {
     const loop::WriterId id = writer_of(info);
+    // Every sample but the first of the stream's writer comes this way: no lookup.
+    if (sole_.current() && *sole_.current() == id) return true;
     const auto writer = participant_.remote_writer(id);
     const bool of_the_process = writer && writer->participant == process_;
     const bool present = sole_.current() && participant_.writer_present(*sole_.current());

@@ -99,10 +99,6 @@ void Participant::Directory::on_publisher_discovery(
   }
   // Discovered, or its QoS changed: a writer's partitions can change while it lives.
   RemoteWriter w;
-  Prefix prefix{};
-  std::copy(id.begin(), id.begin() + 12, prefix.begin());
-  const auto named = participants_.find(prefix);
-  if (named != participants_.end()) w.participant = named->second;
   w.topic = info.info.topicName().to_string();
   w.partitions = info.info.m_qos.m_partition.getNames();
   writers_[id] = std::move(w);
@@ -112,7 +108,14 @@ std::optional<RemoteWriter> Participant::Directory::find(const loop::WriterId& i
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = writers_.find(id);
   if (it == writers_.end()) return std::nullopt;
-  return it->second;
+  RemoteWriter w = it->second;
+  // Its participant's name as known now: looked up here, not when the writer was discovered,
+  // so the order in which discovery's threads call us does not matter.
+  Prefix prefix{};
+  std::copy(id.begin(), id.begin() + 12, prefix.begin());
+  const auto named = participants_.find(prefix);
+  if (named != participants_.end()) w.participant = named->second;
+  return w;
 }
 
 int domain_id_from_env() {

@@ -51,6 +51,9 @@ RecorderNode::RecorderNode(RecorderConfig config)
       setpoint_(participant_),
       status_(participant_),
       plant_status_(participant_, "aero/status from the plant", dds::kPlantParticipant),
+      plant_sensors_(participant_, "aero/sensors from the plant", dds::kPlantParticipant),
+      plant_applied_(participant_, "aero/applied from the plant", dds::kPlantParticipant),
+      estimator_state_(participant_, "aero/state from the estimator", dds::kEstimatorParticipant),
       peers_(participant_, "recorder", msg::ROLE_RECORDER),
       scorer_(config_.scenario.steps(), config_.controllers) {
   peers_.watch(sensors_);
@@ -114,7 +117,8 @@ void RecorderNode::take_status(const msg::Status& m) {
 }
 
 void RecorderNode::take_all() {
-  sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo&) {
+  sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo& info) {
+    if (!plant_sensors_.admit(info)) return;
     if (!got_first_) {
       got_first_ = true;
       first_sample_ = Clock::now();
@@ -130,7 +134,8 @@ void RecorderNode::take_all() {
       ms.has_truth = true;
     }
   });
-  state_.take_all([&](const msg::State& m, const fdds::SampleInfo&) {
+  state_.take_all([&](const msg::State& m, const fdds::SampleInfo& info) {
+    if (!estimator_state_.admit(info)) return;
     if (!scorer_.add_state(m.k())) return;
     record<dds::StateTopic>("estimator", m.k(), m.t_ns(), m, m);
     measured_[m.k()].estimate = dds::state_vector(m);
@@ -151,7 +156,8 @@ void RecorderNode::take_all() {
     normalized.compute_ns(0);
     record<dds::CommandTopic>(id, m.k(), 0, m, normalized);
   });
-  applied_.take_all([&](const msg::Applied& m, const fdds::SampleInfo&) {
+  applied_.take_all([&](const msg::Applied& m, const fdds::SampleInfo& info) {
+    if (!plant_applied_.admit(info)) return;
     if (!scorer_.add_applied(m.k(), m.controller_id().to_string(), dds::voltages(m))) return;
     record<dds::AppliedTopic>("plant", m.k(), m.t_ns(), m, m);
     measured_[m.k()].applied = dds::voltages(m);
@@ -260,8 +266,9 @@ int RecorderNode::run() {
   facts.digest = digest_.hex();
   facts.secured = config_.secured;
   facts.refused_commands = refused_commands_;
-  if (plant_status_.ignored_samples() > 0) {
-    facts.ignored_samples[plant_status_.stream()] = plant_status_.ignored_samples();
+  for (const dds::OneWriter* w :
+       {&plant_status_, &plant_sensors_, &plant_applied_, &estimator_state_}) {
+    if (w->ignored_samples() > 0) facts.ignored_samples[w->stream()] = w->ignored_samples();
   }
   facts.wall_s =
       got_first_

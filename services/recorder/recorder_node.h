@@ -65,7 +65,9 @@ class RecorderNode {
   dds::Reader<dds::AppliedTopic> applied_;
   dds::Reader<dds::SetpointTopic> setpoint_;
   dds::Reader<dds::StatusTopic> status_;
-  dds::OneWriter plant_status_;  // the plant's status only: another's "finished" is ignored
+  // One writer each, of the process the stream is from (dds/one_writer.h): another's samples
+  // would be logged as the plant's, and another's "finished" would end the recording.
+  dds::OneWriter plant_status_, plant_sensors_, plant_applied_, estimator_state_;
   service::PeerReporter peers_;
   eprosima::fastdds::dds::WaitSet waitset_;
   std::unique_ptr<log::RunLogWriter> log_;
