@@ -96,7 +96,7 @@ std::optional<StateVector> truth_of(const msg::Sensors& m) {
                      m.true_yaw_rate_rad_s());
 }
 
-msg::State to_msg(const Estimate& e) {
+msg::State to_msg(const Estimate& e, const InputVector& applied_v) {
   msg::State m;
   m.k(e.k);
   m.t_ns(e.t_ns);
@@ -106,6 +106,8 @@ msg::State to_msg(const Estimate& e) {
   m.yaw_rate_rad_s(e.x[kYawRate]);
   m.quality(e.quality);
   m.estimator_mode(to_wire(e.mode));
+  m.applied_v0_v(applied_v[kV0]);
+  m.applied_v1_v(applied_v[kV1]);
   return m;
 }
 
@@ -127,7 +129,9 @@ SetpointStep from_msg(const msg::Setpoint& m) {
   return {m.t_from_ns(), {m.pitch_ref_rad(), m.yaw_ref_rad()}};
 }
 
-loop::TimedState timed_state(const msg::State& m) { return {m.k(), m.t_ns(), state_vector(m)}; }
+loop::StepInput step_input(const msg::State& m) {
+  return {{m.k(), m.t_ns(), state_vector(m)}, InputVector(m.applied_v0_v(), m.applied_v1_v())};
+}
 
 msg::ControlStatus to_wire(ControlStatus status) {
   return static_cast<msg::ControlStatus>(static_cast<int>(status));

@@ -15,10 +15,11 @@ msg::Sensors to_msg(const SensorReading& r, const std::optional<StateVector>& tr
 SensorReading from_msg(const msg::Sensors& m);
 std::optional<StateVector> truth_of(const msg::Sensors& m);
 
+// The estimate of period k with the input applied during period k-1 (from its sensors).
 // Throws std::invalid_argument for an estimate that is not valid (never published).
-msg::State to_msg(const Estimate& e);
+msg::State to_msg(const Estimate& e, const InputVector& applied_v);
 StateVector state_vector(const msg::State& m);
-loop::TimedState timed_state(const msg::State& m);
+loop::StepInput step_input(const msg::State& m);
 
 msg::ControlStatus to_wire(ControlStatus status);
 

@@ -13,6 +13,12 @@ namespace {
 // Enough unicast discovery ports for every process of a run (plant, estimator, setpoint,
 // recorder, up to 8 controllers, the operator CLI) to find every other one without multicast.
 constexpr std::uint32_t kDiscoveryPeers = 24;
+// A reader's shared-memory port holds this many messages while its receive thread is held up
+// (Fast DDS's default, 512, is half a second of the recorder's seven streams at 1 kHz: a
+// recorder starved of CPU for that long lost samples before any repair could reach it). The
+// messages live in the writer's segment until read, so the segment holds as many.
+constexpr std::uint32_t kShmPortQueue = 4096;
+constexpr std::uint32_t kShmSegmentBytes = 4u << 20;
 
 fdds::DomainParticipantQos loopback_qos(const std::string& name) {
   using eprosima::fastdds::rtps::SharedMemTransportDescriptor;
@@ -26,6 +32,8 @@ fdds::DomainParticipantQos loopback_qos(const std::string& name) {
   qos.transport().user_transports.push_back(udp);
   auto shm = std::make_shared<SharedMemTransportDescriptor>();
   shm->maxInitialPeersRange = kDiscoveryPeers;
+  shm->port_queue_capacity(kShmPortQueue);
+  shm->segment_size(kShmSegmentBytes);
   qos.transport().user_transports.push_back(shm);
   eprosima::fastrtps::rtps::Locator_t peer;
   peer.kind = LOCATOR_KIND_UDPv4;

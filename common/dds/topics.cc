@@ -15,6 +15,9 @@ eprosima::fastrtps::Duration_t duration_from_ns(double ns) {
                                         static_cast<std::uint32_t>(total % 1000000000));
 }
 
+// A writer writes one instance (its own controller id, or a keyless topic); a few to spare.
+constexpr int kMaxWriterInstances = 4;
+
 template <class Qos>
 void set(Qos& qos, fdds::ReliabilityQosPolicyKind reliability,
          fdds::DurabilityQosPolicyKind durability, int depth) {
@@ -25,6 +28,11 @@ void set(Qos& qos, fdds::ReliabilityQosPolicyKind reliability,
   qos.durability().kind = durability;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = depth;
+  // Fast DDS quietly uses max_samples_per_instance (default 400) as the depth when it is
+  // smaller: the real-time writers kept 400 samples, not the 1024 they said.
+  qos.resource_limits().max_instances = kMaxWriterInstances;
+  qos.resource_limits().max_samples_per_instance = depth;
+  qos.resource_limits().max_samples = depth * kMaxWriterInstances;
 }
 
 }  // namespace

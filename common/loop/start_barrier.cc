@@ -20,7 +20,7 @@ StartBarrier StartBarrier::for_loop(const std::vector<std::string>& controller_i
   // The processes that follow the run's status: estimator, setpoint, recorder, controllers.
   const std::uint32_t followers = n + 3;
   writes("plant", "aero/sensors", 2);  // estimator, recorder
-  writes("plant", "aero/applied", n + 1);
+  writes("plant", "aero/applied", 1);  // recorder
   writes("plant", "aero/status", followers);
   reads("plant", "aero/command", n);
   reads("estimator", "aero/sensors", 1);
@@ -35,7 +35,7 @@ StartBarrier StartBarrier::for_loop(const std::vector<std::string>& controller_i
   reads("recorder", "aero/command", n);
   for (const auto& id : controller_ids) {
     const std::string p = controller_process(id);
-    for (const char* t : {"aero/state", "aero/applied", "aero/setpoint", "aero/status"}) {
+    for (const char* t : {"aero/state", "aero/setpoint", "aero/status"}) {
       reads(p, t, 1);
     }
     writes(p, "aero/command", 2);  // plant, recorder

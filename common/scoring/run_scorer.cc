@@ -59,6 +59,31 @@ bool RunScorer::add_command(const std::string& id, std::uint64_t k, const InputV
   return true;
 }
 
+RunScorer::Stream* RunScorer::stream(const std::string& topic, const std::string& writer) {
+  if (topic == "aero/sensors" && writer == "plant") return &sensors_;
+  if (topic == "aero/state" && writer == "estimator") return &state_;
+  if (topic == "aero/applied" && writer == "plant") return &applied_stream_;
+  if (topic == "aero/command") {
+    const auto it = command_streams_.find(writer);
+    if (it != command_streams_.end()) return &it->second;
+  }
+  return nullptr;
+}
+
+void RunScorer::sent(const std::string& topic, const std::string& writer,
+                     const std::string& writer_guid, std::uint64_t sequence) {
+  Stream* s = stream(topic, writer);
+  // A sequence number far past anything a run writes is hostile or broken: not counted.
+  const std::uint64_t most = 16 * steps_ + 4096;
+  if (s == nullptr || sequence == 0 || sequence > most) return;
+  Sequence& q = s->writers[writer_guid];
+  if (q.seen.size() < sequence) q.seen.resize(sequence, false);
+  if (q.seen[sequence - 1]) return;
+  q.seen[sequence - 1] = true;
+  ++q.distinct;
+  q.newest = std::max(q.newest, sequence);
+}
+
 void RunScorer::mark_silent(const std::string& id, std::uint64_t k) {
   if (command_streams_.count(id)) silent_since_[id] = k;
 }
@@ -96,7 +121,8 @@ std::optional<std::uint64_t> RunScorer::recorded_through() const {
 
 StreamLoss RunScorer::loss(const std::string& topic, const std::string& writer,
                            const Stream& s) const {
-  StreamLoss l{topic, writer, steps_, s.received, {}};
+  StreamLoss l{topic, writer, steps_, s.received, 0, {}};
+  for (const auto& [guid, q] : s.writers) l.lost_in_transit += q.newest - q.distinct;
   for (std::uint64_t k = 0; k < steps_; ++k) {
     if (s.seen[k]) continue;
     if (!l.gaps.empty() && l.gaps.back().second + 1 == k) {

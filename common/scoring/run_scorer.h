@@ -27,12 +27,19 @@ struct ControllerScore {
   double cmd_max_diff_v = 0.0;
 };
 
-// What one stream (a topic from one writer) lost.
+// What one stream (a topic from one writer) lost. A period can be missing because the writer
+// never wrote it (a controller that did not answer it) or because its sample was lost on the
+// way; the writer's sequence numbers tell the two apart.
 struct StreamLoss {
   std::string topic, writer;
   std::uint64_t expected = 0, received = 0;
+  std::uint64_t lost_in_transit = 0;  // samples written and never received (sequence gaps)
   std::vector<std::pair<std::uint64_t, std::uint64_t>> gaps;  // [first, last], the first few
   std::uint64_t missing() const { return expected - received; }
+  // Periods the writer never wrote: at least this many (exactly, when nothing was lost).
+  std::uint64_t not_sent() const {
+    return missing() > lost_in_transit ? missing() - lost_in_transit : 0;
+  }
 };
 
 struct RunScore {
@@ -59,6 +66,11 @@ class RunScorer {
   bool add_state(std::uint64_t k);
   bool add_applied(std::uint64_t k, const std::string& from, const InputVector& u_v);
   bool add_command(const std::string& id, std::uint64_t k, const InputVector& u_v);
+  // Every sample taken, repeats included: the writer (by its DDS GUID) numbers its samples
+  // 1, 2, ...; a number never seen was written and lost. `topic` and `writer` name the stream
+  // as the add_* calls do ("aero/command", controller id); unknown streams are ignored.
+  void sent(const std::string& topic, const std::string& writer, const std::string& writer_guid,
+            std::uint64_t sequence);
   // The plant stopped waiting for controller `id` at period k (it went silent): its commands
   // no longer hold back recorded_through() until it answers a later period.
   void mark_silent(const std::string& id, std::uint64_t k);
@@ -78,10 +90,15 @@ class RunScorer {
   }
 
  private:
+  struct Sequence {
+    std::vector<bool> seen;
+    std::uint64_t newest = 0, distinct = 0;
+  };
   struct Stream {
     std::vector<bool> seen;
     std::uint64_t received = 0;
     std::optional<std::uint64_t> newest;
+    std::map<std::string, Sequence> writers;  // by DDS GUID: a restarted writer numbers anew
   };
   struct Truth {
     std::int64_t t_ns;
@@ -92,6 +109,7 @@ class RunScorer {
     InputVector u_v;
   };
   bool add(Stream& s, std::uint64_t k);
+  Stream* stream(const std::string& topic, const std::string& writer);
   bool silent(const std::string& id) const;
   StreamLoss loss(const std::string& topic, const std::string& writer, const Stream& s) const;
 

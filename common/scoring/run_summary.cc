@@ -17,7 +17,19 @@ std::string range(const std::pair<std::uint64_t, std::uint64_t>& g) {
                              : std::to_string(g.first) + "-" + std::to_string(g.second);
 }
 
-void add_streams(const RunScore& score, report::Summary& s) {
+std::string where(const StreamLoss& l) {
+  std::string out;
+  for (const auto& g : l.gaps) out += (out.empty() ? "" : ", ") + range(g);
+  if (l.gaps.size() == RunScorer::kGapsReported) out += ", ...";
+  return out;
+}
+
+// A real-time controller that did not answer a period is the plant's business (it applies the
+// newest command, or fails over on the deadline): said, but the record is whole. Anything the
+// plant or estimator did not write, anything lost on the way, and in lockstep any period at
+// all, make the run not ok.
+void add_streams(const RunScore& score, bool realtime, report::Summary& s) {
+  std::uint64_t in_transit = 0;
   for (const auto& l : score.streams) {
     auto* out = s.add_streams();
     out->set_topic(l.topic);
@@ -25,14 +37,24 @@ void add_streams(const RunScore& score, report::Summary& s) {
     out->set_expected(l.expected);
     out->set_received(l.received);
     out->set_missing(l.missing());
+    out->set_lost_in_transit(l.lost_in_transit);
+    out->set_not_sent(l.not_sent());
     for (const auto& g : l.gaps) out->add_gaps(range(g));
-    if (l.missing() == 0) continue;
-    std::string where;
-    for (const auto& g : l.gaps) where += (where.empty() ? "" : ", ") + range(g);
-    if (l.gaps.size() == RunScorer::kGapsReported) where += ", ...";
-    s.add_problems("lost " + std::to_string(l.missing()) + " of " + std::to_string(l.expected) +
-                   " " + l.topic + " samples from " + l.writer + " (periods " + where + ")");
+    in_transit += l.lost_in_transit;
+    if (l.lost_in_transit > 0) {
+      s.add_problems("lost " + std::to_string(l.lost_in_transit) + " " + l.topic +
+                     " samples from " + l.writer + " on the way (written, never received)");
+    }
+    if (l.not_sent() == 0) continue;
+    const std::string of = std::to_string(l.not_sent()) + " of " + std::to_string(l.expected);
+    if (realtime && l.topic == "aero/command") {
+      s.add_notes(l.writer + " did not answer " + of + " periods (periods " + where(l) + ")");
+    } else {
+      s.add_problems("missing " + of + " " + l.topic + " samples from " + l.writer + " (periods " +
+                     where(l) + ")");
+    }
   }
+  s.set_lost_in_transit(in_transit);
 }
 
 }  // namespace
@@ -82,7 +104,7 @@ report::Summary summarize(const RunScore& score, const RunFacts& f) {
     cs.set_periods_in_charge(static_cast<std::uint32_t>(c.periods_in_charge));
   }
 
-  add_streams(score, s);
+  add_streams(score, f.mode == "realtime", s);
   if (!f.plant_finished) {
     s.add_problems("the plant did not finish the run (" + std::to_string(f.steps_applied) + " of " +
                    std::to_string(score.steps_expected) + " periods applied)");
@@ -104,7 +126,7 @@ report::Summary summarize(const RunScore& score, const RunFacts& f) {
 
 std::string summary_table(const report::Summary& s, const std::vector<std::string>& order) {
   std::string out;
-  char line[256];
+  char line[512];
   std::snprintf(line, sizeof line, "\n%-12s %-8s %-12s %12s %10s %10s\n", "controller", "role",
                 "in charge", "PI [rad^2 s]", "rms diff V", "commands");
   out += line;
@@ -129,14 +151,16 @@ std::string summary_table(const report::Summary& s, const std::vector<std::strin
   const std::string speed =
       s.wall_s() > 0 ? fmt("%.1fx real time", s.duration_s() / s.wall_s()) : "n/a";
   std::snprintf(line, sizeof line,
-                "\nscenario %s, plant %s, %s, %.1f s at %.0f Hz: %llu periods, lost %llu, "
-                "failovers %u, max |pitch| %s, wall %.2f s (%s)\n",
+                "\nscenario %s, plant %s, %s, %.1f s at %.0f Hz: %llu periods, missing %llu "
+                "(lost on the way %llu), failovers %u, max |pitch| %s, wall %.2f s (%s)\n",
                 s.scenario().c_str(), s.plant().c_str(), s.mode().c_str(), s.duration_s(),
                 s.period_s() > 0 ? 1.0 / s.period_s() : 0.0,
                 static_cast<unsigned long long>(s.steps()),
-                static_cast<unsigned long long>(s.lost_samples()), s.failovers(), pitch.c_str(),
+                static_cast<unsigned long long>(s.lost_samples()),
+                static_cast<unsigned long long>(s.lost_in_transit()), s.failovers(), pitch.c_str(),
                 s.wall_s(), speed.c_str());
   out += line;
+  for (const auto& n : s.notes()) out += "  note: " + n + "\n";
   for (const auto& p : s.problems()) out += "  not ok: " + p + "\n";
   out += "digest " + s.digest() + "  " + (s.ok() ? "OK" : "INCOMPLETE") + "\n";
   return out;

@@ -20,18 +20,15 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
       timing_(timing),
       participant_("aero_controller_" + id_),
       state_(participant_, timing),
-      applied_(participant_, timing),
       setpoint_(participant_),
       command_(participant_, timing),
       watch_(participant_),
       peers_(participant_, loop::StartBarrier::controller_process(id_), msg::ROLE_CONTROLLER) {
   peers_.watch(state_);
-  peers_.watch(applied_);
   peers_.watch(setpoint_);
   peers_.watch(command_);
   watch_.watched_by(peers_);
-  for (auto* c :
-       {&state_.condition(), &applied_.condition(), &setpoint_.condition(), &watch_.condition()}) {
+  for (auto* c : {&state_.condition(), &setpoint_.condition(), &watch_.condition()}) {
     waitset_.attach_condition(*c);
   }
   waitset_.attach_condition(service::StopSignal::instance().condition());
@@ -77,17 +74,11 @@ void ControllerNode::take_samples() {
     }
   }
   const bool lockstep = timing_.mode == dds::TimingMode::kLockstep;
-  applied_.take_all([&](const msg::Applied& a, const fdds::SampleInfo&) {
-    if (lockstep)
-      lockstep_.add_applied(a.k(), dds::voltages(a));
-    else
-      realtime_.add_applied(a.k(), dds::voltages(a));
-  });
   const bool got_state = state_.take_all([&](const msg::State& s, const fdds::SampleInfo&) {
     if (lockstep)
-      lockstep_.add_state(dds::timed_state(s));
+      lockstep_.add(dds::step_input(s));
     else
-      realtime_.add_state(dds::timed_state(s));
+      realtime_.add(dds::step_input(s));
   }) > 0;
   watch_state_silence(got_state);
 }

@@ -36,7 +36,6 @@ class ControllerNode {
   dds::LoopTiming timing_;
   dds::Participant participant_;
   dds::Reader<dds::StateTopic> state_;
-  dds::Reader<dds::AppliedTopic> applied_;
   dds::Reader<dds::SetpointTopic> setpoint_;
   dds::Writer<dds::CommandTopic> command_;
   service::RunWatch watch_;

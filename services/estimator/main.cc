@@ -62,7 +62,8 @@ class EstimatorNode {
       state_.write(last_state_);
       return;
     }
-    const Estimate e = estimator_->update(aero::dds::from_msg(m));
+    const SensorReading reading = aero::dds::from_msg(m);
+    const Estimate e = estimator_->update(reading);
     if (e.mode != last_mode_) {
       spdlog::info("k={}: estimator mode {}", m.k(), mode_name(e.mode));
       last_mode_ = e.mode;
@@ -71,7 +72,7 @@ class EstimatorNode {
       if (invalid_++ == 0) spdlog::warn("k={}: no valid estimate (non-finite sensors?)", m.k());
       return;
     }
-    last_state_ = aero::dds::to_msg(e);
+    last_state_ = aero::dds::to_msg(e, reading.applied);
     state_.write(last_state_);
     ++published_;
   }

@@ -215,6 +215,9 @@ bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point u
   fdds::ConditionSeq active;
   bool measured = false;
   for (;;) {
+    // Every condition on the waitset is taken here: one left triggered (the recorder's
+    // progress reports, say) would turn the wait below into a busy loop.
+    take_peers();
     take_selects();
     take_commands(k);
     if (!measured && arbiter_.ready_active(k)) {

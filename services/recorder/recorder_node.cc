@@ -27,10 +27,30 @@ std::string cdr_of(const typename Topic::Type& sample) {
   return std::string(reinterpret_cast<const char*>(payload.data), payload.length);
 }
 
+// The writer's identity as 16 raw bytes: cheap per sample, unique per writer.
+std::string writer_guid(const fdds::SampleInfo& info) {
+  const auto& g = info.sample_identity.writer_guid();
+  std::string out(reinterpret_cast<const char*>(g.guidPrefix.value), 12);
+  out.append(reinterpret_cast<const char*>(g.entityId.value), 4);
+  return out;
+}
+
+std::uint64_t sequence_of(const fdds::SampleInfo& info) {
+  return static_cast<std::uint64_t>(info.sample_identity.sequence_number().to64long());
+}
+
 std::int64_t wall_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::system_clock::now().time_since_epoch())
       .count();
+}
+
+// How long the samples wait in the readers' history between two batches. Lockstep: the plant
+// may run kRecorderWindow periods ahead, and at 8000 periods/s 2 ms is 16 of them. Real time:
+// 5 ms is 5 periods at 1 kHz against a history of kRecorderDepth.
+eprosima::fastrtps::Duration_t poll_period(dds::TimingMode m) {
+  return eprosima::fastrtps::Duration_t(0,
+                                        m == dds::TimingMode::kLockstep ? 2'000'000u : 5'000'000u);
 }
 
 const char* mode_name(dds::TimingMode m) {
@@ -57,10 +77,10 @@ RecorderNode::RecorderNode(RecorderConfig config)
   peers_.watch(applied_);
   peers_.watch(setpoint_);
   peers_.watch(status_);
-  for (auto* c : {&sensors_.condition(), &state_.condition(), &command_.condition(),
-                  &applied_.condition(), &setpoint_.condition(), &status_.condition()}) {
-    waitset_.attach_condition(*c);
-  }
+  // The loop's streams are not waited on: the recorder takes them in batches every poll
+  // period (a wake-up per sample, seven a period, was most of its cost). The run's status
+  // still wakes it, so it sees the end at once.
+  waitset_.attach_condition(status_.condition());
   waitset_.attach_condition(service::StopSignal::instance().condition());
   log::RunHeader header;
   header.set_scenario(config_.scenario.name);
@@ -112,7 +132,12 @@ void RecorderNode::take_status(const msg::Status& m) {
 }
 
 void RecorderNode::take_all() {
-  sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo&) {
+  const auto sent = [&](const char* topic, const std::string& writer,
+                        const fdds::SampleInfo& info) {
+    scorer_.sent(topic, writer, writer_guid(info), sequence_of(info));
+  };
+  sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo& info) {
+    sent(dds::SensorsTopic::kName, "plant", info);
     if (!got_first_) {
       got_first_ = true;
       first_sample_ = Clock::now();
@@ -128,21 +153,24 @@ void RecorderNode::take_all() {
       ms.has_truth = true;
     }
   });
-  state_.take_all([&](const msg::State& m, const fdds::SampleInfo&) {
+  state_.take_all([&](const msg::State& m, const fdds::SampleInfo& info) {
+    sent(dds::StateTopic::kName, "estimator", info);
     if (!scorer_.add_state(m.k())) return;
     record<dds::StateTopic>("estimator", m.k(), m.t_ns(), m, m);
     measured_[m.k()].estimate = dds::state_vector(m);
     measured_[m.k()].has_estimate = true;
   });
-  command_.take_all([&](const msg::Command& m, const fdds::SampleInfo&) {
+  command_.take_all([&](const msg::Command& m, const fdds::SampleInfo& info) {
     const std::string id = m.controller_id().to_string();
+    sent(dds::CommandTopic::kName, id, info);
     if (!scorer_.add_command(id, m.k(), dds::voltages(m))) return;
     // compute_ns is a wall-clock measurement: it is logged, never part of the digest.
     msg::Command normalized = m;
     normalized.compute_ns(0);
     record<dds::CommandTopic>(id, m.k(), 0, m, normalized);
   });
-  applied_.take_all([&](const msg::Applied& m, const fdds::SampleInfo&) {
+  applied_.take_all([&](const msg::Applied& m, const fdds::SampleInfo& info) {
+    sent(dds::AppliedTopic::kName, "plant", info);
     if (!scorer_.add_applied(m.k(), m.controller_id().to_string(), dds::voltages(m))) return;
     record<dds::AppliedTopic>("plant", m.k(), m.t_ns(), m, m);
     measured_[m.k()].applied = dds::voltages(m);
@@ -214,7 +242,7 @@ void RecorderNode::predict_shadows(report::Summary& summary) const {
 int RecorderNode::run() {
   fdds::ConditionSeq active;
   while (!service::StopSignal::instance().requested()) {
-    waitset_.wait(active, service::wait_period(started_));
+    waitset_.wait(active, started_ ? poll_period(config_.mode) : service::wait_period(false));
     take_all();
     report_progress();
     if (!finished_) continue;

@@ -66,6 +66,38 @@ TEST(RunScorer, CompleteRunLosesNothing) {
   EXPECT_EQ(s.safe_periods, 0u);
 }
 
+// A writer's sequence numbers tell a sample lost on the way from a period never written.
+TEST(RunScorer, SequenceGapsAreLostInTransitTheRestWasNeverSent) {
+  RunScorer r(10, kControllers);
+  feed(r, 10, [](const std::string& what, std::uint64_t k) {
+    return what == "lqr" && (k == 3 || k == 4 || k == 7);
+  });
+  // lqr wrote periods 0..9 but 3 and 4 (sequence 1..8); the sample of period 7 (sequence 6)
+  // was lost on the way.
+  std::uint64_t seq = 0;
+  for (std::uint64_t k = 0; k < 10; ++k) {
+    if (k == 3 || k == 4) continue;
+    ++seq;
+    if (k != 7) r.sent("aero/command", "lqr", "guid-lqr", seq);
+  }
+  const StreamLoss& lqr = stream(r.score(SetpointSchedule{}, kPeriodS), "aero/command", "lqr");
+  EXPECT_EQ(lqr.missing(), 3u);
+  EXPECT_EQ(lqr.lost_in_transit, 1u);
+  EXPECT_EQ(lqr.not_sent(), 2u);
+}
+
+TEST(RunScorer, RepeatsAndARestartedWriterDoNotLookLikeLosses) {
+  RunScorer r(4, kControllers);
+  feed_all(r, 4);
+  for (std::uint64_t seq : {1, 2, 2, 3}) r.sent("aero/state", "estimator", "old", seq);
+  for (std::uint64_t seq : {1, 2}) r.sent("aero/state", "estimator", "new", seq);  // restarted
+  r.sent("aero/state", "estimator", "new", std::uint64_t{1} << 62);  // hostile: ignored
+  r.sent("aero/command", "rogue", "x", 9);                           // no such stream
+  const RunScore s = r.score(SetpointSchedule{}, kPeriodS);
+  EXPECT_EQ(stream(s, "aero/state", "estimator").lost_in_transit, 0u);
+  EXPECT_EQ(s.lost(), 0u);
+}
+
 TEST(RunScorer, LossesIncludeTheFirstAndTheLastPeriod) {
   constexpr std::uint64_t kSteps = 50;
   RunScorer r(kSteps, kControllers);

@@ -118,7 +118,40 @@ TEST(RunSummary, LostSamplesAreAProblemNamingTheStreamAndTheWriter) {
   EXPECT_FALSE(s.ok());
   EXPECT_EQ(s.lost_samples(), 3u);
   ASSERT_EQ(s.problems_size(), 1) << problems(s);
-  EXPECT_EQ(s.problems(0), "lost 3 of 10 aero/command samples from lqr (periods 3-5)");
+  EXPECT_EQ(s.problems(0), "missing 3 of 10 aero/command samples from lqr (periods 3-5)");
+}
+
+TEST(RunSummary, InRealTimeAPeriodAControllerDidNotAnswerIsANoteNotAProblem) {
+  const RunScore score = score_run(true, [](const std::string& what, std::uint64_t k) {
+    return what == "lqr" && k >= 3 && k <= 5;
+  });
+  RunFacts f = facts();
+  f.mode = "realtime";
+  const report::Summary s = summarize(score, f);
+  EXPECT_TRUE(s.ok()) << problems(s);
+  ASSERT_EQ(s.notes_size(), 1);
+  EXPECT_EQ(s.notes(0), "lqr did not answer 3 of 10 periods (periods 3-5)");
+  EXPECT_EQ(s.lost_in_transit(), 0u);
+}
+
+TEST(RunSummary, ASampleLostOnTheWayIsAProblemInAnyMode) {
+  RunScorer r(kSteps, kControllers);
+  for (std::uint64_t k = 0; k < kSteps; ++k) {
+    r.add_sensors(k);
+    r.add_truth(k, static_cast<std::int64_t>(k) * 2'000'000, 0.1, 0.0);
+    r.add_state(k);
+    r.add_applied(k, "cascade", InputVector(1, 2));
+    r.add_command("cascade", k, InputVector(1, 2));
+    if (k != 4) r.add_command("lqr", k, InputVector(1, 2));
+    if (k != 4) r.sent("aero/command", "lqr", "g", k + 1);  // sequence 5 never came
+  }
+  RunFacts f = facts();
+  f.mode = "realtime";
+  const report::Summary s = summarize(r.score(schedule(), kPeriodS), f);
+  EXPECT_FALSE(s.ok());
+  EXPECT_EQ(s.lost_in_transit(), 1u);
+  EXPECT_TRUE(has_problem(s, "lost 1 aero/command samples from lqr on the way")) << problems(s);
+  EXPECT_EQ(s.notes_size(), 0);
 }
 
 TEST(RunSummary, LostSensorsAndStatesNameTheirWriters) {
@@ -127,9 +160,9 @@ TEST(RunSummary, LostSensorsAndStatesNameTheirWriters) {
   });
   const report::Summary s = summarize(score, facts());
   EXPECT_FALSE(s.ok());
-  EXPECT_TRUE(has_problem(s, "lost 1 of 10 aero/sensors samples from plant (periods 0)"))
+  EXPECT_TRUE(has_problem(s, "missing 1 of 10 aero/sensors samples from plant (periods 0)"))
       << problems(s);
-  EXPECT_TRUE(has_problem(s, "lost 1 of 10 aero/state samples from estimator (periods 9)"))
+  EXPECT_TRUE(has_problem(s, "missing 1 of 10 aero/state samples from estimator (periods 9)"))
       << problems(s);
   // The stream list says it too, with the gaps.
   bool found = false;
@@ -157,9 +190,10 @@ TEST(RunSummary, MoreGapsThanListedEndWithAnEllipsis) {
   f.steps_applied = 40;
   const report::Summary s = summarize(r.score(schedule(), kPeriodS), f);
   ASSERT_EQ(s.problems_size(), 1) << problems(s);
-  EXPECT_EQ(s.problems(0),
-            "lost 10 of 40 aero/sensors samples from plant (periods 1, 5, 9, 13, 17, 21, 25, 29, "
-            "...)");
+  EXPECT_EQ(
+      s.problems(0),
+      "missing 10 of 40 aero/sensors samples from plant (periods 1, 5, 9, 13, 17, 21, 25, 29, "
+      "...)");
 }
 
 TEST(RunSummary, PlantThatDidNotFinishIsAProblem) {
@@ -262,7 +296,7 @@ TEST(RunSummaryTable, PrintsNotAvailableForNumbersThatCouldNotBeComputed) {
   EXPECT_EQ(table.find("nan"), std::string::npos) << table;
   EXPECT_EQ(table.find(" 0.0000 "), std::string::npos) << "absent index printed as 0: " << table;
   EXPECT_NE(table.find("INCOMPLETE"), std::string::npos) << table;
-  EXPECT_NE(table.find("not ok: lost 10 of 10 aero/command samples from lqr"), std::string::npos)
+  EXPECT_NE(table.find("not ok: missing 10 of 10 aero/command samples from lqr"), std::string::npos)
       << table;
 }
 

@@ -23,7 +23,7 @@ std::map<std::string, Report> full_reports() {
   const std::uint32_t n = 2;
   std::map<std::string, Report> r;
   r["plant"] = {{{"plant", "aero/sensors", true}, 2},
-                {{"plant", "aero/applied", true}, n + 1},
+                {{"plant", "aero/applied", true}, 1},
                 {{"plant", "aero/status", true}, n + 3},
                 {{"plant", "aero/command", false}, n}};
   r["estimator"] = {{{"estimator", "aero/sensors", false}, 1},
@@ -38,7 +38,7 @@ std::map<std::string, Report> full_reports() {
   r["recorder"][{"recorder", "aero/command", false}] = n;
   for (const auto& id : kControllers) {
     const std::string p = StartBarrier::controller_process(id);
-    for (const char* t : {"aero/state", "aero/applied", "aero/setpoint", "aero/status"}) {
+    for (const char* t : {"aero/state", "aero/setpoint", "aero/status"}) {
       r[p][{p, t, false}] = 1;
     }
     r[p][{p, "aero/command", true}] = 2;
@@ -65,7 +65,7 @@ TEST(StartBarrier, NotReadyWithoutReportsAndSaysWhatIsMissing) {
   EXPECT_TRUE(mentions(missing, "plant writes aero/sensors: not reported")) << joined(missing);
   EXPECT_TRUE(mentions(missing, "controller/lqr writes aero/command: not reported"))
       << joined(missing);
-  EXPECT_TRUE(mentions(missing, "controller/cascade reads aero/applied: not reported"))
+  EXPECT_TRUE(mentions(missing, "controller/cascade reads aero/setpoint: not reported"))
       << joined(missing);
   // Every expected endpoint is listed, once.
   std::size_t endpoints = 0;
@@ -96,7 +96,7 @@ TEST(StartBarrier, EachControllerProcessIsNeeded) {
   }
   EXPECT_FALSE(b.ready());
   const auto missing = b.missing();
-  EXPECT_EQ(missing.size(), 5u) << joined(missing);  // lqr's five endpoints
+  EXPECT_EQ(missing.size(), 4u) << joined(missing);  // lqr's four endpoints
   for (const auto& m : missing) EXPECT_EQ(m.rfind("controller/lqr ", 0), 0u) << m;
 }
 

@@ -22,9 +22,10 @@ Writes DIR/bench.json:
             measurement), CPU per process, and the ratio to a bare DDS hop
   bare_hop  a bare Fast DDS ping-pong of the sensors sample over the same transport
   lockstep  Test 1 (80 s) in lockstep with 1 and 4 controllers: wall time, real-time factor
-  recorder  1 kHz, 4 controllers, 60 s in real time: what the recorder lost, per stream
-            (target 0; it loses nothing unless it falls kRealtimeRepairDepth = 1024 periods
-            behind), and the real-time start handshake
+  recorder  1 kHz, 4 controllers, 60 s in real time: what the recorder lost on the way, per
+            stream, from the writers' sequence numbers (target 0; it loses nothing unless it
+            falls kRealtimeRepairDepth = 1024 periods behind), apart from the periods a
+            controller never answered (those were never sent)
   startup_ms  every case: from the plant's start to period 0 (every process matched)
   machine   the machine's own wake-up latency (cyclictest, one thread per CPU, 2 ms interval,
             the loop's priority): the floor under every real-time number above; on a VM it
@@ -66,7 +67,8 @@ loop_case() {  # name rate args...
     '{rate_hz: '"$rate"', controllers: ($s[0].controllers | length),
       latency_us: {p50: $lat.p50_us, p99: $lat.p99_us, max: $lat.max_us}, overruns: $lat.overruns,
       periods_answered_in_window: $lat.periods, periods: $lat.run_periods,
-      lost_samples: $s[0].lost_samples, failovers: $s[0].failovers,
+      missing_periods: $s[0].lost_samples, lost_in_transit: $s[0].lost_in_transit,
+      failovers: $s[0].failovers,
       startup_ms: '"$(startup_ms "$out/$name")"',
       cpu_fraction_of_one_core: $cpu}' > "$out/$name.json"
 }
@@ -89,8 +91,10 @@ recorder_case() {
   "$launch" --scenario "$out/bench60.pbtxt" --realtime --rate 1000 --deadline 50 \
     --out "$out/$name" "${four[@]}" >/dev/null 2>&1 || true
   jq '{rate_hz: 1000, controllers: (.controllers | length), periods: .steps,
-       lost_samples: .lost_samples,
-       lost_by_stream: ([.streams[] | select(.missing > 0) | {(.topic + " " + .writer): .missing}] | add // {}),
+       recorder_lost: .lost_in_transit,
+       lost_by_stream: ([.streams[] | select(.lost_in_transit > 0) | {(.topic + " " + .writer): .lost_in_transit}] | add // {}),
+       not_answered_by_controller: ([.streams[] | select(.topic == "aero/command" and .not_sent > 0) | {(.writer): .not_sent}] | add // {}),
+       ok: .ok,
        repeats: .repeats, startup_ms: '"$(startup_ms "$out/$name")"'}' \
     "$out/$name/summary.json" > "$out/$name.json"
 }
