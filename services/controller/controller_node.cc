@@ -28,11 +28,17 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
   peers_.watch(setpoint_);
   peers_.watch(command_);
   watch_.watched_by(peers_);
-  for (auto* c : {&state_.condition(), &setpoint_.condition(), &watch_.condition()}) {
-    waitset_.attach_condition(*c);
-  }
+  // Each state is answered on the receive thread it arrives on: no hand-off to this thread.
+  state_.on_data([this] {
+    std::lock_guard<std::mutex> lock(mutex_);
+    take_states();
+    if (schedule_complete_) step_ready();
+  });
+  for (auto* c : {&setpoint_.condition(), &watch_.condition()}) waitset_.attach_condition(*c);
   waitset_.attach_condition(service::StopSignal::instance().condition());
 }
+
+ControllerNode::~ControllerNode() { state_.stop_listening(); }
 
 void ControllerNode::compute(const loop::StepInput& in) {
   ControlInput ci;
@@ -61,18 +67,20 @@ void ControllerNode::compute(const loop::StepInput& in) {
   ++commands_;
 }
 
-void ControllerNode::take_samples() {
+void ControllerNode::take_setpoints() {
   bool changed = false;
   setpoint_.take_all(
       [&](const msg::Setpoint& m, const fdds::SampleInfo&) { changed |= setpoints_.add(m); });
-  if (changed) {
-    try {
-      schedule_ = SetpointSchedule(setpoints_.steps());
-      schedule_complete_ = setpoints_.complete();
-    } catch (const std::invalid_argument& e) {
-      spdlog::error("bad setpoint schedule: {}", e.what());
-    }
+  if (!changed) return;
+  try {
+    schedule_ = SetpointSchedule(setpoints_.steps());
+    schedule_complete_ = setpoints_.complete();
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("bad setpoint schedule: {}", e.what());
   }
+}
+
+void ControllerNode::take_states() {
   const bool lockstep = timing_.mode == dds::TimingMode::kLockstep;
   const bool got_state = state_.take_all([&](const msg::State& s, const fdds::SampleInfo&) {
     if (lockstep)
@@ -121,11 +129,17 @@ int ControllerNode::run() {
                controller_->algorithm());
   while (!service::StopSignal::instance().requested()) {
     waitset_.wait(active, service::wait_period(watch_.started()));
-    take_samples();
-    if (schedule_complete_) step_ready();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      take_setpoints();
+      // States that came before the whole schedule did wait in the pairing until now.
+      if (schedule_complete_) step_ready();
+      watch_state_silence(false);
+    }
     if (watch_.over()) break;
     if (!watch_.started()) peers_.update();
   }
+  state_.stop_listening();  // from here on this thread is the only one
   command_.wait_acknowledged(5.0);
   if (lockstep_.skipped_periods() > 0) {
     spdlog::warn("fell behind the history: skipped {} periods without their applied input",

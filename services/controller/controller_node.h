@@ -4,6 +4,7 @@
 // compute, and with what, is the pure pairing of common/loop/step_pairing.h.
 #include <chrono>
 #include <memory>
+#include <mutex>
 
 #include "aero/control/controller.h"
 #include "aero/dds/participant.h"
@@ -21,12 +22,14 @@ class ControllerNode {
  public:
   ControllerNode(std::string id, std::unique_ptr<Controller> controller,
                  const dds::LoopTiming& timing);
+  ~ControllerNode();
   int run();
   // Fault injection (tests only): publish a non-finite command from period k on.
   void inject_nan_from(std::int64_t k) { inject_nan_from_k_ = k; }
 
  private:
-  void take_samples();
+  void take_setpoints();
+  void take_states();
   void step_ready();
   void compute(const loop::StepInput& in);
   void watch_state_silence(bool got_state);
@@ -41,6 +44,9 @@ class ControllerNode {
   service::RunWatch watch_;
   service::PeerReporter peers_;
   eprosima::fastdds::dds::WaitSet waitset_;
+  // What the receive thread (states in, commands out) and the main thread (the schedule, the
+  // run's end) share.
+  std::mutex mutex_;
 
   service::SetpointCollector setpoints_;
   SetpointSchedule schedule_;
