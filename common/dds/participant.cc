@@ -4,10 +4,12 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <spdlog/spdlog.h>
 
 #include <cstdlib>
 #include <ctime>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <sstream>
 
 namespace aero::dds {
 namespace {
@@ -27,6 +29,12 @@ loop::WriterId id_of(const eprosima::fastrtps::rtps::GUID_t& guid) {
 // Enough unicast discovery ports for every process of a run (plant, estimator, setpoint,
 // recorder, up to 8 controllers, the operator CLI) to find every other one without multicast.
 constexpr std::uint32_t kDiscoveryPeers = 24;
+// A reader's shared-memory port holds this many messages while its receive thread is held up
+// (Fast DDS's default, 512, is half a second of the recorder's seven streams at 1 kHz: a
+// recorder starved of CPU for that long lost samples before any repair could reach it). The
+// messages live in the writer's segment until read, so the segment holds as many.
+constexpr std::uint32_t kShmPortQueue = 4096;
+constexpr std::uint32_t kShmSegmentBytes = 4u << 20;
 
 fdds::DomainParticipantQos loopback_qos(const std::string& name) {
   using eprosima::fastdds::rtps::SharedMemTransportDescriptor;
@@ -40,6 +48,8 @@ fdds::DomainParticipantQos loopback_qos(const std::string& name) {
   qos.transport().user_transports.push_back(udp);
   auto shm = std::make_shared<SharedMemTransportDescriptor>();
   shm->maxInitialPeersRange = kDiscoveryPeers;
+  shm->port_queue_capacity(kShmPortQueue);
+  shm->segment_size(kShmSegmentBytes);
   qos.transport().user_transports.push_back(shm);
   eprosima::fastrtps::rtps::Locator_t peer;
   peer.kind = LOCATOR_KIND_UDPv4;
@@ -80,10 +90,25 @@ void Participant::Directory::on_participant_discovery(
   std::copy(info.info.m_guid.guidPrefix.value, info.info.m_guid.guidPrefix.value + 12,
             prefix.begin());
   std::lock_guard<std::mutex> lock(mutex_);
+  spdlog::debug("discovery: participant '{}' status {}", info.info.m_participantName.to_string(),
+                static_cast<int>(info.status));
   if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
     participants_.erase(prefix);
   } else {
     participants_[prefix] = info.info.m_participantName.to_string();
+  }
+}
+
+void Participant::Directory::onParticipantAuthentication(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
+  std::ostringstream guid;
+  guid << info.guid;
+  if (info.status == Status::UNAUTHORIZED_PARTICIPANT) {
+    spdlog::warn("DDS-Security: participant {} was not authenticated: it cannot match anything",
+                 guid.str());
+  } else {
+    spdlog::info("DDS-Security: participant {} authenticated", guid.str());
   }
 }
 

@@ -136,6 +136,12 @@ bool PlantNode::wait_for_peers() {
   if (service::StopSignal::instance().requested()) return false;
   spdlog::error("not every process matched its peers within {:.0f} s:", config_.start_timeout_s);
   for (const auto& m : barrier_.missing()) spdlog::error("  {}", m);
+  if (dds::security()) {
+    spdlog::error(
+        "  with DDS-Security: a peer refused for its certificate or permissions is said in its "
+        "log; a link that never matched without a refusal may be a handshake Fast DDS 2.9.1 left "
+        "stuck (participants that started at the same instant): start that process again");
+  }
   return false;
 }
 
@@ -236,6 +242,9 @@ bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point u
   fdds::ConditionSeq active;
   bool measured = false;
   for (;;) {
+    // Every condition on the waitset is taken here: one left triggered (the recorder's
+    // progress reports, say) would turn the wait below into a busy loop.
+    take_peers();
     take_selects();
     take_commands(k);
     if (!measured && arbiter_.ready_active(k)) {
