@@ -80,6 +80,7 @@ rogue_bg() {
   nsenter --net="/proc/$(cat "$out/launcher.pid")/ns/net" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" \
     "$AERO_ROGUE" "$@" >"$out/$name.json" 2>"$out/$name.err" &
   ROGUES+=($!)
+  sleep 0.4  # not two handshakes at the same instant (tools/lib/launch.sh, stagger)
 }
 # stop_rogues: each rogue is told to stop (it prints its report) and waited for.
 stop_rogues() {

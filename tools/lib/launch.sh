@@ -198,10 +198,17 @@ trap cleanup EXIT
 rt=()
 if [[ $mode == realtime || $plant == hil ]] && chrt -f 20 true 2>/dev/null; then rt=(chrt -f 20); fi
 
+# Secured, the processes start a moment apart: Fast DDS 2.9.1 sometimes never completes the
+# DDS-Security handshake of two participants that discover each other at the same instant
+# (measured: 5 of 30 secured starts left a pair unauthenticated for good, once after 90 s;
+# 0 of 14 with 0.4 s between starts). AERO_SECURE_STAGGER_S sets the gap.
+stagger() { if [[ -n "$secure" ]]; then sleep "${AERO_SECURE_STAGGER_S:-0.4}"; fi; }
+
 start() {  # name command...
   local name="$1"; shift
   "${rt[@]}" "$@" >"$out/logs/$name.log" 2>&1 &
   pids+=($!)
+  stagger
 }
 
 "$BIN/aero_recorder" --out "$out" --scenario "$scenario" --plant "$plant" \
@@ -209,6 +216,7 @@ start() {  # name command...
   "${timing[@]}" "${sec[@]}" >"$out/logs/recorder.log" 2>&1 &
 recorder=$!
 pids+=($recorder)
+stagger
 start setpoint "$BIN/aero_setpoint" --scenario "$scenario" "${sec[@]}"
 start estimator "$BIN/aero_estimator" --estimator "$estimator" --mode "$mode" --period "$period" "${sec[@]}"
 # Fault injection for the tests: AERO_FAULT_NAN=ID:K makes controller ID send NaN from K on;
