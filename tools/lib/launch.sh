@@ -201,7 +201,8 @@ if [[ $mode == realtime || $plant == hil ]] && chrt -f 20 true 2>/dev/null; then
 # Secured, the processes start a moment apart: Fast DDS 2.9.1 sometimes never completes the
 # DDS-Security handshake of two participants that discover each other at the same instant
 # (measured: 5 of 30 secured starts left a pair unauthenticated for good, once after 90 s;
-# 0 of 14 with 0.4 s between starts). AERO_SECURE_STAGGER_S sets the gap.
+# 1 of 38 with 0.4 s between starts, at a load average of 20). AERO_SECURE_STAGGER_S sets the
+# gap (docs/DESIGN.md, "DDS-Security").
 stagger() { if [[ -n "$secure" ]]; then sleep "${AERO_SECURE_STAGGER_S:-0.4}"; fi; }
 
 start() {  # name command...
