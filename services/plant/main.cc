@@ -87,15 +87,12 @@ int main(int argc, char** argv) {
     if (backend_name == "hil") {
       if (!secured) {
         // The real rig without DDS-Security: anyone who reaches the domain drives the motors.
-        for (const char* line :
-             {"****************************************************************************",
-              "UNSECURED: the real AERO runs without DDS-Security. Anyone who can reach this",
-              "DDS domain can publish commands to its motors, select who is in charge, or",
-              "stop the run. Make a lab with `tools/aero secure init --out DIR` and run with",
-              "--secure DIR (README, \"Security\").",
-              "****************************************************************************"}) {
-          spdlog::warn("{}", line);
-        }
+        // One line, so that it never pushes the real errors out of a summary of the log.
+        spdlog::warn(
+            "UNSECURED: the real AERO runs without DDS-Security: anyone who can reach DDS domain "
+            "{} can command its motors, select who is in charge or stop the run; make a lab "
+            "(tools/aero secure init --out DIR) and run with --secure DIR (README, \"Security\")",
+            aero::dds::domain_id_from_env());
       }
       backend = plant::make_hil_backend(service::resolve_config(args.get("--hil-config"), "hil"),
                                         period_s);

@@ -103,16 +103,6 @@ if [[ -n "$secure" ]]; then
   [[ -f "$secure/ca/identity_ca.pem" && -f "$secure/governance.p7s" ]] ||
     { echo "aero run: --secure $secure is not a lab (tools/aero secure init --out DIR)" >&2; exit 2; }
   secure="$(cd "$secure" && pwd)"
-elif [[ "$plant" == hil ]]; then
-  # The real rig without DDS-Security: say it where nobody can miss it (the plant says it too).
-  cat >&2 <<'WARN'
-aero run: ************************************************************************
-aero run: UNSECURED: the real AERO runs without DDS-Security. Anyone who can reach
-aero run: this DDS domain can command its motors, select who is in charge or stop
-aero run: the run. Make a lab (tools/aero secure init --out DIR) and run with
-aero run: --secure DIR (README, "Security").
-aero run: ************************************************************************
-WARN
 fi
 default_out=0
 [[ -n "$out" ]] || { out="$ROOT/out/$(basename "$scenario" .pbtxt)-$(basename "$plant" .pbtxt)-$(basename "$controller" .pbtxt)"; default_out=1; }
@@ -138,6 +128,18 @@ if [[ $netns == 1 ]]; then
        "with the loopback-only DDS profile" >&2
 fi
 [[ $netns == 2 ]] && ip link set lo up
+if [[ -z "$secure" && "$plant" == hil ]]; then
+  # The real rig without DDS-Security: said where nobody can miss it, once (here, by the
+  # launcher that runs the processes; the plant says it too).
+  cat >&2 <<'WARN'
+aero run: ************************************************************************
+aero run: UNSECURED: the real AERO runs without DDS-Security. Anyone who can reach
+aero run: this DDS domain can command its motors, select who is in charge or stop
+aero run: the run. Make a lab (tools/aero secure init --out DIR) and run with
+aero run: --secure DIR (README, "Security").
+aero run: ************************************************************************
+WARN
+fi
 
 # A controller's id is the one its file declares (or its name); the plant and recorder need them.
 controller_id() {
