@@ -71,8 +71,14 @@ fdds::DataReaderQos reader_qos(TopicKind kind, int depth, const LoopTiming& timi
     return qos;
   }
   const bool lockstep = timing.mode == TimingMode::kLockstep;
-  if (lockstep) {
+  if (lockstep && role == ReaderRole::kRecorder) {
     set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS, depth);
+  } else if (lockstep) {
+    // Volatile: the start barrier has matched every reader of the loop before period 0, so
+    // the writers' history is of no use to it; a controller that restarts mid-run must start
+    // at the period the plant is in, not work through a backlog of periods long gone (it
+    // would answer them too late, and they would look answered).
+    set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, depth);
   } else if (role == ReaderRole::kRecorder) {
     set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, depth);
   } else {

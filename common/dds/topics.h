@@ -4,7 +4,9 @@
 // and Reader<SensorsTopic> (dds/participant.h) take all three from here.
 //
 // QoS per mode (docs/DESIGN.md, "QoS per mode"):
-//   lockstep, loop topics: reliable, transient local, keep last kLockstepDepth. The plant waits
+//   lockstep, loop topics: reliable, keep last kLockstepDepth; the writers and the recorder's
+//     readers are transient local, the loop's readers volatile (the start barrier matched them
+//     before period 0; one that restarts starts where the plant is). The plant waits
 //     for every live controller each period and stays within kRecorderWindow periods of the
 //     recorder (loop/recorder_window.h), so no writer ever drops a sample a reader still needs.
 //   real time, loop topics: the writers are reliable, volatile, keep last kRealtimeRepairDepth;

@@ -56,7 +56,8 @@ Offer Arbiter::offer(const std::string& id, std::uint64_t k, const InputVector& 
   if (k + config_.window_periods < current_k_) return Offer::kStale;
   const auto it = latest_.find(id);
   if (it != latest_.end() && k <= it->second.k) return Offer::kStale;  // a repeat, or older
-  latest_[id] = {k, u_v};
+  const bool next = it != latest_.end() && k == it->second.k + 1;
+  latest_[id] = {k, u_v, next ? it->second.streak + 1 : 1};
   return Offer::kAccepted;
 }
 
@@ -90,8 +91,13 @@ bool Arbiter::live(const std::string& id) const {
 // Lockstep: answering the current period, or (the plant has not heard from it yet this
 // period) the one before, and waited for: it will answer this one. Real time: its newest
 // command is fresh enough to hold at this very period.
+bool Arbiter::warm(const std::string& id) const {
+  const auto it = latest_.find(id);
+  return it != latest_.end() && it->second.streak >= kWarmPeriods;
+}
+
 bool Arbiter::in_step(const std::string& id) const {
-  if (!latest_.count(id) || !live(id)) return false;
+  if (!latest_.count(id) || !live(id) || !warm(id)) return false;
   return newest(id) + std::max<std::uint64_t>(config_.window_periods, 1) >= current_k_;
 }
 
@@ -125,8 +131,8 @@ void Arbiter::resolve_pending(std::uint64_t k, bool realtime, std::vector<LoopEv
   e.request_id = pending_->request_id;
   e.controller = pending_->order.front();
   const bool fresh =
-      realtime ? latest_.count(e.controller) && newest(e.controller) + config_.window_periods >= k
-               : answered(e.controller, k);
+      warm(e.controller) &&
+      (realtime ? newest(e.controller) + config_.window_periods >= k : answered(e.controller, k));
   if (fresh) {
     order_ = pending_->order;
     e.kind = EventKind::kSelectApplied;

@@ -10,9 +10,11 @@
 // "newest" and hide every real one), an older one is dropped.
 //
 // Selects: an operator's order takes effect at once when its first controller is in step
-// (answering the current period); otherwise it is deferred until that controller answers the
-// current period, and refused with the reason after `select_patience_periods`. The motors are
-// never handed to a controller that would miss at once.
+// (answering the current period, and the one before it: kWarmPeriods in a row); otherwise it
+// is deferred until it is, and refused with the reason after `select_patience_periods`. The
+// motors are never handed to a controller that would miss at once, nor to one on its first
+// answer: a controller tracks the applied input from its second step on (the back-calculation
+// that makes a swap bumpless), so one that just (re)joined would bump the rig.
 //
 // Pure logic, no clock: the caller says when a period's deadline has passed.
 #include <cstdint>
@@ -47,6 +49,7 @@ struct ArbiterConfig {
 class Arbiter {
  public:
   static constexpr std::size_t kMaxControllers = 8;
+  static constexpr std::uint64_t kWarmPeriods = 2;
 
   // Throws std::invalid_argument on no controller, too many, an empty, unknown or repeated id.
   explicit Arbiter(ArbiterConfig config);
@@ -90,6 +93,7 @@ class Arbiter {
   struct Latest {
     std::uint64_t k = 0;
     InputVector u_v = InputVector::Zero();
+    std::uint64_t streak = 1;  // periods answered in a row, ending at k
   };
   struct PendingSelect {
     std::vector<std::string> order;
@@ -102,6 +106,7 @@ class Arbiter {
   bool answered(const std::string& id, std::uint64_t k) const;
   bool live(const std::string& id) const;
   bool in_step(const std::string& id) const;
+  bool warm(const std::string& id) const;
   std::uint64_t newest(const std::string& id) const;
   void resolve_pending(std::uint64_t k, bool realtime, std::vector<LoopEvent>& events);
   void fail_active(std::uint64_t k, EventReason why, std::vector<LoopEvent>& events);

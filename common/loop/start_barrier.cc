@@ -38,7 +38,7 @@ StartBarrier StartBarrier::for_loop(const std::vector<std::string>& controller_i
     for (const char* t : {"aero/state", "aero/setpoint", "aero/status"}) {
       reads(p, t, 1);
     }
-    writes(p, "aero/command", 2);  // plant, recorder
+    writes(p, "aero/command", kCommandReaders);
   }
   return b;
 }

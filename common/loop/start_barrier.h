@@ -26,6 +26,8 @@ class StartBarrier {
   static StartBarrier for_loop(const std::vector<std::string>& controller_ids);
 
   static std::string controller_process(const std::string& id) { return "controller/" + id; }
+  // Who reads a controller's commands: the plant and the recorder.
+  static constexpr std::uint32_t kCommandReaders = 2;
 
   void expect(const EndpointKey& endpoint, std::uint32_t peers);
   // A process's report: its endpoints and how many peers each has matched.

@@ -28,17 +28,14 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
   peers_.watch(setpoint_);
   peers_.watch(command_);
   watch_.watched_by(peers_);
-  // Each state is answered on the receive thread it arrives on: no hand-off to this thread.
-  state_.on_data([this] {
-    std::lock_guard<std::mutex> lock(mutex_);
-    take_states();
-    if (schedule_complete_) step_ready();
-  });
-  for (auto* c : {&setpoint_.condition(), &watch_.condition()}) waitset_.attach_condition(*c);
+  // States are taken on this thread, not answered on the receive thread (Reader::on_data, as
+  // the estimator does): a controller killed -9 inside Fast DDS's shared-memory dispatch can
+  // leave its port unusable to the process restarted in its place (docs/DESIGN.md).
+  for (auto* c : {&state_.condition(), &setpoint_.condition(), &watch_.condition()}) {
+    waitset_.attach_condition(*c);
+  }
   waitset_.attach_condition(service::StopSignal::instance().condition());
 }
-
-ControllerNode::~ControllerNode() { state_.stop_listening(); }
 
 void ControllerNode::compute(const loop::StepInput& in) {
   ControlInput ci;
@@ -64,7 +61,7 @@ void ControllerNode::compute(const loop::StepInput& in) {
   c.status(dds::to_wire(out.status));
   command_.write(c);
   last_command_ = c;
-  ++commands_;
+  if (commands_++ == 0) spdlog::info("k={}: answering from this period on", in.state.k);
 }
 
 void ControllerNode::take_setpoints() {
@@ -80,9 +77,20 @@ void ControllerNode::take_setpoints() {
   }
 }
 
+// A controller answers only once the plant and the recorder both read its commands. One that
+// restarts mid-run would otherwise answer periods the recorder never sees (its writer not yet
+// matched), or, holding the states that came meanwhile, answer them too late. So the states
+// before that are let go, and it joins at the first one after.
+bool ControllerNode::heard() {
+  if (!heard_) heard_ = command_.matched_readers() >= loop::StartBarrier::kCommandReaders;
+  return heard_;
+}
+
 void ControllerNode::take_states() {
   const bool lockstep = timing_.mode == dds::TimingMode::kLockstep;
+  const bool heard_now = heard();
   const bool got_state = state_.take_all([&](const msg::State& s, const fdds::SampleInfo&) {
+    if (!heard_now) return;
     if (lockstep)
       lockstep_.add(dds::step_input(s));
     else
@@ -101,6 +109,21 @@ void ControllerNode::watch_state_silence(bool got_state) {
     spdlog::warn("no state from the estimator for 1 s: not answering (the plant goes safe)");
     state_silent_ = true;
   }
+}
+
+// A controller that joined a running loop and has not answered yet says what it waits for,
+// every 2 s: a restarted process that never rejoins is otherwise a silent mystery.
+void ControllerNode::say_why_silent() {
+  if (!watch_.started()) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (commands_ > 0) return;
+  if (now - last_said_silent_ < std::chrono::seconds(2)) return;
+  last_said_silent_ = now;
+  spdlog::warn(
+      "the loop runs, and not answering yet: aero/state from {} writer(s), "
+      "aero/command read by {} of {}, setpoint schedule {}",
+      state_.matched_writers(), command_.matched_readers(), loop::StartBarrier::kCommandReaders,
+      schedule_complete_ ? "whole" : "not whole");
 }
 
 void ControllerNode::step_ready() {
@@ -129,17 +152,13 @@ int ControllerNode::run() {
                controller_->algorithm());
   while (!service::StopSignal::instance().requested()) {
     waitset_.wait(active, service::wait_period(watch_.started()));
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      take_setpoints();
-      // States that came before the whole schedule did wait in the pairing until now.
-      if (schedule_complete_) step_ready();
-      watch_state_silence(false);
-    }
+    take_setpoints();
+    take_states();
+    if (schedule_complete_) step_ready();
     if (watch_.over()) break;
     if (!watch_.started()) peers_.update();
+    say_why_silent();
   }
-  state_.stop_listening();  // from here on this thread is the only one
   command_.wait_acknowledged(5.0);
   if (lockstep_.skipped_periods() > 0) {
     spdlog::warn("fell behind the history: skipped {} periods without their applied input",

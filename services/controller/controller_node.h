@@ -4,7 +4,6 @@
 // compute, and with what, is the pure pairing of common/loop/step_pairing.h.
 #include <chrono>
 #include <memory>
-#include <mutex>
 
 #include "aero/control/controller.h"
 #include "aero/dds/participant.h"
@@ -22,7 +21,6 @@ class ControllerNode {
  public:
   ControllerNode(std::string id, std::unique_ptr<Controller> controller,
                  const dds::LoopTiming& timing);
-  ~ControllerNode();
   int run();
   // Fault injection (tests only): publish a non-finite command from period k on.
   void inject_nan_from(std::int64_t k) { inject_nan_from_k_ = k; }
@@ -30,6 +28,8 @@ class ControllerNode {
  private:
   void take_setpoints();
   void take_states();
+  bool heard();
+  void say_why_silent();
   void step_ready();
   void compute(const loop::StepInput& in);
   void watch_state_silence(bool got_state);
@@ -44,9 +44,6 @@ class ControllerNode {
   service::RunWatch watch_;
   service::PeerReporter peers_;
   eprosima::fastdds::dds::WaitSet waitset_;
-  // What the receive thread (states in, commands out) and the main thread (the schedule, the
-  // run's end) share.
-  std::mutex mutex_;
 
   service::SetpointCollector setpoints_;
   SetpointSchedule schedule_;
@@ -58,6 +55,8 @@ class ControllerNode {
   std::int64_t inject_nan_from_k_ = -1;
   std::chrono::steady_clock::time_point last_state_ = std::chrono::steady_clock::now();
   bool state_silent_ = false;
+  bool heard_ = false;  // the plant and the recorder both read our commands
+  std::chrono::steady_clock::time_point last_said_silent_{};
 };
 
 }  // namespace aero::controller

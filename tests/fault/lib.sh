@@ -34,7 +34,20 @@ in_run() {
   nsenter --net="/proc/$(cat "$out/launcher.pid")/ns/net" "$@"
 }
 
-# The period the plant has reached, from its status heartbeat in the log.
+# wait_for_period OUT K: until the plant says (its status, once per plant second) it has
+# reached period K; the plant's own clock, not the wall's, so a test acts at the same point of
+# the scenario however fast the machine runs it.
+wait_for_period() {
+  local k
+  for _ in $(seq 1 600); do
+    k=$(in_run "$1" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl" status \
+          --timeout 5 2>/dev/null | sed -n 's/^period: *//p')
+    [[ -n "$k" ]] && ((k >= $2)) && return 0
+    sleep 0.1
+  done
+  fail "the plant did not reach period $2 (last said: ${k:-nothing})"
+}
+
 export_applied() { "$AERO_BUILD_DIR/tools/cli/aero_export" --log "$1/run.log" --out "$2" --topic applied 2>/dev/null; }
 
 # hover FILE SECONDS: hover20 held for SECONDS of plant time. Lockstep runs several times

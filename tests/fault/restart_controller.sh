@@ -1,17 +1,23 @@
 #!/usr/bin/env bash
 # Lockstep: kill -9 the controller in charge, restart it: it rejoins as a shadow, and a select
 # hands it the motors only once it answers the current period (deferred until then, never a
-# handover into a miss); it takes charge again without a bump.
+# handover into a miss); it takes charge again without a bump. Both swaps happen with the rig
+# settled (by the plant's clock): a controller can track another's input only within its own
+# limits, and while the yaw still swings lqr's input is outside cascade's.
 source "$(dirname "$0")/lib.sh"
-hover "$TMP/hover60.pbtxt" 60.0  # the kill, the restart and the select take 5 s of wall time
+hover "$TMP/hover120.pbtxt" 120.0
 run="$TMP/run"
-start_run "$run" --scenario "$TMP/hover60.pbtxt" --active cascade --shadow lqr --step-timeout 2
-sleep 2
+start_run "$run" --scenario "$TMP/hover120.pbtxt" --active cascade --shadow lqr --step-timeout 2
+wait_for_period "$run" 15000  # 30 s: settled
 kill -9 "$(pid_of "$run" 'aero_controller --controller cascade')"
 sleep 3  # past the 2 s step timeout: lqr is in charge
 in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_controller" \
   --controller cascade --id cascade > "$TMP/restarted.log" 2>&1 &
-sleep 1
+CLEANUP_PIDS+=($!)
+# Discovery of a restarted process takes a while; the select is for one that answers.
+for _ in $(seq 1 150); do grep -q "answering from" "$TMP/restarted.log" && break; sleep 0.1; done
+grep -q "answering from" "$TMP/restarted.log" || fail "the restarted cascade never answered: $(cat "$TMP/restarted.log")"
+wait_for_period "$run" 45000  # 90 s: settled again under lqr
 sel=0
 in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl" \
   select cascade --timeout 20 > "$TMP/select.txt" 2>&1 || sel=$?

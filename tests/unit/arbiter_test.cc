@@ -484,20 +484,41 @@ TEST(ArbiterSelect, SelectOfAControllerInStepAppliesAtOnce) {
 }
 
 TEST(ArbiterSelect, SelectOfALiveShadowNotYetHeardThisPeriodAppliesAndIsWaitedFor) {
-  // lqr answered the period before and is waited for: in step, it will answer this one.
+  // lqr answered the two periods before and is waited for: in step, it will answer this one.
+  Arbiter a(config({"cascade", "lqr"}));
+  for (std::uint64_t k = 0; k <= 1; ++k) {
+    a.begin_period(k);
+    both_answer(a, k);
+    a.decide(k, false);
+  }
+  a.begin_period(2);
+  a.offer("cascade", 2, volts(1.0, 2.0));
+  EXPECT_EQ(a.select({"lqr", "cascade"}, 8).kind, EventKind::kSelectApplied);
+  EXPECT_FALSE(a.ready_active(2));
+  EXPECT_FALSE(a.ready(2)) << "the plant waits for the new one in charge";
+  a.offer("lqr", 2, volts(3.0, 4.0));
+  EXPECT_TRUE(a.ready(2));
+  const Decision d = a.decide(2, false);
+  EXPECT_TRUE(d.events.empty());
+  EXPECT_EQ(d.from, "lqr");
+}
+
+TEST(ArbiterSelect, SelectOfAControllerOnItsFirstAnswerWaitsForItsSecond) {
+  // A controller tracks the applied input from its second step on: on its first answer it
+  // would bump the rig, so the select waits one period more.
   Arbiter a(config({"cascade", "lqr"}));
   a.begin_period(0);
-  both_answer(a, 0);
+  a.offer("cascade", 0, volts(1.0, 2.0));
   a.decide(0, false);
   a.begin_period(1);
   a.offer("cascade", 1, volts(1.0, 2.0));
-  EXPECT_EQ(a.select({"lqr", "cascade"}, 8).kind, EventKind::kSelectApplied);
-  EXPECT_FALSE(a.ready_active(1));
-  EXPECT_FALSE(a.ready(1)) << "the plant waits for the new one in charge";
-  a.offer("lqr", 1, volts(3.0, 4.0));
-  EXPECT_TRUE(a.ready(1));
-  const Decision d = a.decide(1, false);
-  EXPECT_TRUE(d.events.empty());
+  a.offer("lqr", 1, volts(3.0, 4.0));  // lqr's first answer (it just joined)
+  EXPECT_EQ(a.select({"lqr"}, 5).kind, EventKind::kSelectDeferred);
+  EXPECT_EQ(a.decide(1, false).from, "cascade");
+  a.begin_period(2);
+  both_answer(a, 2);
+  const Decision d = a.decide(2, false);
+  ASSERT_EQ(events_of(d, EventKind::kSelectApplied).size(), 1u);
   EXPECT_EQ(d.from, "lqr");
 }
 
@@ -535,15 +556,20 @@ TEST(ArbiterSelect, SelectOfAControllerThatNeverAnsweredIsDeferredUntilItAnswers
     EXPECT_TRUE(a.select_pending());
   }
 
-  // Period 3: lqr answers; the select takes effect in this decision, and only now.
+  // Period 3: lqr's first answer; still deferred (it tracks the input from its second step).
   a.begin_period(3);
   both_answer(a, 3);
-  const Decision d = a.decide(3, false);
+  EXPECT_EQ(a.decide(3, false).from, "cascade");
+  EXPECT_TRUE(a.select_pending());
+  // Period 4: its second; the select takes effect in this decision, and only now.
+  a.begin_period(4);
+  both_answer(a, 4);
+  const Decision d = a.decide(4, false);
   const auto applied = events_of(d, EventKind::kSelectApplied);
   ASSERT_EQ(applied.size(), 1u);
   EXPECT_EQ(applied[0].request_id, 9u);
   EXPECT_EQ(applied[0].controller, "lqr");
-  EXPECT_EQ(applied[0].k, 3u);
+  EXPECT_EQ(applied[0].k, 4u);
   EXPECT_TRUE(events_of(d, EventKind::kFailover).empty());
   EXPECT_EQ(d.from, "lqr");
   expect_volts(d.u_v, 3.0, 4.0);
@@ -577,7 +603,10 @@ TEST(ArbiterSelect, SelectOfAControllerBehindIsDeferredAndNeverHandsTheMotorsInt
 
   a.begin_period(6);
   both_answer(a, 6);
-  const Decision d6 = a.decide(6, false);
+  EXPECT_EQ(a.decide(6, false).from, "cascade") << "lqr's first answer since it fell behind";
+  a.begin_period(7);
+  both_answer(a, 7);
+  const Decision d6 = a.decide(7, false);
   ASSERT_EQ(events_of(d6, EventKind::kSelectApplied).size(), 1u);
   EXPECT_EQ(events_of(d6, EventKind::kSelectApplied)[0].request_id, 21u);
   EXPECT_FALSE(has_failover_of(d6, "lqr"));
@@ -637,7 +666,11 @@ TEST(ArbiterSelect, DeferredSelectInRealTimeAppliesOnceTheCommandIsFresh) {
   a.begin_period(2);
   a.offer("cascade", 2, volts(1.0, 2.0));
   a.offer("lqr", 2, volts(3.0, 4.0));
-  const Decision d2 = a.decide_latest(2);
+  EXPECT_EQ(a.decide_latest(2).from, "cascade") << "lqr's first answer";
+  a.begin_period(3);
+  a.offer("cascade", 3, volts(1.0, 2.0));
+  a.offer("lqr", 3, volts(3.0, 4.0));
+  const Decision d2 = a.decide_latest(3);
   ASSERT_EQ(events_of(d2, EventKind::kSelectApplied).size(), 1u);
   EXPECT_EQ(events_of(d2, EventKind::kSelectApplied)[0].request_id, 4u);
   EXPECT_EQ(d2.from, "lqr");

@@ -88,7 +88,8 @@ int main(int argc, char** argv) {
         auto m = decode<msg::State, msg::StatePubSubType>(s.cdr());
         if (topic == "state") {
           rows.push_back({m.t_ns() * 1e-9, double(m.k()), m.pitch_rad(), m.yaw_rad(),
-                          m.pitch_rate_rad_s(), m.yaw_rate_rad_s(), m.quality()});
+                          m.pitch_rate_rad_s(), m.yaw_rate_rad_s(), m.quality(), m.applied_v0_v(),
+                          m.applied_v1_v()});
         }
         periods[m.k()].state = m;
         periods[m.k()].has_state = true;
@@ -132,7 +133,8 @@ int main(int argc, char** argv) {
                  "true_pitch_rate",
                  "true_yaw_rate"};
     } else if (topic == "state") {
-      columns = {"t", "k", "pitch", "yaw", "pitch_rate", "yaw_rate", "quality"};
+      columns = {"t",        "k",       "pitch",      "yaw",       "pitch_rate",
+                 "yaw_rate", "quality", "applied_v0", "applied_v1"};
     } else if (topic == "applied") {
       columns = {"t", "k", "v0", "v1", "saturated", "safe"};
     } else if (topic == "command") {
