@@ -28,9 +28,8 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
   peers_.watch(setpoint_);
   peers_.watch(command_);
   watch_.watched_by(peers_);
-  // States are taken on this thread, not answered on the receive thread (Reader::on_data, as
-  // the estimator does): a controller killed -9 inside Fast DDS's shared-memory dispatch can
-  // leave its port unusable to the process restarted in its place (docs/DESIGN.md).
+  // States are taken on this thread, not answered on the receive thread: see docs/DESIGN.md
+  // ("Real time: the loop never waits for the recorder") for what that cost and why.
   for (auto* c : {&state_.condition(), &setpoint_.condition(), &watch_.condition()}) {
     waitset_.attach_condition(*c);
   }

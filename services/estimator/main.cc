@@ -1,8 +1,6 @@
 // aero_estimator: aero/sensors → aero/state. The algorithm is chosen by config.
 #include <spdlog/spdlog.h>
 
-#include <mutex>
-
 #include "aero/config/estimator_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/dds/convert.h"
@@ -28,25 +26,19 @@ class EstimatorNode {
     peers_.watch(sensors_);
     peers_.watch(state_);
     watch_.watched_by(peers_);
-    // Each sensors sample is answered on the receive thread it arrives on.
-    sensors_.on_data([this] {
-      std::lock_guard<std::mutex> lock(mutex_);
-      sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo&) { on_sensors(m); });
-    });
+    waitset_.attach_condition(sensors_.condition());
     waitset_.attach_condition(watch_.condition());
     waitset_.attach_condition(service::StopSignal::instance().condition());
   }
-
-  ~EstimatorNode() { sensors_.stop_listening(); }
 
   int run() {
     fdds::ConditionSeq active;
     while (!service::StopSignal::instance().requested()) {
       waitset_.wait(active, service::wait_period(watch_.started()));
+      sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo&) { on_sensors(m); });
       if (watch_.over()) break;
       if (!watch_.started()) peers_.update();
     }
-    sensors_.stop_listening();  // from here on this thread is the only one
     state_.wait_acknowledged(5.0);
     if (invalid_ > 0) spdlog::warn("{} sensor samples gave no valid state", invalid_);
     const EstimatorCounters c = estimator_->counters();
@@ -92,7 +84,6 @@ class EstimatorNode {
   service::RunWatch watch_;
   service::PeerReporter peers_;
   fdds::WaitSet waitset_;
-  std::mutex mutex_;  // the estimate and counters: the receive thread's, and the end's
   std::uint64_t published_ = 0, invalid_ = 0;
   msg::State last_state_;
   EstimatorMode last_mode_ = EstimatorMode::kPassthrough;
