@@ -67,6 +67,8 @@ struct Options {
   bool fixed_k = false;
   unsigned long long k = 0;
   double volts = 24.0;
+  bool no_shm = false;          // UDP only
+  std::uint32_t announce_ms = 500;  // participant announcements, as ours
 };
 
 [[noreturn]] void usage_error(const std::string& what) {
@@ -100,6 +102,10 @@ Options parse(int argc, char** argv) {
       o.permissions = value();
     else if (a == "--crl")
       o.crl = value();
+    else if (a == "--no-shm")
+      o.no_shm = true;
+    else if (a == "--announce-ms")
+      o.announce_ms = static_cast<std::uint32_t>(std::atoi(value().c_str()));
     else if (a == "--seconds")
       o.seconds = std::atof(value().c_str());
     else if (a == "--listen")
@@ -147,12 +153,16 @@ fdds::DomainParticipantQos participant_qos(const Options& o) {
   qos.transport().user_transports.push_back(udp);
   auto shm = std::make_shared<SharedMemTransportDescriptor>();
   shm->maxInitialPeersRange = 24;
-  qos.transport().user_transports.push_back(shm);
+  if (!o.no_shm) qos.transport().user_transports.push_back(shm);
   eprosima::fastrtps::rtps::Locator_t peer;
   peer.kind = LOCATOR_KIND_UDPv4;
   eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
   qos.wire_protocol().builtin.initialPeersList.push_back(peer);
   qos.wire_protocol().builtin.avoid_builtin_multicast = true;
+  // As the project's participants (dds/participant.cc), unless told otherwise.
+  qos.wire_protocol().builtin.discovery_config.leaseDuration = {3, 0};
+  qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
+      eprosima::fastrtps::Duration_t(0, static_cast<std::uint32_t>(o.announce_ms * 1000000u));
   if (!o.cert.empty()) {
     auto& p = qos.properties().properties();
     const auto file = [](const std::string& f) { return "file://" + f; };

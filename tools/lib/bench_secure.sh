@@ -30,7 +30,11 @@ launch="$ROOT/tools/lib/launch.sh"
 lab="$out/lab"
 [[ -f "$lab/ca/identity_ca.pem" ]] || "$ROOT/tools/lib/secure.sh" init --out "$lab" 2>/dev/null
 
-startup_ms() { sed -n 's/.*every process matched in \([0-9]*\) ms.*/\1/p' "$1/logs/plant.log" | head -n1; }
+# The plant's own count; null when it never got there (a start that timed out).
+startup_ms() {
+  local ms; ms=$(sed -n 's/.*every process matched in \([0-9]*\) ms.*/\1/p' "$1/logs/plant.log" 2>/dev/null | head -n1)
+  echo "${ms:-null}"
+}
 cpu_json() {  # run dir -> {"process": cpu_fraction_of_one_core}
   local dir="$1" wall; wall=$(jq .wall_s "$dir/summary.json")
   for f in "$dir"/logs/*.log; do
@@ -56,8 +60,9 @@ for profile in plain secured; do
     > "$out/$profile/loop.json"
   echo "aero bench_secure: $profile: lockstep Test 1, 1 controller" >&2
   "$launch" --scenario test1 "${sec[@]}" --out "$out/$profile/lockstep" >/dev/null 2>&1 || true
-  jq '{wall_s: .wall_s, realtime_factor: (.duration_s / .wall_s), lost_samples: .lost_samples,
-       ok: .ok, secured: .secured, startup_ms: '"$(startup_ms "$out/$profile/lockstep")"'}' \
+  jq '{wall_s: .wall_s, realtime_factor: (if .wall_s > 0 then .duration_s / .wall_s else null end),
+       lost_samples: .lost_samples, ok: .ok, secured: .secured,
+       startup_ms: '"$(startup_ms "$out/$profile/lockstep")"'}' \
     "$out/$profile/lockstep/summary.json" > "$out/$profile/lockstep.json"
 done
 
@@ -71,5 +76,6 @@ jq -n --slurpfile pl "$out/plain/loop.json" --slurpfile sl "$out/secured/loop.js
      loop_latency_p50: ratio($sl[0].latency_us.p50; $pl[0].latency_us.p50),
      loop_latency_p99: ratio($sl[0].latency_us.p99; $pl[0].latency_us.p99),
      lockstep_wall: ratio($sk[0].wall_s; $pk[0].wall_s),
-     startup: ratio($sk[0].startup_ms; $pk[0].startup_ms)}}' > "$out/security.json"
+     startup: ratio($sk[0].startup_ms; $pk[0].startup_ms)},
+   note: "a run that did not start (a stuck DDS-Security handshake, docs/DESIGN.md) has null numbers: run the bench again"}' > "$out/security.json"
 cat "$out/security.json"
