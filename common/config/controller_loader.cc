@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "aero/config/plant_loader.h"
@@ -11,6 +12,7 @@
 #include "aero/control/lqr.h"
 #include "aero/control/mpc.h"
 #include "aero/control/mrac.h"
+#include "aero/model/rig.h"
 
 namespace aero {
 namespace {
@@ -22,6 +24,17 @@ double required(const TextProtoFile& file, const std::string& field, bool has, d
   if (!has) file.fail(field, "is missing");
   if (!std::isfinite(value)) file.fail(field, "is not finite");
   return value;
+}
+
+// A voltage a tuning may ask for: never past what the rig's amplifier gives.
+double volts(const TextProtoFile& file, const std::string& field, double value_v) {
+  if (std::abs(value_v) > rig::kMotorVoltageLimit_v) {
+    char what[96];
+    std::snprintf(what, sizeof what, "is %g V; the AERO's motors take at most ±%g V", value_v,
+                  rig::kMotorVoltageLimit_v);
+    file.fail(field, what);
+  }
+  return value_v;
 }
 
 CascadeConfig cascade_config(const TextProtoFile& file, const config::CascadeTuning& t,
@@ -37,9 +50,9 @@ CascadeConfig cascade_config(const TextProtoFile& file, const config::CascadeTun
   AERO_REQ(yaw_kp_v_s_rad);
   AERO_REQ(yaw_ki_v_rad);
 #undef AERO_REQ
-  c.integrator_limit_v = t.integrator_limit_v();
+  c.integrator_limit_v = volts(file, "cascade.integrator_limit_v", t.integrator_limit_v());
   c.mixing_factor = t.mixing_factor();
-  c.voltage_limit_v = t.voltage_limit_v();
+  c.voltage_limit_v = volts(file, "cascade.voltage_limit_v", t.voltage_limit_v());
   c.reference_filter_time_constant_s = t.reference_filter_time_constant_s();
   if (!t.feedforward_model().empty()) {
     const auto plant = config::load_plant(config_dir + "/" + t.feedforward_model());
@@ -92,7 +105,7 @@ LqrConfig lqr_config(const TextProtoFile& file, const config::LqrTuning& t,
   c.use_prefilter = t.use_prefilter();
   c.control_period_s = t.control_period_s();
   c.integrator_limit_rad_s = t.integrator_limit_rad_s();
-  c.voltage_limit_v = t.voltage_limit_v();
+  c.voltage_limit_v = volts(file, "lqr.voltage_limit_v", t.voltage_limit_v());
   return c;
 }
 
@@ -108,8 +121,8 @@ MpcConfig mpc_config(const TextProtoFile& file, const config::MpcTuning& t,
   c.laguerre_a = fixed_list(file, "mpc.laguerre_a", t.laguerre_a(), c.laguerre_a);
   c.output_weight = fixed_list(file, "mpc.output_weight", t.output_weight(), c.output_weight);
   c.input_weight = fixed_list(file, "mpc.input_weight", t.input_weight(), c.input_weight);
-  c.u_min_v = t.u_min_v();
-  c.u_max_v = t.u_max_v();
+  c.u_min_v = volts(file, "mpc.u_min_v", t.u_min_v());
+  c.u_max_v = volts(file, "mpc.u_max_v", t.u_max_v());
   c.du_max_v = t.du_max_v();
   c.constraint_samples = static_cast<int>(t.constraint_samples());
   if (!t.observer_poles().empty()) {
@@ -120,7 +133,7 @@ MpcConfig mpc_config(const TextProtoFile& file, const config::MpcTuning& t,
       t.qp_solver() == config::MpcTuning::HILDRETH ? QpSolver::kHildreth : QpSolver::kActiveSet;
   c.qp_max_iterations = static_cast<int>(t.qp_max_iterations());
   c.qp_tolerance = t.qp_tolerance();
-  c.voltage_limit_v = t.voltage_limit_v();
+  c.voltage_limit_v = volts(file, "mpc.voltage_limit_v", t.voltage_limit_v());
   return c;
 }
 
@@ -160,8 +173,9 @@ MracConfig mrac_config(const TextProtoFile& file, const config::MracTuning& t,
   c.pitch = mrac_axis(file, "pitch", t.has_pitch(), t.pitch());
   c.yaw = mrac_axis(file, "yaw", t.has_yaw(), t.yaw());
   c.mixing_factor = t.mixing_factor();
-  c.voltage_limit_v = t.voltage_limit_v();
-  c.reference_effort_limit_v = t.reference_effort_limit_v();
+  c.voltage_limit_v = volts(file, "mrac.voltage_limit_v", t.voltage_limit_v());
+  c.reference_effort_limit_v =
+      volts(file, "mrac.reference_effort_limit_v", t.reference_effort_limit_v());
   c.freeze_when_saturated = t.freeze_when_saturated();
   c.theta_max = t.theta_max();
   if (!t.feedforward_model().empty()) {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "aero/config/text_proto.h"
+#include "aero/model/rig.h"
 
 namespace aero::config {
 
@@ -29,7 +30,8 @@ aero::Scenario load_scenario(const std::string& path, aero::config::ScenarioConf
     if (!st.has_t_s() || !std::isfinite(st.t_s()) || st.t_s() < 0.0) {
       throw ConfigError(file.where("steps") + ": field '" + field + ".t_s' must be a time >= 0 s");
     }
-    if (!std::isfinite(st.pitch_deg()) || std::abs(st.pitch_deg()) > 60.0) {
+    if (!std::isfinite(st.pitch_deg()) ||
+        std::abs(deg_to_rad(st.pitch_deg())) > rig::kPitchStop_rad + 1e-12) {
       throw ConfigError(file.where("steps") + ": field '" + field +
                         ".pitch_deg' must be within ±60 deg (the mechanical stops)");
     }

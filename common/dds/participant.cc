@@ -125,6 +125,7 @@ void Participant::Directory::on_publisher_discovery(
   // Discovered, or its QoS changed: a writer's partitions can change while it lives.
   RemoteWriter w;
   w.topic = info.info.topicName().to_string();
+  w.type = info.info.typeName().to_string();
   w.partitions = info.info.m_qos.m_partition.getNames();
   writers_[id] = std::move(w);
 }
@@ -133,13 +134,23 @@ std::optional<RemoteWriter> Participant::Directory::find(const loop::WriterId& i
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = writers_.find(id);
   if (it == writers_.end()) return std::nullopt;
-  RemoteWriter w = it->second;
-  // Its participant's name as known now: looked up here, not when the writer was discovered,
-  // so the order in which discovery's threads call us does not matter.
+  return named(id, it->second);
+}
+
+std::vector<RemoteWriter> Participant::Directory::all() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<RemoteWriter> out;
+  for (const auto& [id, w] : writers_) out.push_back(named(id, w));
+  return out;
+}
+
+// Its participant's name as known now: looked up when asked, not when the writer was
+// discovered, so the order in which discovery's threads call us does not matter.
+RemoteWriter Participant::Directory::named(const loop::WriterId& id, RemoteWriter w) const {
   Prefix prefix{};
   std::copy(id.begin(), id.begin() + 12, prefix.begin());
-  const auto named = participants_.find(prefix);
-  if (named != participants_.end()) w.participant = named->second;
+  const auto it = participants_.find(prefix);
+  if (it != participants_.end()) w.participant = it->second;
   return w;
 }
 

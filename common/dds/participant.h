@@ -67,6 +67,7 @@ inline constexpr const char* kEstimatorParticipant = "aero_estimator";
 struct RemoteWriter {
   std::string participant;  // the name its participant gave itself ("aero_plant", ...)
   std::string topic;
+  std::string type;  // the type name it announced
   std::vector<std::string> partitions;
   bool present = true;  // false once it (or its participant) has left the domain
 };
@@ -98,6 +99,8 @@ class Participant {
   // What discovery said of a remote writer; none when it never was discovered.
   std::optional<RemoteWriter> remote_writer(const loop::WriterId& id) const;
   bool writer_present(const loop::WriterId& id) const;
+  // Every remote writer discovery has told of so far, present or gone (`aero topic list`).
+  std::vector<RemoteWriter> remote_writers() const { return directory_.all(); }
 
  private:
   // Discovery's callbacks come on Fast DDS's threads: the directory has its own lock.
@@ -114,9 +117,11 @@ class Participant {
         fdds::DomainParticipant*,
         eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
     std::optional<RemoteWriter> find(const loop::WriterId& id) const;
+    std::vector<RemoteWriter> all() const;
 
    private:
     using Prefix = std::array<std::uint8_t, 12>;
+    RemoteWriter named(const loop::WriterId& id, RemoteWriter w) const;  // holds mutex_
     mutable std::mutex mutex_;
     std::map<Prefix, std::string> participants_;  // by GUID prefix: the name it announced
     std::map<loop::WriterId, RemoteWriter> writers_;

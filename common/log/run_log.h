@@ -1,7 +1,9 @@
 #pragma once
-// The run log: length-delimited aero.log.LogRecord messages (common/config/log_record.proto).
-// A crash loses at most the records since the last flush; a truncated tail is detected and
-// reported by the reader, everything before it stays readable.
+// The run log: one file per run, a magic line then framed aero.log.LogRecord messages
+// (common/config/log_record.proto). Each frame is a varint length, the record, and the
+// record's CRC-32, so a reader tells a crash's cut tail from a damaged record and names the
+// first bad one by index and byte offset instead of reading it as data. A crash loses at most
+// the records since the last flush; everything before a bad record stays readable.
 #include <cstdint>
 #include <fstream>
 #include <functional>
@@ -11,6 +13,9 @@
 #include "aero/config/log_record.pb.h"
 
 namespace aero::log {
+
+// The file's first bytes; a file without them is read as the unchecked aero-log-1 format.
+inline constexpr char kMagic[] = "aero-log-2\n";
 
 class RunLogWriter {
  public:
@@ -25,17 +30,27 @@ class RunLogWriter {
   void write_record(const LogRecord& record);
   std::string path_;
   std::ofstream out_;
+  std::string buffer_;
   std::uint64_t records_ = 0;
 };
 
 struct ReadResult {
   RunHeader header;
   std::uint64_t samples = 0;
-  bool truncated = false;  // the file ends inside a record (a crash while writing)
+  bool checksummed = false;  // aero-log-2; an aero-log-1 file has no checksums to check
+  bool truncated = false;    // the file ends inside a record (a crash while writing)
+  bool damaged = false;      // a record whose checksum or contents are wrong
+  // The first record not read (0 is the header) and where it starts, when truncated or damaged.
+  std::uint64_t bad_record = 0;
+  std::uint64_t bad_offset_bytes = 0;
+  std::uint64_t unread_bytes = 0;  // from bad_offset_bytes to the end of the file
+
+  // "" for a whole log, else one sentence naming the bad record, its offset and what is lost.
+  std::string problem() const;
 };
 
-// Calls on_sample for every sample in order. Throws std::runtime_error on a file that is not
-// a run log.
+// Calls on_sample for every sample in order, up to the first bad record. Throws
+// std::runtime_error naming the path on a file that is not a run log or whose header is bad.
 ReadResult read_run_log(const std::string& path,
                         const std::function<void(const Sample&)>& on_sample);
 

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "aero/loop/loop_event.h"
+#include "aero/model/rig.h"
 #include "aero/model/types.h"
 
 namespace aero::loop {
@@ -40,7 +41,7 @@ enum class Offer { kAccepted, kUnknown, kStale, kFuture };
 struct ArbiterConfig {
   std::vector<std::string> known;               // every controller id of the run (at most 8)
   std::vector<std::string> order;               // the failover order at start, first in charge
-  double limit_v = 24.0;                        // commands are clamped to ±limit_v
+  double limit_v = rig::kMotorVoltageLimit_v;   // commands are clamped to ±limit_v
   double out_of_range_v = 36.0;                 // a command past this fails its controller over
   std::uint64_t window_periods = 0;             // real time: how old a command may be
   std::uint64_t select_patience_periods = 500;  // a deferred select waits this long

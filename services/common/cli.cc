@@ -23,6 +23,9 @@ Args::Args(int argc, char** argv, std::string program, std::string summary,
   options_.push_back({"--secure", "DIR", "",
                       "DDS-Security: the lab's certificates and permissions (tools/aero secure "
                       "init; default $AERO_SECURE_DIR, none: unsecured)"});
+  options_.push_back({"--check", "", "",
+                      "load and validate every file this process would use (configs, the lab's "
+                      "security files), then exit: 0 good, 2 bad (file, line, field); no DDS"});
   for (const auto& o : options_) values_[o.name] = o.value_name.empty() ? "false" : o.default_value;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -28,6 +28,8 @@ class Args {
        std::vector<Option> options);
   const std::string& get(const std::string& name) const;
   bool flag(const std::string& name) const { return get(name) == "true"; }
+  // --check: the process stops once its files are loaded and validated, before any DDS.
+  bool check_only() const { return flag("--check"); }
   double number(const std::string& name) const;  // exits 2 naming the option if not a number
   int integer(const std::string& name) const;
   std::vector<std::string> list(const std::string& name) const;  // comma-separated

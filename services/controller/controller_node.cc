@@ -119,6 +119,8 @@ void ControllerNode::say_why_silent() {
   if (!watch_.started()) return;
   const auto now = std::chrono::steady_clock::now();
   if (commands_ > 0) return;
+  // The first states come a few periods after the start: said only after 2 s without them.
+  if (last_said_silent_ == std::chrono::steady_clock::time_point{}) last_said_silent_ = now;
   if (now - last_said_silent_ < std::chrono::seconds(2)) return;
   last_said_silent_ = now;
   spdlog::warn(

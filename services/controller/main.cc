@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
     }
     service::secure_as(args, secure::controller_identity(loaded.id));
     auto controller = make_controller(loaded, service::config_dir());
+    if (args.check_only()) return 0;
     controller::ControllerNode node(loaded.id, std::move(controller), service::loop_timing(args));
     node.inject_nan_from(args.integer("--inject-nan-from"));
     return node.run();

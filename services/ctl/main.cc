@@ -23,11 +23,17 @@ namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
 const char* kUsage =
-    "usage: aero_ctl select ID[,NEXT,...] [--only] [--timeout S] | status [--timeout S]\n"
-    "       [--secure DIR [--identity NAME]]\n\n"
+    "usage: aero_ctl select ID[,NEXT,...] [--only] [--timeout S]\n"
+    "       aero_ctl status [--json] [--timeout S]\n"
+    "       aero_ctl watch [--interval S] [--timeout S]\n"
+    "       (each also [--secure DIR [--identity NAME]])\n\n"
     "  select ID,NEXT,...  put ID in charge, then NEXT...; the controllers of the current\n"
-    "                      order not named stay behind them as backups (--only: drop them)\n"
+    "                      order not named stay behind them as backups (--only: drop them);\n"
+    "                      also the way back from the safe output\n"
     "  status              who is in charge, the mode, deadline misses and failovers\n"
+    "                      (--json: one JSON object)\n"
+    "  watch               the status, refreshed every --interval S (default 0.5) until the\n"
+    "                      run ends or Ctrl-C\n"
     "  --secure DIR        DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)\n"
     "  --identity NAME     the lab identity to act as (default: operator)\n"
     "Exit: 0 done, 1 refused by the plant or no answer, 2 bad usage.\n";
@@ -42,6 +48,37 @@ void print_status(const msg::Status& s) {
       order.empty() ? "(none)" : order.c_str(), dds::to_string(s.mode()),
       static_cast<unsigned long long>(s.k()), s.deadline_misses(), s.failovers(),
       loop::describe(dds::from_msg(s.event())).c_str());
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char esc[8];
+      std::snprintf(esc, sizeof esc, "\\u%04x", c);
+      out += esc;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+void print_status_json(const msg::Status& s) {
+  std::string order;
+  for (const auto& id : s.order())
+    order += (order.empty() ? "" : ",") + json_string(id.to_string());
+  // No one in charge is null (the safe output), never "".
+  const std::string active = s.active().size() == 0 ? "null" : json_string(s.active().to_string());
+  std::printf(
+      "{\"in_charge\": %s, \"order\": [%s], \"mode\": %s, \"period\": %llu, "
+      "\"deadline_misses\": %u, \"failovers\": %u, \"last_event\": %s}\n",
+      active.c_str(), order.c_str(), json_string(dds::to_string(s.mode())).c_str(),
+      static_cast<unsigned long long>(s.k()), s.deadline_misses(), s.failovers(),
+      json_string(loop::describe(dds::from_msg(s.event()))).c_str());
 }
 
 // The newest status of the plant, once its writer has matched and its history is in.
@@ -85,6 +122,40 @@ std::optional<loop::LoopEvent> answer_to(dds::Reader<dds::StatusTopic>& reader, 
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return answer;
+}
+
+// The status as it changes, until the plant says the run is over (or Ctrl-C). On a terminal
+// the view is redrawn in place; otherwise one block per refresh.
+int watch_status(dds::Reader<dds::StatusTopic>& reader, double interval_s, double timeout_s) {
+  msg::Status s;
+  if (!latest_status(reader, timeout_s, &s)) {
+    std::cerr << "aero_ctl: no plant answered within " << timeout_s << " s (is a run going?)\n";
+    return 1;
+  }
+  const bool tty = isatty(STDOUT_FILENO) != 0;
+  auto& stop = service::StopSignal::instance();
+  auto last_heard = Clock::now();
+  for (;;) {
+    if (tty) std::printf("\033[H\033[2J");
+    print_status(s);
+    std::fflush(stdout);
+    if (s.mode() == msg::PLANT_FINISHED || s.mode() == msg::PLANT_FAILED) return 0;
+    const auto until = Clock::now() + std::chrono::milliseconds(static_cast<int>(interval_s * 1e3));
+    while (Clock::now() < until && !stop.requested()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (stop.requested()) return 0;
+    bool heard = false;
+    reader.take_all([&](const msg::Status& m, const fdds::SampleInfo&) {
+      s = m;
+      heard = true;
+    });
+    if (heard) last_heard = Clock::now();
+    if (Clock::now() - last_heard > std::chrono::milliseconds(static_cast<int>(timeout_s * 1e3))) {
+      std::cerr << "aero_ctl: the plant has said nothing for " << timeout_s << " s\n";
+      return 1;
+    }
+  }
 }
 
 std::vector<std::string> split(const std::string& ids) {
@@ -151,8 +222,8 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const std::string verb = argv[1];
-  double timeout_s = 5.0;
-  bool only = false;
+  double timeout_s = 5.0, interval_s = 0.5;
+  bool only = false, json = false;
   std::string ids, secure_dir, identity = "operator";
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -164,6 +235,10 @@ int main(int argc, char** argv) {
       identity = argv[++i];
     } else if (a == "--only" && verb == "select") {
       only = true;
+    } else if (a == "--json" && verb == "status") {
+      json = true;
+    } else if (a == "--interval" && verb == "watch" && i + 1 < argc) {
+      interval_s = std::atof(argv[++i]);
     } else if (verb == "select" && ids.empty()) {
       ids = a;
     } else {
@@ -171,7 +246,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (verb != "select" && verb != "status") {
+  if (verb != "select" && verb != "status" && verb != "watch") {
     std::cerr << aero::kUsage;
     return 2;
   }
@@ -180,19 +255,25 @@ int main(int argc, char** argv) {
     std::cerr << "aero_ctl: select needs 1 to 8 controller ids\n";
     return 2;
   }
+  if (!(timeout_s > 0.0) || !(interval_s >= 0.05)) {
+    std::cerr << "aero_ctl: --timeout must be > 0 s and --interval at least 0.05 s\n";
+    return 2;
+  }
+  aero::service::StopSignal::instance();
   aero::service::init_logging("ctl", "warn");
   return aero::service::run_main([&] {
     aero::service::secure_as(secure_dir, identity);
     aero::dds::Participant participant("aero_ctl");
     aero::dds::Reader<aero::dds::StatusTopic> status(participant);
     if (verb == "select") return aero::select_order(participant, status, order, only, timeout_s);
+    if (verb == "watch") return aero::watch_status(status, interval_s, timeout_s);
     aero::msg::Status s;
     if (!aero::latest_status(status, timeout_s, &s)) {
       std::cerr << "aero_ctl: no plant answered within " << timeout_s
                 << " s (is a run going? same AERO_DOMAIN_ID and network namespace?)\n";
       return 1;
     }
-    aero::print_status(s);
+    json ? aero::print_status_json(s) : aero::print_status(s);
     return 0;
   });
 }

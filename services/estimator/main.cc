@@ -126,6 +126,7 @@ int main(int argc, char** argv) {
   return service::run_main([&] {
     service::secure_as(args, "estimator");
     auto estimator = make_estimator(args.get("--estimator"), service::config_dir());
+    if (args.check_only()) return 0;
     EstimatorNode node(std::move(estimator), service::loop_timing(args));
     return node.run();
   });

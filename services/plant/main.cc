@@ -8,8 +8,10 @@
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/model/rig.h"
 #include "aero/service/cli.h"
 #include "hil/hil_backend.h"
+#include "hil/hil_config.h"
 #include "plant_node.h"
 #include "sim_backend.h"
 
@@ -76,6 +78,11 @@ int main(int argc, char** argv) {
     cfg.controllers = args.list("--controllers");
     cfg.order = cfg.controllers;
     cfg.voltage_limit_v = args.number("--voltage-limit");
+    if (!(cfg.voltage_limit_v > 0.0 && cfg.voltage_limit_v <= rig::kMotorVoltageLimit_v)) {
+      std::cerr << "aero_plant: --voltage-limit must be within (0, " << rig::kMotorVoltageLimit_v
+                << "] V (the AERO's amplifier)\n";
+      return 2;
+    }
     cfg.step_timeout_s = args.number("--step-timeout");
     cfg.start_timeout_s = args.number("--start-timeout");
     if (cfg.controllers.empty() || cfg.controllers.size() > 8) {
@@ -94,8 +101,10 @@ int main(int argc, char** argv) {
             "(tools/aero secure init --out DIR) and run with --secure DIR (README, \"Security\")",
             aero::dds::domain_id_from_env());
       }
-      backend = plant::make_hil_backend(service::resolve_config(args.get("--hil-config"), "hil"),
-                                        period_s);
+      const std::string hil_config = service::resolve_config(args.get("--hil-config"), "hil");
+      // Checking reads the board's config, never opens the board.
+      if (args.check_only()) return (hil::load_hil_config(hil_config), 0);
+      backend = plant::make_hil_backend(hil_config, period_s);
     } else if (backend_name == "sim") {
       backend = std::make_unique<plant::SimBackend>(
           plant.model, make_sensor_model(args.get("--sensors"), service::config_dir()), period_s);
@@ -103,6 +112,7 @@ int main(int argc, char** argv) {
       std::cerr << "aero_plant: --backend '" << backend_name << "' is unknown; valid: sim, hil\n";
       return 2;
     }
+    if (args.check_only()) return 0;
     plant::PlantNode node(cfg, std::move(backend));
     return node.run();
   });

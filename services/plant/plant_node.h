@@ -16,6 +16,7 @@
 #include "aero/loop/arbiter.h"
 #include "aero/loop/recorder_window.h"
 #include "aero/loop/start_barrier.h"
+#include "aero/model/rig.h"
 #include "aero/msg/aeroPubSubTypes.h"
 #include "aero/scenario/setpoint_schedule.h"
 #include "backend.h"
@@ -27,7 +28,7 @@ struct PlantNodeConfig {
   std::uint64_t steps = 40'000;
   std::vector<std::string> controllers;  // every controller of the run
   std::vector<std::string> order;        // failover order, first in charge
-  double voltage_limit_v = 24.0;
+  double voltage_limit_v = rig::kMotorVoltageLimit_v;
   double step_timeout_s = 1.0;          // lockstep: wall time a silent controller is given
   double start_timeout_s = 30.0;        // wall time to wait for every process to be there
   std::vector<ScriptedSelect> selects;  // operator actions scripted by the scenario

@@ -35,9 +35,10 @@ int main(int argc, char** argv) {
     recorder::RecorderConfig cfg;
     cfg.secured = service::secure_as(args, "recorder");
     cfg.out_dir = args.get("--out");
-    std::filesystem::create_directories(cfg.out_dir);
     cfg.scenario =
         config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
+    if (args.check_only()) return 0;
+    std::filesystem::create_directories(cfg.out_dir);
     if (!args.get("--rate").empty()) cfg.scenario = at_rate(cfg.scenario, args.number("--rate"));
     cfg.mode = args.get("--mode") == "realtime" ? aero::dds::TimingMode::kRealtime
                                                 : aero::dds::TimingMode::kLockstep;

@@ -235,6 +235,15 @@ void RecorderNode::predict_shadows(report::Summary& summary) const {
     spdlog::warn("no shadow prediction: {}", e.what());
     return;
   }
+  // A prediction over part of the run is not comparable with a whole run's index: the
+  // active controller's PI is not computed then either.
+  std::uint64_t estimated = 0;
+  for (const auto& [k, m] : measured_) estimated += m.has_estimate ? 1 : 0;
+  if (estimated != config_.scenario.steps()) {
+    spdlog::warn("no shadow prediction: the state of {} of {} periods is in", estimated,
+                 config_.scenario.steps());
+    return;
+  }
   const SetpointSchedule schedule(setpoints_.steps());
   for (std::size_t i = 0; i < config_.controllers.size(); ++i) {
     auto& cs = (*summary.mutable_controllers())[config_.controllers[i]];

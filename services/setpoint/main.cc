@@ -26,12 +26,13 @@ int main(int argc, char** argv) {
     const Scenario scenario =
         config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
     const auto& steps = scenario.schedule.steps();
-    aero::dds::Participant participant("aero_setpoint");
     if (steps.size() > static_cast<std::size_t>(aero::dds::SetpointTopic::kDepth)) {
       spdlog::error("scenario {}: {} steps, at most {}", scenario.name, steps.size(),
                     aero::dds::SetpointTopic::kDepth);
       return 2;
     }
+    if (args.check_only()) return 0;
+    aero::dds::Participant participant("aero_setpoint");
     aero::dds::Writer<aero::dds::SetpointTopic> writer(participant);
     service::RunWatch watch(participant);
     service::PeerReporter peers(participant, "setpoint", msg::ROLE_SETPOINT);

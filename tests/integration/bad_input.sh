@@ -38,6 +38,20 @@ expect 2 "$TMP/ctl.pbtxt:[0-9]+: field 'cascade.pitch_kp_v_s_rad'" \
   "$AERO_BUILD_DIR/tools/cli/aero_simulate" --controller "$TMP/ctl.pbtxt"
 expect 2 "nonexistent.pbtxt: cannot open file" "$AERO_BUILD_DIR/tools/cli/aero_simulate" --scenario /nonexistent.pbtxt
 
+# Every config a run names is checked before any process starts: the first bad one is said
+# once (file, line, field, the rig's range), exit 2, and no run directory is made.
+sed 's/voltage_limit_v: .*/voltage_limit_v: 240/' "$AERO_CONFIG_DIR/controllers/lqr.pbtxt" > "$TMP/lqr240.pbtxt"
+expect 2 "controller-lqr: $TMP/lqr240.pbtxt:[0-9]+: field 'lqr.voltage_limit_v' is 240 V; the AERO's motors take at most ±24 V" \
+  aero_run --scenario short --shadow mpc,"$TMP/lqr240.pbtxt" --out "$TMP/run240"
+[[ $(grep -c "voltage_limit_v" "$TMP/out") == 1 ]] || { cat "$TMP/out" >&2; fail "the bad config was said more than once"; }
+[[ ! -e "$TMP/run240" ]] || fail "a run directory was made for a run that was refused"
+expect 2 "recorder: $TMP/bad.pbtxt:3: field 'steps\[0\].pitch_deg'" \
+  aero_run --scenario "$TMP/bad.pbtxt" --out "$TMP/run75"
+[[ $(grep -c "pitch_deg" "$TMP/out") == 1 ]] || { cat "$TMP/out" >&2; fail "the bad scenario was said more than once"; }
+printf 'algorithm: "kalman"\nbogus_field: 1\n' > "$TMP/est.pbtxt"
+expect 2 "estimator: $TMP/est.pbtxt:2:.*bogus_field" \
+  aero_run --scenario short --estimator "$TMP/est.pbtxt" --out "$TMP/runest"
+
 # A process that cannot create its participant says why and exits non-zero.
 expect 1 "AERO_DOMAIN_ID must be an integer in \[0, 232\]" \
   env AERO_DOMAIN_ID=999 "$AERO_BUILD_DIR/bin/aero_estimator"

@@ -205,6 +205,30 @@ TEST(ArbiterLockstep, NoControllerLeftGivesTheSafeOutput) {
   EXPECT_EQ(a.failovers(), 2u);
 }
 
+TEST(ArbiterLockstep, SelectFromTheSafeOutputHandsTheMotorsBackOnceTheControllerAnswers) {
+  Arbiter a(config({"cascade", "lqr"}));
+  a.begin_period(0);
+  a.decide(0, true);  // nobody answered: both failed over, the safe output
+  ASSERT_EQ(a.active(), "");
+
+  // The operator's way back: a select of a controller that answers again.
+  a.begin_period(1);
+  const LoopEvent e = a.select({"lqr", "cascade"}, 7);
+  EXPECT_EQ(e.kind, EventKind::kSelectDeferred);  // lqr has not answered in a while
+  std::uint64_t k = 1;
+  for (; k < 10 && a.active() != "lqr"; ++k) {
+    if (k > 1) a.begin_period(k);
+    both_answer(a, k);
+    const Decision d = a.decide(k, false);
+    for (const auto& applied : events_of(d, EventKind::kSelectApplied)) {
+      EXPECT_EQ(applied.request_id, 7u);
+    }
+    if (a.active() == "lqr") expect_volts(d.u_v, 3.0, 4.0);
+  }
+  EXPECT_EQ(a.active(), "lqr") << "still on the safe output after period " << k;
+  EXPECT_EQ(a.order(), (std::vector<std::string>{"lqr", "cascade"}));
+}
+
 TEST(ArbiterLockstep, SilentShadowStopsBeingWaitedForAndIsWaitedForAgainOnceItAnswers) {
   Arbiter a(config({"cascade", "lqr"}));
   a.begin_period(0);

@@ -1,6 +1,7 @@
 // The run log (common/log/run_log.h): what RunLogWriter writes, read_run_log reads back,
 // every sample in order with the header; a tail cut inside a record is reported and every
-// record before it stays readable; a file that is not a run log throws.
+// record before it stays readable; a damaged record is named by index and byte offset, never
+// read as data; a file that is not a run log throws; an unchecked aero-log-1 file still reads.
 #include "aero/log/run_log.h"
 
 #include <google/protobuf/util/delimited_message_util.h>
@@ -10,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -102,7 +104,9 @@ TEST_F(RunLogTest, WrittenLogReadsBackEverySampleInOrderWithTheHeader) {
   ASSERT_EQ(r.header.controllers_size(), 2);
   EXPECT_EQ(r.header.controllers(0), "cascade");
   EXPECT_EQ(r.header.controllers(1), "lqr");
-  EXPECT_EQ(r.header.format(), "aero-log-1");
+  EXPECT_EQ(r.header.format(), "aero-log-2");
+  EXPECT_TRUE(r.checksummed);
+  EXPECT_EQ(r.problem(), "");
 }
 
 TEST_F(RunLogTest, LogWithOnlyTheHeaderHasNoSamples) {
@@ -143,11 +147,106 @@ TEST_F(RunLogTest, FileCutInTheLastRecordReadsEveryEarlierRecordAndSaysTruncated
     ReadResult r;
     const std::vector<Sample> got = read_all(cut, &r);
     EXPECT_TRUE(r.truncated) << "cut at " << size << " of " << whole;
+    EXPECT_FALSE(r.damaged) << "cut at " << size;
+    EXPECT_EQ(r.bad_record, kN) << "cut at " << size;
+    EXPECT_EQ(r.bad_offset_bytes, before_last) << "cut at " << size;
     EXPECT_EQ(r.samples, kN - 1) << "cut at " << size;
     ASSERT_EQ(got.size(), kN - 1) << "cut at " << size;
     for (std::uint64_t i = 0; i < kN - 1; ++i) expect_same(got[i], sample(i), i);
     EXPECT_EQ(r.header.scenario(), "step");
   }
+}
+
+// The byte offsets of every frame, read from the file as the format defines it: the magic, then
+// varint length, record, CRC-32.
+std::vector<std::uint64_t> frame_offsets(const std::string& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::uint64_t> out;
+  std::uint64_t at = sizeof(kMagic) - 1;
+  while (at < bytes.size()) {
+    out.push_back(at);
+    std::uint64_t length = 0;
+    for (int shift = 0;; shift += 7) {
+      const auto c = static_cast<unsigned char>(bytes[at++]);
+      length |= std::uint64_t{c & 0x7fu} << shift;
+      if ((c & 0x80) == 0) break;
+    }
+    at += length + 4;
+  }
+  return out;
+}
+
+TEST_F(RunLogTest, FlippedByteInARecordNamesThatRecordAndItsOffsetAndReadsNothingFromIt) {
+  constexpr std::uint64_t kN = 50;
+  const std::string p = path("whole.log");
+  write_log(p, kN);
+  const auto frames = frame_offsets(p);
+  ASSERT_EQ(frames.size(), kN + 1);  // the header and every sample
+  const auto size = fs::file_size(p);
+  // Damage record 20's payload (past its length byte), then its checksum's last byte.
+  for (const std::uint64_t delta : {std::uint64_t{3}, frames[21] - frames[20] - 1}) {
+    const std::string bad = path("bad_" + std::to_string(delta) + ".log");
+    fs::copy_file(p, bad, fs::copy_options::overwrite_existing);
+    {
+      std::fstream f(bad, std::ios::binary | std::ios::in | std::ios::out);
+      f.seekg(static_cast<std::streamoff>(frames[20] + delta));
+      const char c = static_cast<char>(f.get());
+      f.seekp(static_cast<std::streamoff>(frames[20] + delta));
+      f.put(static_cast<char>(c ^ 0x10));
+    }
+    ReadResult r;
+    const std::vector<Sample> got = read_all(bad, &r);
+    EXPECT_TRUE(r.damaged) << "byte " << delta << " of record 20";
+    EXPECT_FALSE(r.truncated);
+    EXPECT_EQ(r.bad_record, 20u);
+    EXPECT_EQ(r.bad_offset_bytes, frames[20]);
+    EXPECT_EQ(r.unread_bytes, size - frames[20]);
+    ASSERT_EQ(got.size(), 19u);  // samples 0..18 are records 1..19
+    for (std::uint64_t i = 0; i < got.size(); ++i) expect_same(got[i], sample(i), i);
+    EXPECT_NE(r.problem().find("record 20 at byte " + std::to_string(frames[20])),
+              std::string::npos)
+        << r.problem();
+  }
+}
+
+TEST_F(RunLogTest, DamagedHeaderThrowsNamingTheFile) {
+  const std::string p = path("header.log");
+  write_log(p, 3);
+  {
+    std::fstream f(p, std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(static_cast<std::streamoff>(sizeof(kMagic) - 1 + 4));
+    f.put('\x7f');
+  }
+  try {
+    read_run_log(p, [](const Sample&) {});
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("header"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(RunLogTest, UncheckedFormatOneLogStillReadsAndSaysItHasNoChecksums) {
+  const std::string p = path("v1.log");
+  {
+    std::ofstream out(p, std::ios::binary);
+    LogRecord record;
+    *record.mutable_header() = header();
+    record.mutable_header()->set_format("aero-log-1");
+    ASSERT_TRUE(google::protobuf::util::SerializeDelimitedToOstream(record, &out));
+    for (std::uint64_t i = 0; i < 7; ++i) {
+      record.Clear();
+      *record.mutable_sample() = sample(i);
+      ASSERT_TRUE(google::protobuf::util::SerializeDelimitedToOstream(record, &out));
+    }
+  }
+  ReadResult r;
+  const std::vector<Sample> got = read_all(p, &r);
+  EXPECT_FALSE(r.checksummed);
+  EXPECT_EQ(r.header.format(), "aero-log-1");
+  ASSERT_EQ(got.size(), 7u);
+  for (std::uint64_t i = 0; i < got.size(); ++i) expect_same(got[i], sample(i), i);
 }
 
 TEST_F(RunLogTest, FileCutAtARecordBoundaryIsNotTruncated) {

@@ -145,10 +145,12 @@ int main(int argc, char** argv) {
       return 2;
     }
     write_csv(out_path, columns, rows);
-    std::fprintf(stderr, "aero_export: %zu rows from %llu samples%s\n", rows.size(),
-                 static_cast<unsigned long long>(result.samples),
-                 result.truncated ? " (the log ends inside a record: a crash while writing?)" : "");
-    return 0;
+    std::fprintf(stderr, "aero_export: %zu rows from %llu samples\n", rows.size(),
+                 static_cast<unsigned long long>(result.samples));
+    if (!result.problem().empty())
+      std::cerr << "aero_export: " << log_path << ": " << result.problem() << "\n";
+    // A damaged record is an error (the rows before it are written); a cut tail is a crash's.
+    return result.damaged ? 1 : 0;
   } catch (const std::exception& e) {
     std::cerr << "aero_export: " << e.what() << "\n";
     return 1;

@@ -104,6 +104,84 @@ if [[ -n "$secure" ]]; then
     { echo "aero run: --secure $secure is not a lab (tools/aero secure init --out DIR)" >&2; exit 2; }
   secure="$(cd "$secure" && pwd)"
 fi
+# A controller's id is the one its file declares (or its name); the plant and recorder need them.
+controller_id() {
+  local f="$1"; [[ "$f" == */* ]] || f="$CONFIG/controllers/$1.pbtxt"
+  local id; id=$(sed -n 's/^id: *"\(.*\)".*/\1/p' "$f" 2>/dev/null | head -n1)
+  echo "${id:-$(basename "$1" .pbtxt)}"
+}
+names=("$controller" "${shadows[@]}")
+ids=()
+for c in "${names[@]}"; do ids+=("$(controller_id "$c")"); done
+# Secured: every process's identity must be in the lab, or it would stop at start.
+sec=()
+if [[ -n "$secure" ]]; then
+  sec=(--secure "$secure")
+  for who in plant estimator setpoint recorder "${ids[@]/#/controller.}"; do
+    [[ -d "$secure/identities/$who" ]] || {
+      echo "aero run: the lab $secure has no identity '$who' (tools/aero secure add --dir $secure --controller ${who#controller.})" >&2
+      exit 2
+    }
+  done
+fi
+order=$(IFS=,; echo "${ids[*]}")
+timing=(--mode "$mode")
+[[ -n "$rate" ]] && timing+=(--rate "$rate")
+plant_timing=()
+[[ -n "$deadline" ]] && plant_timing=(--deadline "$deadline")
+period=0.002
+[[ -n "$rate" ]] && period=$(awk -v r="$rate" 'BEGIN { printf "%.9g", 1 / r }')
+plant_model=(--plant "$plant")
+[[ "$plant" == hil ]] && plant_model=()
+
+# Every process of the run, in start order: CALLBACK NAME COMMAND... for each. The same
+# commands are checked (--check) before anything starts and then started.
+procs() {
+  local each="$1" i fault late
+  "$each" recorder "$BIN/aero_recorder" --out "$out" --scenario "$scenario" --plant "$plant" \
+    --estimator "$estimator" --controllers "$order" --controller-configs "$(IFS=,; echo "${names[*]}")" \
+    "${timing[@]}" "${sec[@]}"
+  "$each" setpoint "$BIN/aero_setpoint" --scenario "$scenario" "${sec[@]}"
+  "$each" estimator "$BIN/aero_estimator" --estimator "$estimator" --mode "$mode" --period "$period" "${sec[@]}"
+  # Fault injection for the tests: AERO_FAULT_NAN=ID:K makes controller ID send NaN from K on;
+  # AERO_FAULT_LATE=ID:S starts controller ID S seconds after the others.
+  for i in "${!names[@]}"; do
+    fault=() late=()
+    [[ "${AERO_FAULT_NAN:-}" == "${ids[$i]}:"* ]] && fault=(--inject-nan-from "${AERO_FAULT_NAN#*:}")
+    [[ $each == start && "${AERO_FAULT_LATE:-}" == "${ids[$i]}:"* ]] &&
+      late=(bash -c 'sleep "$0"; exec "$@"' "${AERO_FAULT_LATE#*:}")
+    "$each" "controller-${ids[$i]}" "${late[@]}" "$BIN/aero_controller" --controller "${names[$i]}" \
+      --id "${ids[$i]}" --mode "$mode" --period "$period" "${fault[@]}" "${sec[@]}"
+  done
+  "$each" plant "$BIN/aero_plant" "${plant_model[@]}" "${backend[@]}" --sensors "$sensors" \
+    --scenario "$scenario" --controllers "$order" "${timing[@]}" "${plant_timing[@]}" \
+    --latency-out "$out/latency.json" --step-timeout "$step_timeout" \
+    --start-timeout "$start_timeout" "${sec[@]}"
+}
+
+# Fail fast, once: each process loads and validates what it would use (--check, no DDS), all
+# at once, before any starts; the first that refuses, in start order, is said.
+checks=() check_dir=""
+check_one() {  # name command...
+  local name="$1"; shift
+  "$@" --check >"$check_dir/$name" 2>&1 &
+  checks+=("$name:$!")
+}
+check_all() {
+  check_dir=$(mktemp -d)
+  procs check_one
+  local c rc
+  for c in "${checks[@]}"; do
+    rc=0; wait "${c##*:}" || rc=$?
+    ((rc == 0)) && continue
+    echo "aero run: ${c%:*}: $(sed 's/^\[[^]]*\] \[[^]]*\] \[[^]]*\] //' "$check_dir/${c%:*}")" >&2
+    rm -rf "$check_dir"
+    exit 2
+  done
+  rm -rf "$check_dir"
+}
+[[ $netns == 2 ]] || check_all
+
 default_out=0
 [[ -n "$out" ]] || { out="$ROOT/out/$(basename "$scenario" .pbtxt)-$(basename "$plant" .pbtxt)-$(basename "$controller" .pbtxt)"; default_out=1; }
 # A bad --out is an error, never a run written somewhere else.
@@ -141,33 +219,6 @@ aero run: **********************************************************************
 WARN
 fi
 
-# A controller's id is the one its file declares (or its name); the plant and recorder need them.
-controller_id() {
-  local f="$1"; [[ "$f" == */* ]] || f="$CONFIG/controllers/$1.pbtxt"
-  local id; id=$(sed -n 's/^id: *"\(.*\)".*/\1/p' "$f" 2>/dev/null | head -n1)
-  echo "${id:-$(basename "$1" .pbtxt)}"
-}
-names=("$controller" "${shadows[@]}")
-ids=()
-for c in "${names[@]}"; do ids+=("$(controller_id "$c")"); done
-# Secured: every process's identity must be in the lab, or it would stop at start.
-sec=()
-if [[ -n "$secure" ]]; then
-  sec=(--secure "$secure")
-  for who in plant estimator setpoint recorder "${ids[@]/#/controller.}"; do
-    [[ -d "$secure/identities/$who" ]] || {
-      echo "aero run: the lab $secure has no identity '$who' (tools/aero secure add --dir $secure --controller ${who#controller.})" >&2
-      exit 2
-    }
-  done
-fi
-order=$(IFS=,; echo "${ids[*]}")
-timing=(--mode "$mode")
-[[ -n "$rate" ]] && timing+=(--rate "$rate")
-plant_timing=()
-[[ -n "$deadline" ]] && plant_timing=(--deadline "$deadline")
-period=0.002
-[[ -n "$rate" ]] && period=$(awk -v r="$rate" 'BEGIN { printf "%.9g", 1 / r }')
 # For `tools/aero ctl`: where this run lives (its network namespace and DDS domain).
 echo $$ > "$out/launcher.pid"
 echo "${AERO_DOMAIN_ID:-0}" > "$out/domain"
@@ -190,7 +241,25 @@ cleanup() {
   done
   for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done
 }
-trap 'cleanup; exit 130' INT
+# Ctrl-C: the run stops, the recorder writes and prints what it has, marked incomplete.
+interrupted() {
+  trap '' INT
+  echo "aero run: interrupted; stopping the run" >&2
+  local name
+  for name in "${!pid_of[@]}"; do
+    [[ $name == recorder ]] || kill -TERM "${pid_of[$name]}" 2>/dev/null
+  done
+  if [[ -n "${pid_of[recorder]:-}" ]]; then
+    kill -TERM "${pid_of[recorder]}" 2>/dev/null
+    wait "${pid_of[recorder]}" 2>/dev/null
+    grep -v '^\[' "$out/logs/recorder.log" || true
+    [[ -f "$out/summary.json" ]] && echo "summary: $out/summary.json (incomplete: interrupted)"
+  fi
+  cleanup
+  exit 130
+}
+declare -A pid_of
+trap interrupted INT
 trap 'cleanup; exit 143' TERM
 trap cleanup EXIT
 
@@ -209,35 +278,17 @@ stagger() { if [[ -n "$secure" ]]; then sleep "${AERO_SECURE_STAGGER_S:-0.4}"; f
 
 start() {  # name command...
   local name="$1"; shift
-  "${rt[@]}" "$@" >"$out/logs/$name.log" 2>&1 &
+  local pre=("${rt[@]}")
+  [[ $name == recorder ]] && pre=()  # the recorder keeps up in batches; the loop comes first
+  "${pre[@]}" "$@" >"$out/logs/$name.log" 2>&1 &
   pids+=($!)
-  stagger
+  pid_of[$name]=$!
+  [[ $name == plant ]] || stagger
 }
 
-"$BIN/aero_recorder" --out "$out" --scenario "$scenario" --plant "$plant" \
-  --estimator "$estimator" --controllers "$order" --controller-configs "$(IFS=,; echo "${names[*]}")" \
-  "${timing[@]}" "${sec[@]}" >"$out/logs/recorder.log" 2>&1 &
-recorder=$!
-pids+=($recorder)
-stagger
-start setpoint "$BIN/aero_setpoint" --scenario "$scenario" "${sec[@]}"
-start estimator "$BIN/aero_estimator" --estimator "$estimator" --mode "$mode" --period "$period" "${sec[@]}"
-# Fault injection for the tests: AERO_FAULT_NAN=ID:K makes controller ID send NaN from K on;
-# AERO_FAULT_LATE=ID:S starts controller ID S seconds after the others.
-for i in "${!names[@]}"; do
-  fault=() late=()
-  [[ "${AERO_FAULT_NAN:-}" == "${ids[$i]}:"* ]] && fault=(--inject-nan-from "${AERO_FAULT_NAN#*:}")
-  [[ "${AERO_FAULT_LATE:-}" == "${ids[$i]}:"* ]] && late=(bash -c 'sleep "$0"; exec "$@"' "${AERO_FAULT_LATE#*:}")
-  start "controller-${ids[$i]}" "${late[@]}" "$BIN/aero_controller" --controller "${names[$i]}" \
-    --id "${ids[$i]}" --mode "$mode" --period "$period" "${fault[@]}" "${sec[@]}"
-done
-plant_model=(--plant "$plant")
-[[ "$plant" == hil ]] && plant_model=()
-"${rt[@]}" "$BIN/aero_plant" "${plant_model[@]}" "${backend[@]}" --sensors "$sensors" --scenario "$scenario" --controllers "$order" \
-  "${timing[@]}" "${plant_timing[@]}" --latency-out "$out/latency.json" \
-  --step-timeout "$step_timeout" --start-timeout "$start_timeout" "${sec[@]}" >"$out/logs/plant.log" 2>&1 &
-plant_pid=$!
-pids+=($plant_pid)
+procs start
+recorder=${pid_of[recorder]}
+plant_pid=${pid_of[plant]}
 
 security="unsecured"; [[ -n "$secure" ]] && security="secured ($secure)"
 echo "aero run: $scenario on the $plant plant, ${ids[0]} in charge${shadow:+, shadows $shadow}, $mode, $security; logs in $out/logs" >&2
