@@ -41,7 +41,7 @@ wait_for_period() {
   local k
   for _ in $(seq 1 600); do
     k=$(in_run "$1" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl" status \
-          --timeout 5 2>/dev/null | sed -n 's/^period: *//p')
+          --json --timeout 5 2>/dev/null | jq -r .period)
     [[ -n "$k" ]] && ((k >= $2)) && return 0
     sleep 0.1
   done

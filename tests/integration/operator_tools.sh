@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# The operator's tools on a running loop tell what the loop says: aero_topic list, echo and hz,
+# aero_ctl status --json, a select that keeps the backups and a refused one, ctl watch to the end.
+source "$(dirname "$0")/../fault/lib.sh"
+hover "$TMP/hover60.pbtxt" 60.0
+run="$TMP/run"
+start_run "$run" --scenario "$TMP/hover60.pbtxt" --active cascade --shadow lqr
+ctl() { in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl" "$@"; }
+topic() { in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_topic" "$@"; }
+
+topic list --wait 2 > "$TMP/list" || fail "topic list: $(cat "$TMP/list")"
+grep -qE '^aero/sensors +aero::msg::Sensors +1 writer \(aero_plant\)' "$TMP/list" || fail "list: $(cat "$TMP/list")"
+grep -qE '^aero/state +aero::msg::State +1 writer \(aero_estimator\)' "$TMP/list" || fail "list: $(cat "$TMP/list")"
+grep -qE '^aero/command +aero::msg::Command +2 writers' "$TMP/list" || fail "list: $(cat "$TMP/list")"
+
+topic echo aero/applied --count 5 > "$TMP/echo" || fail "topic echo: $(cat "$TMP/echo")"
+[[ $(wc -l < "$TMP/echo") == 5 ]] || fail "echo --count 5 printed $(wc -l < "$TMP/echo") lines"
+grep -vq 'controller_id=cascade' "$TMP/echo" && fail "applied not from cascade: $(cat "$TMP/echo")"
+ks=$(sed -n 's/^k=\([0-9]*\) .*/\1/p' "$TMP/echo" | tr '\n' ' ')
+sort -n -c <<< "$(tr ' ' '\n' <<< "$ks" | sed '/^$/d')" || fail "echoed periods not in order: $ks"
+
+topic hz sensors --seconds 2 > "$TMP/hz" || fail "topic hz: $(cat "$TMP/hz")"
+rate=$(sed -n 's/^average rate: \([0-9.]*\) Hz.*/\1/p' "$TMP/hz" | tail -n1)
+awk -v r="$rate" 'BEGIN { exit !(r > 10) }' || fail "hz said '$(cat "$TMP/hz")'"
+
+ctl status --json > "$TMP/status.json" || fail "status --json: $(cat "$TMP/status.json")"
+[[ $(jq -r .in_charge "$TMP/status.json") == cascade ]] || fail "status: $(cat "$TMP/status.json")"
+[[ $(jq -c .order "$TMP/status.json") == '["cascade","lqr"]' ]] || fail "status: $(cat "$TMP/status.json")"
+[[ $(jq -r .mode "$TMP/status.json") == running ]] || fail "status: $(cat "$TMP/status.json")"
+
+ctl select lqr > "$TMP/select" 2>&1 || fail "select lqr: $(cat "$TMP/select")"
+grep -q "in charge lqr" "$TMP/select" || fail "select lqr said: $(cat "$TMP/select")"
+ctl status --json > "$TMP/status.json"
+[[ $(jq -c .order "$TMP/status.json") == '["lqr","cascade"]' ]] || fail "cascade is not lqr's backup: $(cat "$TMP/status.json")"
+rc=0; ctl select nosuch > "$TMP/refused" 2>&1 || rc=$?
+[[ $rc == 1 ]] && grep -q "refused" "$TMP/refused" || fail "select nosuch: exit $rc, said $(cat "$TMP/refused")"
+ctl status --json > "$TMP/status.json"
+[[ $(jq -r .in_charge "$TMP/status.json") == lqr ]] || fail "a refused select changed who is in charge"
+
+rc=0; ctl watch --interval 0.5 --timeout 30 > "$TMP/watch" 2>&1 || rc=$?
+((rc == 0)) || fail "watch: exit $rc: $(tail -n 3 "$TMP/watch")"
+grep -qE '^mode: +finished' "$TMP/watch" || fail "watch did not follow the run to its end: $(tail -n 8 "$TMP/watch")"
+wait_run
+((RC == 0)) || fail "the run: exit $RC: $(tail -n 5 "$run.stdout")"
+pass "topic list/echo/hz ($rate Hz), status --json, select with backups kept, refusal, watch to the end"
