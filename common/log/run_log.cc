@@ -8,6 +8,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "aero/util/output_file.h"
+
 namespace aero::log {
 namespace {
 
@@ -192,6 +194,7 @@ ReadResult read_run_log(const std::string& path,
                         const std::function<void(const Sample&)>& on_sample) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open");
+  note_input(path);
   in.seekg(0, std::ios::end);
   const auto size = static_cast<std::uint64_t>(in.tellg());
   in.seekg(0);

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "aero/util/csv.h"
+#include "aero/util/rig_data.h"
 
 namespace aero::sysid {
 namespace {
@@ -119,6 +120,7 @@ IdData prepare_id_data(IdData d, const LoadOptions& options, const std::vector<i
 
 IdData load_id_csv(const std::string& path, const LoadOptions& options) {
   const CsvTable table = read_csv(path);
+  check_rig_data(table, {/*time_increasing=*/false});  // gaps and repeats are resampled below
   IdData d;
   d.source = path;
   d.t_s = table.values("t");

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "aero/util/output_file.h"
+
 namespace aero::sysid {
 namespace {
 
@@ -209,17 +211,10 @@ void write_greybox_report(const GreyResult& r, const std::vector<Record>& record
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   const std::string names[3] = {"report.json", "report.md", "model.pbtxt"};
-  for (const auto& n : names) {
-    const fs::path out = fs::path(dir) / n;
-    for (const Record& rec : records) {
-      std::error_code ec;
-      if (fs::exists(out) && fs::equivalent(out, rec.path, ec)) {
-        throw std::runtime_error(out.string() + " is an input: refusing to write over it");
-      }
-    }
-  }
+  // Every output refused before any is written: a refusal leaves nothing half-replaced.
+  for (const auto& n : names) refuse_if_input((fs::path(dir) / n).string());
   const auto write = [&](const std::string& name, const std::string& text) {
-    std::ofstream f(fs::path(dir) / name);
+    std::ofstream f = open_output((fs::path(dir) / name).string());
     f << text;
     if (!f) throw std::runtime_error("cannot write " + (fs::path(dir) / name).string());
   };

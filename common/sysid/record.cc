@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "aero/util/csv.h"
+#include "aero/util/rig_data.h"
 
 namespace aero::sysid {
 namespace {
@@ -22,6 +23,7 @@ std::string base_name(const std::string& path) {
 
 Record load_record(const std::string& path) {
   const CsvTable table = read_csv(path);  // names row and column of a malformed cell
+  check_rig_data(table);                  // and of a value no rig produces
   static const std::vector<std::string> known = {
       "t", "v0", "v1", "pitch", "yaw", "pitch_rate", "yaw_rate", "rotor0_speed", "rotor1_speed"};
   for (const auto& c : table.columns) {

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "aero/util/output_file.h"
 #include "aero/util/plot.h"
 
 namespace aero::sysid {
@@ -222,7 +223,7 @@ std::string report_markdown(const SysidResult& r) {
 void write_report(const SysidResult& r, const std::string& dir, const ReportOptions& o) {
   std::filesystem::create_directories(dir);
   const auto write = [&](const std::string& name, const std::string& text) {
-    std::ofstream f(dir + "/" + name);
+    std::ofstream f = open_output(dir + "/" + name);
     f << text;
     if (!f) throw std::runtime_error(dir + "/" + name + ": cannot write");
   };

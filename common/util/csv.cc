@@ -5,6 +5,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "aero/util/output_file.h"
+
 namespace aero {
 namespace {
 
@@ -53,6 +55,7 @@ std::vector<double> CsvTable::values(const std::string& name) const {
 CsvTable read_csv(const std::string& path, bool allow_non_finite) {
   std::ifstream in(path);
   if (!in) throw CsvError(path + ": cannot open file");
+  note_input(path);
   CsvTable table;
   table.path = path;
   std::string line;
@@ -91,8 +94,7 @@ CsvTable read_csv(const std::string& path, bool allow_non_finite) {
 
 void write_csv(const std::string& path, const std::vector<std::string>& columns,
                const std::vector<std::vector<double>>& rows) {
-  std::ofstream out(path);
-  if (!out) throw CsvError(path + ": cannot write file");
+  std::ofstream out = open_output(path);
   for (std::size_t j = 0; j < columns.size(); ++j) out << (j ? "," : "") << columns[j];
   out << "\n";
   out.precision(17);

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "aero/util/output_file.h"
+
 namespace aero {
 namespace {
 
@@ -25,10 +27,10 @@ void plot_png(const std::string& png_path, const std::string& title,
   if (height_px <= 0) height_px = 260 * static_cast<int>(panels.size()) + 60;
   const std::string data_path = png_path + ".dat";
   const std::string script_path = png_path + ".gp";
-  std::ofstream data(data_path);
+  std::ofstream data = open_output(data_path);
   data.precision(9);
   int block = 0;
-  std::ofstream gp(script_path);
+  std::ofstream gp = open_output(script_path);
   gp << "set terminal pngcairo size " << width_px << "," << height_px << " font 'Sans,9'\n"
      << "set output " << quoted(png_path) << "\n"
      << "set multiplot layout " << panels.size() << ",1 title " << quoted(title) << "\n"

@@ -52,6 +52,20 @@ printf 'algorithm: "kalman"\nbogus_field: 1\n' > "$TMP/est.pbtxt"
 expect 2 "estimator: $TMP/est.pbtxt:2:.*bogus_field" \
   aero_run --scenario short --estimator "$TMP/est.pbtxt" --out "$TMP/runest"
 
+# Offline tools: data no rig produces is refused naming the row; no tool writes over its input.
+cli="$AERO_BUILD_DIR/tools/cli"
+real="$ROOT/data/real-aero/model_verification.csv"
+head -n 400 "$real" > "$TMP/real.csv"
+awk -F, -v OFS=, 'NR == 1 { print; next } { $1 = $1 * 1000; print }' "$TMP/real.csv" > "$TMP/ms.csv"
+expect 1 "$TMP/ms.csv:3: the time step is 2 \(median\).*milliseconds" "$cli/aero_sysid" --input "$TMP/ms.csv" --out "$TMP/sysid_ms"
+awk -F, -v OFS=, 'NR == 51 { $2 = 30 } { print }' "$TMP/real.csv" > "$TMP/v30.csv"
+expect 1 "$TMP/v30.csv:51: column 'v0' is 30 V" "$cli/aero_predict" --model "$AERO_CONFIG_DIR/plant/nonlinear.pbtxt" --input "$TMP/v30.csv" --out "$TMP/p.csv"
+cp "$TMP/real.csv" "$TMP/keep.csv"
+sum_before=$(md5sum < "$TMP/keep.csv")
+rc=0; "$cli/aero_estimate" --input "$TMP/keep.csv" --out "$TMP/keep.csv" >"$TMP/out" 2>&1 || rc=$?
+((rc != 0)) && grep -q "is an input of this command" "$TMP/out" || { cat "$TMP/out" >&2; fail "estimate onto its input: exit $rc"; }
+[[ $(md5sum < "$TMP/keep.csv") == "$sum_before" ]] || fail "aero_estimate wrote over its input"
+
 # A process that cannot create its participant says why and exits non-zero.
 expect 1 "AERO_DOMAIN_ID must be an integer in \[0, 232\]" \
   env AERO_DOMAIN_ID=999 "$AERO_BUILD_DIR/bin/aero_estimator"

@@ -10,6 +10,7 @@
 #include "aero/config/text_proto.h"
 #include "aero/studies/offline.h"
 #include "aero/studies/study.h"
+#include "aero/util/rig_data.h"
 
 using namespace aero;
 
@@ -98,6 +99,8 @@ int offline(const std::string& input, const std::string& out, const std::string&
             const std::string& dir) {
   auto estimator = make_estimator(name, dir);
   const CsvTable table = read_csv(input);
+  // Rows out of order are the estimator's to skip and count, as it does live.
+  check_rig_data(table, {/*time_increasing=*/false});
   const OfflineResult r = run_offline(table, *estimator);
   write_estimates_csv(out, r.estimates);
   const EstimatorCounters& c = r.counters;
