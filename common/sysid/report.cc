@@ -37,11 +37,7 @@ std::string pair(const AxisPair& p) {
   return "{\"pitch\":" + num(p.pitch) + ",\"yaw\":" + num(p.yaw) + "}";
 }
 
-// gnuplot's enhanced text reads '_' as a subscript.
-std::string label(std::string s) {
-  for (char& c : s) c = c == '_' ? ' ' : c;
-  return s;
-}
+constexpr const char* kBoundStyle = "lines lc rgb '#555555' dt 2";
 
 const char* const kSignals[6] = {"v0", "v1", "pitch", "yaw", "pitch_rate", "yaw_rate"};
 
@@ -270,17 +266,18 @@ void write_report(const SysidResult& r, const std::string& dir, const ReportOpti
                   "r",
                   {{"baseline", lags, wb.autocorrelation, "impulses lw 3"},
                    {"final", lags, wf.autocorrelation, "points pt 7"},
-                   {"99% bound", lag_end, {wf.bound99, wf.bound99}},
-                   {"", lag_end, {-wf.bound99, -wf.bound99}}}});
+                   // Both bounds one style and one legend entry.
+                   {"99% bounds (±)", lag_end, {wf.bound99, wf.bound99}, kBoundStyle},
+                   {"", lag_end, {-wf.bound99, -wf.bound99}, kBoundStyle}}});
   }
   plot_png(dir + "/residual_autocorrelation.png", "Whiteness test (99% bounds)", ac);
   for (std::size_t i = 0; i < r.steps.size(); ++i) {
     const Step& st = r.steps[i];
     plot_png(dir + "/residual_vs_regressor_" + std::to_string(i + 1) + ".png",
-             "Step " + std::to_string(i + 1) + ": residual before adding " + label(st.effect.name) +
-                 " (" + st.effect.axis + ")",
+             "Step " + std::to_string(i + 1) + ": residual before adding " + st.effect.name + " (" +
+                 st.effect.axis + ")",
              {{"estimation part",
-               label(st.regressor_label),
+               st.regressor_label,
                "acceleration residual [rad/s^2]",
                {{"residual", st.regressor, st.residual_before, "points pt 7 ps 0.4"}}}});
   }

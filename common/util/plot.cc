@@ -34,7 +34,19 @@ void plot_png(const std::string& png_path, const std::string& title,
   gp << "set terminal pngcairo size " << width_px << "," << height_px << " font 'Sans,9'\n"
      << "set output " << quoted(png_path) << "\n"
      << "set multiplot layout " << panels.size() << ",1 title " << quoted(title) << "\n"
-     << "set grid\nset key outside right\n";
+     << "set grid\nset key outside right\n"
+     // Names keep their underscores (enhanced text reads them as subscripts).
+     << "set termoption noenhanced\n"
+     // The same margins in every panel, so their time axes line up.
+     << "set lmargin at screen 0.09\nset rmargin at screen 0.80\n"
+     // Room above and below the data: a line at a limit (a ±60° command) is not the frame.
+     << "set offsets 0, 0, graph 0.06, graph 0.06\n"
+     // Colours far apart, in the order series are usually given (measured, baseline, final).
+     << "set linetype 1 lc rgb '#1f77b4' lw 1.5\nset linetype 2 lc rgb '#d62728' lw 1.5\n"
+     << "set linetype 3 lc rgb '#2ca02c' lw 1.5\nset linetype 4 lc rgb '#ff7f0e' lw 1.5\n"
+     << "set linetype 5 lc rgb '#9467bd' lw 1.5\nset linetype 6 lc rgb '#8c564b' lw 1.5\n"
+     << "set linetype 7 lc rgb '#17becf' lw 1.5\nset linetype 8 lc rgb '#7f7f7f' lw 1.5\n"
+     << "set linetype cycle 8\n";
   for (const PlotPanel& panel : panels) {
     gp << "set title " << quoted(panel.title) << "\nset xlabel " << quoted(panel.xlabel)
        << "\nset ylabel " << quoted(panel.ylabel) << "\nplot ";
@@ -45,7 +57,7 @@ void plot_png(const std::string& png_path, const std::string& title,
       }
       data << "\n\n";
       gp << (s ? ", " : "") << quoted(data_path) << " index " << block++ << " with " << series.style
-         << " title " << quoted(series.label);
+         << (series.label.empty() ? std::string(" notitle") : " title " + quoted(series.label));
     }
     gp << "\n";
   }

@@ -7,7 +7,7 @@
 namespace aero {
 
 struct PlotSeries {
-  std::string label;
+  std::string label;  // "": no legend entry (the second line of a pair drawn alike)
   std::vector<double> x;
   std::vector<double> y;
   std::string style = "lines";  // gnuplot "with" clause: lines, points, impulses, steps

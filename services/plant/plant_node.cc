@@ -224,6 +224,10 @@ void PlantNode::apply(std::uint64_t k, std::int64_t t_ns, const loop::Decision& 
   if (d.events.empty() && k % kHeartbeatEvery == 0) {
     publish(event_of(loop::EventKind::kHeartbeat, k));
   }
+  // Progress in tenths of the run, for the log and the launcher's progress line.
+  if (config_.steps >= 10 && k > 0 && (k * 10) % config_.steps < 10) {
+    spdlog::info("progress: {} of {} periods ({}%)", k, config_.steps, k * 100 / config_.steps);
+  }
 }
 
 void PlantNode::apply_scripted_selects(std::int64_t t_ns) {

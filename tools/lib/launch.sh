@@ -292,6 +292,15 @@ plant_pid=${pid_of[plant]}
 
 security="unsecured"; [[ -n "$secure" ]] && security="secured ($secure)"
 echo "aero run: $scenario on the $plant plant, ${ids[0]} in charge${shadow:+, shadows $shadow}, $mode, $security; logs in $out/logs" >&2
+# On a terminal, a progress line from the plant's log (it says each tenth of the run).
+if [[ -t 2 ]]; then
+  while kill -0 "$plant_pid" 2>/dev/null; do
+    progress=$(sed -n 's/.*progress: \(.*\)$/\1/p' "$out/logs/plant.log" | tail -n1)
+    [[ -n "$progress" ]] && printf '\raero run: %s ' "$progress" >&2
+    sleep 1
+  done
+  printf '\r\033[K' >&2
+fi
 wait "$plant_pid"; plant_rc=$?
 # A plant that failed ends no run: the recorder would wait for a finish that never comes.
 ((plant_rc != 0)) && kill -TERM "$recorder" 2>/dev/null
