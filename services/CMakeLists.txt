@@ -2,6 +2,7 @@
 # services/common is the shell they share (options, signals, logging, the run watch), seen as
 # aero/service/.
 aero_layer(service DIR ${CMAKE_CURRENT_SOURCE_DIR}/common SOURCES common/cli.cc
+           common/shadow_prediction.cc
            DEPENDS aero_dds aero_config spdlog::spdlog)
 target_compile_definitions(aero_service PRIVATE
   AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
@@ -27,3 +28,9 @@ aero_service(controller aero_config)
 aero_service(setpoint aero_config)
 aero_service(recorder aero_config aero_log aero_scoring aero_sim)
 aero_service(ctl)
+# The live view: a web server (Boost.Beast, header-only from Debian's libboost-dev) and the
+# page's files from web/ (uPlot from npm, installed by tools/aero setup).
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+aero_service(watch aero_config aero_sim Boost::boost Threads::Threads)
+target_compile_definitions(aero_watch PRIVATE AERO_WEB_DIR="${PROJECT_SOURCE_DIR}/web")

@@ -71,7 +71,11 @@ fdds::DataReaderQos reader_qos(TopicKind kind, int depth, const LoopTiming& timi
     return qos;
   }
   const bool lockstep = timing.mode == TimingMode::kLockstep;
-  if (lockstep && role == ReaderRole::kRecorder) {
+  if (role == ReaderRole::kViewer) {
+    // A viewer must cost the loop nothing: no acknowledgements, no repairs, no history
+    // resent. What it misses it misses.
+    set(qos, fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, depth);
+  } else if (lockstep && role == ReaderRole::kRecorder) {
     set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::TRANSIENT_LOCAL_DURABILITY_QOS, depth);
   } else if (lockstep) {
     // Volatile: the start barrier has matched every reader of the loop before period 0, so
@@ -85,7 +89,7 @@ fdds::DataReaderQos reader_qos(TopicKind kind, int depth, const LoopTiming& timi
     // Controllers answer only the newest; a few samples of slack for a reader held up.
     set(qos, fdds::BEST_EFFORT_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, 64);
   }
-  if (!lockstep)
+  if (!lockstep && role != ReaderRole::kViewer)
     qos.deadline().period = duration_from_ns(timing.deadline_periods * timing.period_ns);
   if (role == ReaderRole::kRecorder) {
     // The DDS receive thread keeps taking and acknowledging samples while the recorder's own

@@ -34,7 +34,9 @@ struct LoopTiming {
 };
 
 // The recorder reads deeper than anyone, and keeps every instance of the keyed command topic.
-enum class ReaderRole { kLoop, kRecorder };
+// A viewer (aero_watch) reads the loop topics best effort, volatile: it never holds up, nor
+// adds repairs to, the loop it watches.
+enum class ReaderRole { kLoop, kRecorder, kViewer };
 
 constexpr int kLockstepDepth = 256;
 constexpr int kRecorderWindow = 128;      // lockstep: periods the plant may run ahead of it

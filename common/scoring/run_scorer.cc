@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "aero/scoring/command_difference.h"
 #include "aero/scoring/performance_index.h"
 
 namespace aero {
@@ -162,20 +163,17 @@ RunScore RunScorer::score(const SetpointSchedule& schedule, double period_s) con
   for (const auto& id : controllers_) {
     ControllerScore c;
     const auto cmds = commands_.find(id);
-    double sum_sq = 0.0;
+    CommandDifference difference;
     for (const auto& [k, a] : applied_) {
       if (a.from == id) ++c.periods_in_charge;
       if (cmds == commands_.end() || a.from == id) continue;
       const auto it = cmds->second.find(k);
-      if (it == cmds->second.end()) continue;
-      const double diff = (it->second - a.u_v).cwiseAbs().maxCoeff();
-      if (!std::isfinite(diff)) continue;
-      sum_sq += (it->second - a.u_v).squaredNorm() / 2.0;
-      c.cmd_max_diff_v = std::max(c.cmd_max_diff_v, diff);
-      ++c.compared;
+      if (it != cmds->second.end()) difference.add(it->second, a.u_v);
     }
     c.commands = command_streams_.at(id).received;
-    if (c.compared > 0) c.cmd_rms_diff_v = std::sqrt(sum_sq / c.compared);
+    c.compared = difference.compared();
+    c.cmd_rms_diff_v = difference.rms_v();
+    c.cmd_max_diff_v = difference.max_v();
     s.controllers[id] = c;
   }
   return s;

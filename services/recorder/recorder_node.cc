@@ -5,13 +5,11 @@
 
 #include <fstream>
 
-#include "aero/config/controller_loader.h"
-#include "aero/config/plant_loader.h"
 #include "aero/dds/convert.h"
 #include "aero/loop/command_authority.h"
 #include "aero/scoring/run_summary.h"
 #include "aero/service/cli.h"
-#include "aero/sim/shadow_predictor.h"
+#include "aero/service/shadow_prediction.h"
 
 namespace aero::recorder {
 namespace {
@@ -230,7 +228,7 @@ void RecorderNode::predict_shadows(report::Summary& summary) const {
   }
   std::shared_ptr<const PlantModel> model;
   try {
-    model = config::load_plant(config_.plant_path).model;
+    model = service::prediction_model(config_.plant_path);
   } catch (const std::exception& e) {
     spdlog::warn("no shadow prediction: {}", e.what());
     return;
@@ -240,18 +238,15 @@ void RecorderNode::predict_shadows(report::Summary& summary) const {
     auto& cs = (*summary.mutable_controllers())[config_.controllers[i]];
     if (cs.role() != "shadow") continue;
     try {
-      auto controller = make_controller(load_controller_config(config_.controller_configs[i]),
-                                        config_.config_dir);
-      ShadowPredictorConfig pc;
-      pc.period_s = config_.scenario.period_s;
-      ShadowPredictor predictor(std::move(controller), model, schedule, pc);
+      auto predictor = service::make_shadow_predictor(config_.controller_configs[i], model,
+                                                      schedule, config_.scenario.period_s);
       InputVector applied_prev = InputVector::Zero();
       for (const auto& [k, m] : measured_) {
         if (!m.has_estimate) continue;  // the shadow had no state that period either
-        predictor.observe(k, m.t_ns, m.estimate, m.has_truth ? m.truth : m.estimate, applied_prev);
+        predictor->observe(k, m.t_ns, m.estimate, m.has_truth ? m.truth : m.estimate, applied_prev);
         if (m.has_applied) applied_prev = m.applied;
       }
-      cs.set_predicted_pi(predictor.predicted_pi());
+      cs.set_predicted_pi(predictor->predicted_pi());
     } catch (const std::exception& e) {
       spdlog::warn("no shadow prediction for {}: {}", config_.controllers[i], e.what());
     }
