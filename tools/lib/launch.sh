@@ -172,6 +172,10 @@ period=0.002
 echo $$ > "$out/launcher.pid"
 echo "${AERO_DOMAIN_ID:-0}" > "$out/domain"
 if [[ -n "$secure" ]]; then echo "$secure" > "$out/secure"; else rm -f "$out/secure"; fi
+# For `tools/aero watch`: what the run is, as aero_watch's options, one a line.
+model="$plant"; [[ "$plant" == hil ]] && model=nonlinear
+printf '%s\n' --controllers "$order" --controller-configs "$(IFS=,; echo "${names[*]}")" \
+  --model "$model" --mode "$mode" --period "$period" > "$out/watch.args"
 # out/current: the newest run in the project's own out/ (what `aero ctl` talks to by default);
 # a run written elsewhere (a test's temporary directory) never repoints it.
 if [[ $default_out == 1 || "$out" == "$ROOT/out/"* ]]; then

@@ -1,0 +1,167 @@
+// aero_watch: the live view of a running loop. Follows the run on the DDS domain (read-only)
+// and serves a page on 127.0.0.1: pitch and yaw against the command, the applied voltages and
+// every controller's command, the scoreboard; with --operator, select buttons that go through
+// aero_ctl select, the operator's path. README, "Watch a run live"; docs/DESIGN.md, "The live
+// view".
+#include <fcntl.h>
+#include <sched.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cerrno>
+#include <climits>
+#include <cstring>
+#include <filesystem>
+#include <thread>
+
+#include "aero/service/cli.h"
+#include "operator_select.h"
+#include "watch_node.h"
+#include "web_server.h"
+
+using namespace aero;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// The folder of this program (build/bin): aero_ctl sits beside it.
+std::string program_dir() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  return std::filesystem::path(std::string(buf, n)).parent_path().string();
+}
+
+// {"select":"lqr,cascade"} → "lqr,cascade"; anything else → "". The page sends nothing else.
+std::string select_of(const std::string& text) {
+  const std::string key = "{\"select\":\"";
+  if (text.compare(0, key.size(), key) != 0 || text.size() < key.size() + 2) return "";
+  const auto end = text.find('"', key.size());
+  if (end == std::string::npos || text.substr(end) != "\"}") return "";
+  return text.substr(key.size(), end - key.size());
+}
+
+// setns(2) into the network namespace of `file` for this thread and every thread it makes.
+void join_netns(const std::string& file) {
+  const int fd = open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 || setns(fd, CLONE_NEWNET) != 0) {
+    throw std::runtime_error("cannot join the network namespace " + file + ": " +
+                             std::strerror(errno));
+  }
+  close(fd);
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    if (static_cast<unsigned char>(c) >= 0x20) out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  service::StopSignal::instance();
+  service::Args args(
+      argc, argv, "aero_watch",
+      "The live view of a running loop: serves a page on 127.0.0.1:PORT (WebSocket push, the\n"
+      "plots and the scoreboard). Read-only on the DDS domain; with --operator the page can\n"
+      "select who is in charge, through aero_ctl select (the plant's own answer is shown).",
+      {{"--port", "PORT", "8470", "TCP port on 127.0.0.1 (0: any free port, printed)"},
+       {"--controllers", "ID,ID,...", "cascade", "the run's controllers"},
+       {"--controller-configs", "NAME,NAME,...", "",
+        "their config files, for the shadows' predicted index (none: no prediction)"},
+       {"--model", "NAME|FILE", "nonlinear", "plant model the shadows are predicted on"},
+       {"--mode", "MODE", "lockstep", "lockstep or realtime (the run's)"},
+       {"--period", "S", "0.002", "the run's control period"},
+       {"--frames-per-s", "N", "25", "WebSocket frames a second"},
+       {"--history", "S", "10", "plant seconds of plot a page is given when it connects"},
+       {"--operator", "", "", "allow selects from the page (with --secure: as --identity)"},
+       {"--identity", "NAME", "operator", "the lab identity aero_ctl selects as"},
+       {"--reader-identity", "NAME", "recorder",
+        "with --secure: the lab identity this watch reads as (one that reads every topic)"},
+       {"--netns", "FILE", "",
+        "join this network namespace (/proc/PID/ns/net of the run's launcher) for DDS, after "
+        "opening the page's port here: the page stays on this 127.0.0.1"},
+       {"--web", "DIR", AERO_WEB_DIR, "the page's files (web/, with node_modules from setup)"},
+       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
+  service::init_logging("watch", args.get("--log-level"));
+  return service::run_main([&] {
+    const std::string secure_dir = args.get("--secure");
+    service::secure_as(args, args.get("--reader-identity"));
+    watch::WatchConfig cfg;
+    cfg.controllers = args.list("--controllers");
+    for (const auto& c : args.list("--controller-configs")) {
+      cfg.controller_configs.push_back(service::resolve_config(c, "controllers"));
+    }
+    cfg.plant_path = service::resolve_config(args.get("--model"), "plant");
+    cfg.timing = service::loop_timing(args);
+    cfg.period_s = args.number("--period");
+    cfg.history_s = args.number("--history");
+    cfg.operator_mode = args.flag("--operator");
+    const double frames_per_s = args.number("--frames-per-s");
+    if (!(frames_per_s >= 1 && frames_per_s <= 100)) {
+      spdlog::error("--frames-per-s {} is outside 1..100", frames_per_s);
+      return 2;
+    }
+    const std::string web = args.get("--web");
+    const std::string vendor = web + "/node_modules/uplot/dist";
+    if (!std::filesystem::exists(web + "/index.html") ||
+        !std::filesystem::exists(vendor + "/uPlot.iife.min.js")) {
+      spdlog::error("the page's files are not in {} (uPlot comes with tools/aero setup)", web);
+      return 2;
+    }
+    // The port first, in the namespace we were started in (the operator's browser is there);
+    // then DDS, and every thread, in the run's. 127.0.0.1 only, whatever else the machine
+    // has: the page is the lab's, not the network's.
+    const int port = args.integer("--port");
+    if (port < 0 || port > 65535) {
+      spdlog::error("--port {} is not a TCP port", port);
+      return 2;
+    }
+    watch::WebServer server("127.0.0.1", static_cast<std::uint16_t>(port), web, vendor);
+    if (!args.get("--netns").empty()) join_netns(args.get("--netns"));
+    watch::WatchNode node(cfg);
+    watch::OperatorSelect selects(program_dir() + "/aero_ctl", secure_dir, args.get("--identity"));
+    watch::WebServer::Handlers handlers;
+    handlers.on_open = [&] { return node.hello(); };
+    handlers.on_message = [&](const std::string& text, std::function<void(std::string)> reply) {
+      const std::string order = select_of(text);
+      if (order.empty()) return;
+      if (!cfg.operator_mode) {
+        reply("{\"type\":\"select_answer\",\"order\":" + quoted(order) +
+              ",\"exit\":2,\"text\":\"read-only: this watch was started without --operator\"}");
+        return;
+      }
+      spdlog::info("select {} from the page", order);
+      selects.select(order, [reply](const watch::SelectAnswer& a) {
+        spdlog::info("select {}: exit {}: {}", a.order, a.exit_code, a.text);
+        reply("{\"type\":\"select_answer\",\"order\":" + quoted(a.order) +
+              ",\"exit\":" + std::to_string(a.exit_code) + ",\"text\":" + quoted(a.text) + "}");
+      });
+    };
+    server.start(handlers);
+    std::printf("aero_watch: http://127.0.0.1:%u/ (%s)\n", server.port(),
+                cfg.operator_mode ? "operator: selects allowed" : "read-only");
+    std::fflush(stdout);
+    const auto frame_period = std::chrono::duration<double>(1.0 / frames_per_s);
+    auto next_frame = Clock::now();
+    while (!service::StopSignal::instance().requested()) {
+      node.poll();
+      if (Clock::now() < next_frame) continue;
+      next_frame += std::chrono::duration_cast<Clock::duration>(frame_period);
+      if (next_frame < Clock::now()) next_frame = Clock::now();
+      server.broadcast(node.frame());
+    }
+    server.stop();  // before the node its handlers read goes
+    service::log_cpu_usage();
+    return 0;
+  });
+}
