@@ -70,7 +70,9 @@ aero_layer(estimation SOURCES ${estimation_SRCS} DEPENDS aero_model)
 aero_layer(loop SOURCES ${loop_SRCS} DEPENDS aero_model)
 aero_layer(scoring SOURCES ${scoring_SRCS} DEPENDS aero_scenario aero_proto)
 aero_layer(sim SOURCES ${sim_SRCS} DEPENDS aero_control aero_estimation aero_loop aero_scoring)
-aero_layer(log SOURCES ${log_SRCS} DEPENDS aero_proto)
+# zlib: the CRC-32 of the MCAP export (common/log/mcap_writer.h).
+find_package(ZLIB REQUIRED)
+aero_layer(log SOURCES ${log_SRCS} DEPENDS aero_proto ZLIB::ZLIB)
 aero_layer(util SOURCES ${util_SRCS})
 aero_layer(config SOURCES ${config_SRCS}
            DEPENDS aero_proto aero_model aero_scenario aero_control aero_estimation)

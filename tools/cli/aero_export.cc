@@ -10,13 +10,17 @@
 #include "aero/log/run_log.h"
 #include "aero/msg/aeroPubSubTypes.h"
 #include "aero/util/csv.h"
+#include "mcap_export.h"
 
 using namespace aero;
 
 namespace {
 
 const char* kUsage =
-    "usage: aero_export --log DIR/run.log --out FILE.csv [--topic NAME]\n\n"
+    "usage: aero_export --log DIR/run.log --out FILE.csv [--topic NAME]\n"
+    "       aero_export --log DIR/run.log --out FILE.mcap --format mcap\n\n"
+    "--format mcap: every sample of every topic, one channel per topic (per controller for\n"
+    "commands), its CDR bytes with the IDL as schema (omgidl): Foxglove opens it as is.\n"
     "Without --topic: one row per period, t,v0,v1,pitch,yaw,pitch_rate,yaw_rate\n"
     "(the voltages applied over the period, the encoder angles and the estimated rates),\n"
     "the CSV that `tools/aero sysid` reads. With --topic sensors|state|command|applied:\n"
@@ -43,7 +47,7 @@ struct Period {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string log_path, out_path, topic;
+  std::string log_path, out_path, topic, format = "csv";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -60,6 +64,8 @@ int main(int argc, char** argv) {
       out_path = argv[++i];
     else if (a == "--topic")
       topic = argv[++i];
+    else if (a == "--format")
+      format = argv[++i];
     else {
       std::cerr << "aero_export: unknown option '" << a << "'\n" << kUsage;
       return 2;
@@ -68,6 +74,23 @@ int main(int argc, char** argv) {
   if (log_path.empty() || out_path.empty()) {
     std::cerr << kUsage;
     return 2;
+  }
+  if (format != "csv" && format != "mcap") {
+    std::cerr << "aero_export: unknown --format '" << format << "'; valid: csv, mcap\n";
+    return 2;
+  }
+  if (format == "mcap") {
+    try {
+      const McapExport e = export_mcap(log_path, out_path);
+      std::fprintf(stderr, "aero_export: %llu messages on %llu channels to %s%s\n",
+                   static_cast<unsigned long long>(e.messages),
+                   static_cast<unsigned long long>(e.channels), out_path.c_str(),
+                   e.truncated ? " (the log ends inside a record: a crash while writing?)" : "");
+      return 0;
+    } catch (const std::exception& e) {
+      std::cerr << "aero_export: " << e.what() << "\n";
+      return 1;
+    }
   }
   try {
     std::map<std::uint64_t, Period> periods;
