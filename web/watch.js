@@ -78,32 +78,45 @@ function redraw() {
 
 const fmt = (v, digits) => (v === null || v === undefined ? "n/a" : v.toFixed(digits));
 
+const COLUMNS = ["id", "role", "pi", "rms", "in-charge-periods", "commands", "misses", "failovers"];
+
+// One row per controller, made once: its cells are updated in place, so a select button stays
+// the same element under the operator's pointer while frames come.
+function boardRow(body, id) {
+  let tr = body.querySelector(`tr[data-controller="${id}"]`);
+  if (tr) return tr;
+  tr = document.createElement("tr");
+  tr.dataset.controller = id;
+  for (const name of COLUMNS) {
+    const td = document.createElement("td");
+    td.className = name;
+    tr.appendChild(td);
+  }
+  const td = document.createElement("td");
+  const b = document.createElement("button");
+  b.textContent = "select";
+  b.className = "select";
+  b.onclick = () => select(id);
+  td.appendChild(b);
+  tr.appendChild(td);
+  body.appendChild(tr);
+  return tr;
+}
+
 function drawBoard(frame) {
   const body = document.querySelector("#board tbody");
-  body.innerHTML = "";
   for (const c of frame.board) {
-    const tr = document.createElement("tr");
-    tr.dataset.controller = c.id;
-    if (c.in_charge) tr.className = "in-charge";
+    const tr = boardRow(body, c.id);
+    tr.className = c.in_charge ? "in-charge" : "";
     const pi = c.in_charge ? fmt(c.pi, 4) : (c.predicted_pi === null ? "n/a" : `(${c.predicted_pi.toFixed(4)})`);
-    const cells = [c.id, c.in_charge ? "in charge" : "shadow", pi, fmt(c.rms_diff_v, 3),
+    const values = [c.id, c.in_charge ? "in charge" : "shadow", pi, fmt(c.rms_diff_v, 3),
       c.periods_in_charge, c.commands, c.deadline_misses, c.failovers];
-    cells.forEach((v, i) => {
-      const td = document.createElement("td");
-      td.textContent = v;
-      td.className = ["id", "role", "pi", "rms", "in-charge-periods", "commands", "misses", "failovers"][i];
-      tr.appendChild(td);
+    values.forEach((v, i) => {
+      const td = tr.querySelector(`td.${COLUMNS[i]}`);
+      if (td.textContent !== String(v)) td.textContent = v;
     });
-    const td = document.createElement("td");
-    if (frame.run.operator && !c.in_charge) {
-      const b = document.createElement("button");
-      b.textContent = "select";
-      b.className = "select";
-      b.onclick = () => select(c.id);
-      td.appendChild(b);
-    }
-    tr.appendChild(td);
-    body.appendChild(tr);
+    // Read-only, or already in charge: nothing to select.
+    tr.querySelector("button.select").hidden = !frame.run.operator || c.in_charge;
   }
   const r = frame.run;
   document.getElementById("run").textContent =
