@@ -24,7 +24,8 @@ const char* kUsage =
     "Without --topic: one row per period, t,v0,v1,pitch,yaw,pitch_rate,yaw_rate\n"
     "(the voltages applied over the period, the encoder angles and the estimated rates),\n"
     "the CSV that `tools/aero sysid` reads. With --topic sensors|state|command|applied:\n"
-    "every sample of that topic with all its fields.\n";
+    "every sample of that topic with all its fields. Every CSV: a header row, the time in\n"
+    "seconds first, numbers only (PlotJuggler and MATLAB open it as is).\n";
 
 template <class T, class PST>
 T decode(const std::string& cdr) {
@@ -161,7 +162,10 @@ int main(int argc, char** argv) {
     } else if (topic == "applied") {
       columns = {"t", "k", "v0", "v1", "saturated", "safe"};
     } else if (topic == "command") {
-      columns = {"k", "controller", "v0", "v1", "compute_us"};
+      // Time first, in seconds, as every other export (PlotJuggler takes the first column as
+      // time): a command carries no plant time, its period's is k × T.
+      columns = {"t", "k", "controller", "v0", "v1", "compute_us"};
+      for (auto& r : rows) r.insert(r.begin(), r[0] * result.header.period_s());
     } else {
       std::cerr << "aero_export: unknown topic '" << topic
                 << "'; valid: sensors, state, command, applied\n";
