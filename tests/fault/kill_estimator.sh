@@ -11,7 +11,7 @@ s="$TMP/run/summary.json"
 json "$s" '.events[]' | grep -q "no controller left, safe output" || fail "no safe output event"
 export_applied "$TMP/run" "$TMP/applied.csv"
 "$AERO_BUILD_DIR/tools/cli/aero_export" --log "$TMP/run/run.log" --out "$TMP/cmd.csv" --topic command
-last_cmd=$(awk -F, 'NR > 1 { if ($1 > m) m = $1 } END { print m }' "$TMP/cmd.csv")
+last_cmd=$(awk -F, 'NR > 1 { if ($2 > m) m = $2 } END { print m }' "$TMP/cmd.csv")  # column 2: k
 first_safe=$(awk -F, -v c="$last_cmd" 'NR > 1 && $6 == 1 && $2 > c { print $2; exit }' "$TMP/applied.csv")
 [[ -n "$first_safe" ]] || fail "no safe period after the last command ($last_cmd)"
 gap=$((first_safe - last_cmd))
