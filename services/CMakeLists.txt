@@ -3,7 +3,7 @@
 # aero/service/.
 aero_layer(service DIR ${CMAKE_CURRENT_SOURCE_DIR}/common SOURCES common/cli.cc
            common/shadow_prediction.cc
-           DEPENDS aero_dds aero_config spdlog::spdlog)
+           DEPENDS aero_dds aero_config aero_sim spdlog::spdlog)
 target_compile_definitions(aero_service PRIVATE
   AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 
