@@ -44,11 +44,14 @@ function append(points, fresh) {
   }
 }
 
-function makePlot(el, title, yLabel, series) {
+// yRange: fixed [min, max] so a value at the rig's limits is never on the frame's edge
+// (pitch stops at ±60°, the gate at ±24 V); null: fitted to the data, with a margin.
+function makePlot(el, title, yLabel, series, yRange) {
+  const y = yRange ? { range: yRange } : { range: (u, min, max) => uPlot.rangeNum(min, max, 0.2, true) };
   const opts = {
-    title, width: 640, height: 190,
-    scales: { x: { time: false } },
-    axes: [{ label: "plant time [s]" }, { label: yLabel }],
+    title, width: 640, height: 220,
+    scales: { x: { time: false }, y },
+    axes: [{ label: "plant time [s]" }, { label: yLabel, space: 20 }],
     series: [{ label: "t [s]" }, ...series],
     legend: { live: false },
   };
@@ -58,13 +61,13 @@ function makePlot(el, title, yLabel, series) {
 function buildPlots(ids) {
   for (const el of ["pitch", "yaw", "voltage0", "voltage1"]) document.getElementById(el).innerHTML = "";
   state.plots.pitch = makePlot(document.getElementById("pitch"), "pitch", "deg",
-    [{ label: "command", stroke: "#888", dash: [6, 4] }, { label: "pitch", stroke: "#000", width: 1.5 }]);
+    [{ label: "command", stroke: "#888", dash: [6, 4] }, { label: "pitch", stroke: "#000", width: 1.5 }], [-65, 65]);
   state.plots.yaw = makePlot(document.getElementById("yaw"), "yaw", "deg",
     [{ label: "command", stroke: "#888", dash: [6, 4] }, { label: "yaw", stroke: "#000", width: 1.5 }]);
   const voltageSeries = [{ label: "applied", stroke: "#000", width: 2 },
     ...ids.map((id, i) => ({ label: id, stroke: COLOURS[i % COLOURS.length], width: 1 }))];
-  state.plots.v0 = makePlot(document.getElementById("voltage0"), "pitch motor v0: applied and every controller's command", "V", voltageSeries);
-  state.plots.v1 = makePlot(document.getElementById("voltage1"), "yaw motor v1: applied and every controller's command", "V", voltageSeries);
+  state.plots.v0 = makePlot(document.getElementById("voltage0"), "pitch motor v0: applied and every controller's command", "V", voltageSeries, [-26, 26]);
+  state.plots.v1 = makePlot(document.getElementById("voltage1"), "yaw motor v1: applied and every controller's command", "V", voltageSeries, [-26, 26]);
 }
 
 function redraw() {
