@@ -39,13 +39,15 @@ if [[ -n "$max_pitch" ]]; then
     fail "decoded max |pitch| differs from the summary's $max_pitch deg"
 fi
 
-# A damaged file is refused by the reader: one byte flipped inside the first chunk.
+# A damaged file is refused by the npm reader itself: one byte flipped in the middle of the
+# file, inside a chunk (the schemas, the IDL, fill the first few tens of kB).
 cp "$TMP/run.mcap" "$TMP/bad.mcap"
-printf '\xff' | dd of="$TMP/bad.mcap" bs=1 seek=4096 conv=notrunc status=none
+printf '\xff' | dd of="$TMP/bad.mcap" bs=1 seek=$(( $(stat -c %s "$TMP/run.mcap") / 2 )) conv=notrunc status=none
 if node "$ROOT/web/tests/read_mcap.mjs" "$TMP/bad.mcap" >/dev/null 2>"$TMP/bad.err"; then
   fail "a damaged MCAP file read as good"
 fi
-echo "damaged file refused: $(head -c 200 "$TMP/bad.err")"
+grep -q "Incorrect chunk CRC" "$TMP/bad.err" || fail "the damaged file failed otherwise: $(head -c 300 "$TMP/bad.err")"
+echo "damaged file refused: $(grep -o 'Incorrect chunk CRC[^[]*' "$TMP/bad.err" | head -n 1)"
 
 # PlotJuggler's CSV loader: a header row, the time in seconds as the first column, numbers.
 "$export_tool" --log "$run/run.log" --out "$TMP/run.csv" 2>/dev/null || fail "CSV export"
