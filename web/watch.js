@@ -47,7 +47,9 @@ function append(points, fresh) {
 // yRange: fixed [min, max] so a value at the rig's limits is never on the frame's edge
 // (pitch stops at ±60°, the gate at ±24 V); null: fitted to the data, with a margin.
 function makePlot(el, title, yLabel, series, yRange) {
-  const y = yRange ? { range: yRange } : { range: (u, min, max) => uPlot.rangeNum(min, max, 0.2, true) };
+  // Fitted ranges span at least ±10: a flat zero line stays a line, not a 0..100 frame.
+  const y = yRange ? { range: yRange }
+    : { range: (u, min, max) => uPlot.rangeNum(Math.min(min, -10), Math.max(max, 10), 0.1, true) };
   const opts = {
     title, width: 640, height: 220,
     scales: { x: { time: false }, y },
