@@ -104,9 +104,8 @@ std::uint16_t McapWriter::add_channel(std::uint16_t schema_id, const std::string
   return id;
 }
 
-void McapWriter::write(std::uint16_t channel_id, std::uint32_t sequence,
-                       std::uint64_t log_time_ns, std::uint64_t publish_time_ns,
-                       const std::string& data) {
+void McapWriter::write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time_ns,
+                       std::uint64_t publish_time_ns, const std::string& data) {
   std::string c;
   le<std::uint16_t>(c, channel_id);
   le<std::uint32_t>(c, sequence);
@@ -131,10 +130,10 @@ void McapWriter::flush_chunk() {
   std::string c;
   le<std::uint64_t>(c, chunk_start_ns_);
   le<std::uint64_t>(c, chunk_end_ns_);
-  le<std::uint64_t>(c, chunk_.size());            // uncompressed size
-  le<std::uint32_t>(c, crc32_of(0, chunk_));      // uncompressed CRC
-  str(c, "");                                     // no compression
-  le<std::uint64_t>(c, chunk_.size());            // uint64 length-prefixed records
+  le<std::uint64_t>(c, chunk_.size());        // uncompressed size
+  le<std::uint32_t>(c, crc32_of(0, chunk_));  // uncompressed CRC
+  str(c, "");                                 // no compression
+  le<std::uint64_t>(c, chunk_.size());        // uint64 length-prefixed records
   c += chunk_;
   const std::string chunk_record = record(kChunk, c);
   index.length = chunk_record.size();

@@ -64,7 +64,8 @@ void LiveScores::take(Pending& p) {
   if (!first_k_) first_k_ = m.k;
   ++taken_;
   // Without its sensors sample the period's plant time is unknown: the nominal one.
-  if (!p.has_sensors) m.t_ns = static_cast<std::int64_t>(static_cast<double>(m.k) * period_s_ * 1e9);
+  if (!p.has_sensors)
+    m.t_ns = static_cast<std::int64_t>(static_cast<double>(m.k) * period_s_ * 1e9);
   if (has_schedule()) {
     m.reference = schedule_.at(m.t_ns);
     if (m.truth) pi_.add(m.reference, (*m.truth)(0), (*m.truth)(1), period_s_);

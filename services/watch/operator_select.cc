@@ -56,7 +56,8 @@ void OperatorSelect::select(const std::string& order,
 SelectAnswer OperatorSelect::run(const std::string& order) const {
   SelectAnswer answer{order, -1, ""};
   std::vector<std::string> args = {ctl_path_, "select", order};
-  if (!secure_dir_.empty()) args.insert(args.end(), {"--secure", secure_dir_, "--identity", identity_});
+  if (!secure_dir_.empty())
+    args.insert(args.end(), {"--secure", secure_dir_, "--identity", identity_});
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

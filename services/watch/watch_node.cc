@@ -72,10 +72,10 @@ void WatchNode::start_prediction() {
   try {
     const auto model = service::prediction_model(config_.plant_path);
     for (std::size_t i = 0; i < config_.controllers.size(); ++i) {
-      scores_.set_predictor(config_.controllers[i], service::make_shadow_predictor(
-                                                        config_.controller_configs[i], model,
-                                                        SetpointSchedule(setpoints_.steps()),
-                                                        config_.period_s));
+      scores_.set_predictor(
+          config_.controllers[i],
+          service::make_shadow_predictor(config_.controller_configs[i], model,
+                                         SetpointSchedule(setpoints_.steps()), config_.period_s));
     }
     predicting_ = true;
   } catch (const std::exception& e) {
@@ -161,19 +161,16 @@ void WatchNode::take_period(const LivePeriod& p) {
 std::string WatchNode::json(const std::deque<Point>& points, const std::vector<Event>& events,
                             const char* type) {
   const std::string active = status_now_ ? status_now_->active().to_string() : "";
-  std::string run = "{\"mode\":" + str(status_now_ ? dds::to_string(status_now_->mode()) : "") +
-                    ",\"k\":" + std::to_string(newest_k_) + ",\"t_s\":" +
-                    num(newest_t_ns_ * 1e-9) + ",\"active\":" + str(active) +
-                    ",\"order\":" +
-                    (status_now_ ? array(status_now_->order(),
-                                         [](const auto& id) { return str(id.to_string()); })
-                                 : "[]") +
-                    ",\"deadline_misses\":" +
-                    std::to_string(status_now_ ? status_now_->deadline_misses() : 0) +
-                    ",\"failovers\":" +
-                    std::to_string(status_now_ ? status_now_->failovers() : 0) +
-                    ",\"operator\":" + (config_.operator_mode ? "true" : "false") +
-                    ",\"predicting\":" + (predicting_ ? "true" : "false") + "}";
+  std::string run =
+      "{\"mode\":" + str(status_now_ ? dds::to_string(status_now_->mode()) : "") +
+      ",\"k\":" + std::to_string(newest_k_) + ",\"t_s\":" + num(newest_t_ns_ * 1e-9) +
+      ",\"active\":" + str(active) + ",\"order\":" +
+      (status_now_ ? array(status_now_->order(), [](const auto& id) { return str(id.to_string()); })
+                   : "[]") +
+      ",\"deadline_misses\":" + std::to_string(status_now_ ? status_now_->deadline_misses() : 0) +
+      ",\"failovers\":" + std::to_string(status_now_ ? status_now_->failovers() : 0) +
+      ",\"operator\":" + (config_.operator_mode ? "true" : "false") +
+      ",\"predicting\":" + (predicting_ ? "true" : "false") + "}";
   const std::string board = array(config_.controllers, [&](const std::string& id) {
     const LiveControllerScore& c = scores_.controller(id);
     const bool in_charge = id == active;
@@ -192,8 +189,8 @@ std::string WatchNode::json(const std::deque<Point>& points, const std::vector<E
   };
   std::string commands = "{";
   for (const auto& id : config_.controllers) {
-    commands += (commands.size() > 1 ? "," : "") + str(id) + ":{\"v0\":" +
-                series([&](const Point& p) { return p.commands_v.at(id).first; }) +
+    commands += (commands.size() > 1 ? "," : "") + str(id) +
+                ":{\"v0\":" + series([&](const Point& p) { return p.commands_v.at(id).first; }) +
                 ",\"v1\":" + series([&](const Point& p) { return p.commands_v.at(id).second; }) +
                 "}";
   }

@@ -27,8 +27,8 @@ struct WatchConfig {
   std::string plant_path;                       // the model to predict on; empty: none
   dds::LoopTiming timing;
   double period_s = 0.002;
-  double plot_step_s = 0.01;  // plant time between two plot points
-  double history_s = 10.0;    // plant time a page is given when it connects
+  double plot_step_s = 0.01;   // plant time between two plot points
+  double history_s = 10.0;     // plant time a page is given when it connects
   bool operator_mode = false;  // the page may select (through aero_ctl)
 };
 

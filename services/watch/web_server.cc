@@ -58,8 +58,7 @@ class WebServer::Impl {
  public:
   class Page;
 
-  Impl(const std::string& address, std::uint16_t port, std::string page_dir,
-       std::string vendor_dir)
+  Impl(const std::string& address, std::uint16_t port, std::string page_dir, std::string vendor_dir)
       : page_dir_(std::move(page_dir)), vendor_dir_(std::move(vendor_dir)), acceptor_(ioc_) {
     const tcp::endpoint endpoint(net::ip::make_address(address), port);
     beast::error_code ec;
@@ -95,38 +94,37 @@ class WebServer::Impl {
     auto buffer = std::make_shared<beast::flat_buffer>();
     auto req = std::make_shared<http::request<http::string_body>>();
     stream->expires_after(std::chrono::seconds(10));
-    http::async_read(*stream, *buffer, *req, [this, stream, buffer, req](beast::error_code ec,
-                                                                          std::size_t) {
-      if (ec) return;
-      if (websocket::is_upgrade(*req) && req->target() == "/ws") {
-        stream->expires_never();
-        open_page(stream->release_socket(), std::move(*req));
-        return;
-      }
-      auto res = std::make_shared<http::response<http::string_body>>();
-      res->version(req->version());
-      res->keep_alive(false);
-      const std::string path =
-          file_of(std::string(req->target()), page_dir_, vendor_dir_);
-      std::ifstream in(path, std::ios::binary);
-      if (req->method() != http::verb::get || path.empty() || !in) {
-        res->result(http::status::not_found);
-        res->set(http::field::content_type, "text/plain");
-        res->body() = "not found\n";
-      } else {
-        std::ostringstream body;
-        body << in.rdbuf();
-        res->result(http::status::ok);
-        res->set(http::field::content_type, content_type(path));
-        res->set(http::field::cache_control, "no-cache");
-        res->body() = body.str();
-      }
-      res->prepare_payload();
-      http::async_write(*stream, *res, [stream, res](beast::error_code, std::size_t) {
-        beast::error_code ignored;
-        stream->socket().shutdown(tcp::socket::shutdown_send, ignored);
-      });
-    });
+    http::async_read(
+        *stream, *buffer, *req, [this, stream, buffer, req](beast::error_code ec, std::size_t) {
+          if (ec) return;
+          if (websocket::is_upgrade(*req) && req->target() == "/ws") {
+            stream->expires_never();
+            open_page(stream->release_socket(), std::move(*req));
+            return;
+          }
+          auto res = std::make_shared<http::response<http::string_body>>();
+          res->version(req->version());
+          res->keep_alive(false);
+          const std::string path = file_of(std::string(req->target()), page_dir_, vendor_dir_);
+          std::ifstream in(path, std::ios::binary);
+          if (req->method() != http::verb::get || path.empty() || !in) {
+            res->result(http::status::not_found);
+            res->set(http::field::content_type, "text/plain");
+            res->body() = "not found\n";
+          } else {
+            std::ostringstream body;
+            body << in.rdbuf();
+            res->result(http::status::ok);
+            res->set(http::field::content_type, content_type(path));
+            res->set(http::field::cache_control, "no-cache");
+            res->body() = body.str();
+          }
+          res->prepare_payload();
+          http::async_write(*stream, *res, [stream, res](beast::error_code, std::size_t) {
+            beast::error_code ignored;
+            stream->socket().shutdown(tcp::socket::shutdown_send, ignored);
+          });
+        });
   }
 
   void open_page(tcp::socket socket, http::request<http::string_body> req);

@@ -20,8 +20,7 @@ class WebServer {
     // What a page gets first when it connects (the history so far).
     std::function<std::string()> on_open;
     // A text message from a page; `reply` sends an answer to that page alone (any thread).
-    std::function<void(const std::string& text, std::function<void(std::string)> reply)>
-        on_message;
+    std::function<void(const std::string& text, std::function<void(std::string)> reply)> on_message;
   };
 
   // Listens on address:port (port 0: any free one) in the network namespace of the caller,

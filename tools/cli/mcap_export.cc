@@ -36,13 +36,15 @@ McapExport export_mcap(const std::string& log_path, const std::string& mcap_path
   const auto read = log::read_run_log(log_path, [&](const log::Sample& s) {
     const auto type = kTypes.find(s.topic());
     if (type == kTypes.end()) return;  // a topic this export does not know: not guessed at
-    const std::string topic = s.topic() == "aero/command" ? s.topic() + "/" + s.writer() : s.topic();
+    const std::string topic =
+        s.topic() == "aero/command" ? s.topic() + "/" + s.writer() : s.topic();
     auto ch = channels.find(topic);
     if (ch == channels.end()) {
       auto schema = schemas.find(type->second);
       if (schema == schemas.end()) {
-        schema = schemas.emplace(type->second, mcap.add_schema(type->second, "omgidl", kAeroIdlText))
-                     .first;
+        schema =
+            schemas.emplace(type->second, mcap.add_schema(type->second, "omgidl", kAeroIdlText))
+                .first;
       }
       ch = channels
                .emplace(topic, Channel{mcap.add_channel(schema->second, topic, "cdr",
