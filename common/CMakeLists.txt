@@ -70,6 +70,7 @@ aero_layer(estimation SOURCES ${estimation_SRCS} DEPENDS aero_model)
 aero_layer(loop SOURCES ${loop_SRCS} DEPENDS aero_model)
 aero_layer(scoring SOURCES ${scoring_SRCS} DEPENDS aero_scenario aero_proto)
 aero_layer(sim SOURCES ${sim_SRCS} DEPENDS aero_control aero_estimation aero_loop aero_scoring)
+# zlib: the run log's per-record CRC-32 and the MCAP export's (common/log/mcap_writer.h).
 aero_layer(log SOURCES ${log_SRCS} DEPENDS aero_proto aero_util ZLIB::ZLIB)
 aero_layer(util SOURCES ${util_SRCS} DEPENDS aero_model)  # the rig's ranges for data checks
 aero_layer(config SOURCES ${config_SRCS}
