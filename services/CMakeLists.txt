@@ -1,10 +1,16 @@
 # One process per folder; each a thin shell over the core's layers, linking only what it uses.
 # services/common is the shell they share (options, signals, logging, the run watch), seen as
 # aero/service/.
-aero_layer(service DIR ${CMAKE_CURRENT_SOURCE_DIR}/common SOURCES common/cli.cc
-           DEPENDS aero_dds aero_config spdlog::spdlog)
-target_compile_definitions(aero_service PRIVATE
-  AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
+# systemd's notify protocol (common/notify.h) comes from Debian's libsystemd-dev.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+aero_layer(service DIR ${CMAKE_CURRENT_SOURCE_DIR}/common
+           SOURCES common/cli.cc common/notify.cc
+           DEPENDS aero_dds aero_config spdlog::spdlog PkgConfig::SYSTEMD)
+# No config path is compiled in (common/cli.h, config_dir): a program finds etc/aero beside
+# its bin/. In the build tree that is this link to deploy/config; installed, <prefix>/etc/aero.
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/etc)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/deploy/config ${PROJECT_BINARY_DIR}/etc/aero SYMBOLIC)
 
 # The real AERO: the HIL backend on the Quanser HIL C API, loaded with dlopen at run time, so
 # nothing of the Quanser SDK is needed to build (services/plant/hil, docs/HIL.md).
@@ -19,6 +25,7 @@ function(aero_service name)
   add_executable(aero_${name} ${srcs})
   target_link_libraries(aero_${name} PRIVATE aero_service ${ARGN})
   set_target_properties(aero_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  install(TARGETS aero_${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
 
 aero_service(plant aero_config aero_loop aero_sim aero_hil_backend)

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fstream>
 #include <sstream>
 
 namespace aero::dds {
@@ -36,11 +37,10 @@ constexpr std::uint32_t kDiscoveryPeers = 24;
 constexpr std::uint32_t kShmPortQueue = 4096;
 constexpr std::uint32_t kShmSegmentBytes = 4u << 20;
 
-fdds::DomainParticipantQos loopback_qos(const std::string& name) {
+fdds::DomainParticipantQos loopback_qos() {
   using eprosima::fastdds::rtps::SharedMemTransportDescriptor;
   using eprosima::fastdds::rtps::UDPv4TransportDescriptor;
   fdds::DomainParticipantQos qos;
-  qos.name(name);
   qos.transport().use_builtin_transports = false;
   auto udp = std::make_shared<UDPv4TransportDescriptor>();
   udp->interfaceWhiteList.push_back("127.0.0.1");
@@ -59,9 +59,48 @@ fdds::DomainParticipantQos loopback_qos(const std::string& name) {
   qos.wire_protocol().builtin.avoid_builtin_multicast = true;
   qos.wire_protocol().builtin.discovery_config.leaseDuration = {3, 0};
   qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = {0, 500000000};
+  return qos;
+}
+
+// The participant profile every deployment file names (deploy/dds/*.xml).
+constexpr const char* kXmlProfile = "aero";
+
+std::string profile_path() {
+  const char* env = std::getenv("AERO_DDS_PROFILE");
+  const std::string path = env == nullptr ? "" : env;
+  return path == "loopback" ? "" : path;
+}
+
+// Loaded once per process: Fast DDS keeps the profiles of a file it has loaded.
+const fdds::DomainParticipantQos& profile_qos() {
+  static const fdds::DomainParticipantQos qos = [] {
+    const std::string path = profile_path();
+    if (path.empty()) return loopback_qos();
+    using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    if (!std::ifstream(path)) {
+      throw DdsError("AERO_DDS_PROFILE " + path + ": cannot read the file");
+    }
+    if (factory->load_XML_profiles_file(path) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("AERO_DDS_PROFILE " + path +
+                     ": Fast DDS refused the XML (its reason is in the log above)");
+    }
+    fdds::DomainParticipantQos q;
+    if (factory->get_participant_qos_from_profile(kXmlProfile, q) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("AERO_DDS_PROFILE " + path + ": no <participant profile_name=\"" +
+                     kXmlProfile + "\">");
+    }
+    return q;
+  }();
+  return qos;
+}
+
+fdds::DomainParticipantQos participant_qos(const std::string& name) {
+  fdds::DomainParticipantQos qos = profile_qos();
+  qos.name(name);
   if (const auto& files = security()) {
-    for (const auto& [name, value] : secure::dds_properties(*files)) {
-      qos.properties().properties().emplace_back(name, value);
+    for (const auto& [key, value] : secure::dds_properties(*files)) {
+      qos.properties().properties().emplace_back(key, value);
     }
   }
   return qos;
@@ -143,6 +182,8 @@ std::optional<RemoteWriter> Participant::Directory::find(const loop::WriterId& i
   return w;
 }
 
+void check_profile() { profile_qos(); }
+
 int domain_id_from_env() {
   const char* env = std::getenv("AERO_DOMAIN_ID");
   if (env == nullptr || *env == '\0') return 0;
@@ -158,7 +199,7 @@ Participant::Participant(const std::string& name, int domain_id) : name_(name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // The directory listens from the start: a writer is in it before it can match (Fast DDS
   // adds a discovered writer's data, and calls us, before pairing it with our readers).
-  participant_ = factory->create_participant(domain_id, loopback_qos(name), &directory_,
+  participant_ = factory->create_participant(domain_id, participant_qos(name), &directory_,
                                              fdds::StatusMask::none());
   if (participant_ == nullptr) {
     if (const auto& files = security()) {

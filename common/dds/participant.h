@@ -5,6 +5,10 @@
 // to 127.0.0.1 plus shared memory; unicast discovery to 127.0.0.1. No packet leaves the host.
 // The domain is AERO_DOMAIN_ID (default 0), so parallel test runs do not see each other.
 //
+// Off one host (deploy/dds/, README "Deploying"): AERO_DDS_PROFILE names a Fast DDS XML file
+// whose participant profile "aero" replaces the loopback one (transports, peers, discovery);
+// the name, the security properties and the directory below are added to it as to the other.
+//
 // DDS-Security: once use_security() has been called (a process's --secure DIR), every
 // participant of the process authenticates with its role's certificate and is held to its
 // permissions (docs/DESIGN.md, "DDS-Security"). Every participant also keeps a directory of
@@ -44,6 +48,10 @@ class DdsError : public std::runtime_error {
 
 // Domain id from AERO_DOMAIN_ID, checked to be within [0, 232].
 int domain_id_from_env();
+
+// The participant profile named by AERO_DDS_PROFILE ("" or "loopback": the built-in
+// loopback-only one), loaded once; throws DdsError naming the file and what is wrong with it.
+void check_profile();
 
 inline eprosima::fastrtps::Duration_t to_duration(double seconds) {
   if (!(seconds > 0)) return eprosima::fastrtps::Duration_t(0, 0);

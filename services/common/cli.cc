@@ -4,9 +4,11 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <csignal>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 #include <thread>
@@ -14,8 +16,18 @@
 #include "aero/config/text_proto.h"
 #include "aero/dds/participant.h"
 #include "aero/secure/security_files.h"
+#include "notify.h"
 
 namespace aero::service {
+namespace {
+
+// --config-dir of this process, if given (Args sets it: every program takes the option).
+std::string& config_dir_option() {
+  static std::string dir;
+  return dir;
+}
+
+}  // namespace
 
 Args::Args(int argc, char** argv, std::string program, std::string summary,
            std::vector<Option> options)
@@ -23,6 +35,10 @@ Args::Args(int argc, char** argv, std::string program, std::string summary,
   options_.push_back({"--secure", "DIR", "",
                       "DDS-Security: the lab's certificates and permissions (tools/aero secure "
                       "init; default $AERO_SECURE_DIR, none: unsecured)"});
+  options_.push_back({"--config-dir", "DIR", "",
+                      "the configs (plant/, scenarios/, controllers/, ...); default "
+                      "$AERO_CONFIG_DIR, else <prefix>/etc/aero beside this program, else "
+                      "/etc/aero"});
   for (const auto& o : options_) values_[o.name] = o.value_name.empty() ? "false" : o.default_value;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -48,6 +64,7 @@ Args::Args(int argc, char** argv, std::string program, std::string summary,
       values_[arg] = argv[++i];
     }
   }
+  config_dir_option() = values_["--config-dir"];
 }
 
 const std::string& Args::get(const std::string& name) const { return values_.at(name); }
@@ -132,9 +149,42 @@ void log_cpu_usage() {
                u.ru_stime.tv_sec + u.ru_stime.tv_usec * 1e-6);
 }
 
-std::string config_dir() {
+// The search path (README, "Deploying"): what the process is told first, then what it finds
+// beside itself. No path is compiled in: the build tree's bin/ finds build/etc/aero (a link to
+// deploy/config made by CMake) the same way an installed bin/ finds <prefix>/etc/aero, so an
+// installed program never reads the build tree. A directory it was told and that is not there
+// is an error, never a fall-back to another one.
+static std::string find_config_dir() {
+  namespace fs = std::filesystem;
+  const auto told = [](const std::string& dir, const std::string& by) {
+    if (!fs::is_directory(dir)) {
+      throw config::ConfigError(by + " " + dir + ": no such directory (the configs)");
+    }
+    return dir;
+  };
+  if (!config_dir_option().empty()) return told(config_dir_option(), "--config-dir");
   const char* env = std::getenv("AERO_CONFIG_DIR");
-  return (env && *env) ? env : AERO_CONFIG_DIR;
+  if (env != nullptr && *env != '\0') return told(env, "AERO_CONFIG_DIR");
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  std::vector<fs::path> search;
+  if (!ec) search.push_back(exe.parent_path().parent_path() / "etc" / "aero");
+  search.push_back("/etc/aero");
+  std::string tried;
+  for (const auto& dir : search) {
+    if (fs::is_directory(dir)) return dir.string();
+    tried += (tried.empty() ? "" : ", ") + dir.string();
+  }
+  throw config::ConfigError("no configs: give --config-dir DIR or AERO_CONFIG_DIR (looked in " +
+                            tried + ")");
+}
+
+std::string config_dir() {
+  const std::string dir = find_config_dir();
+  static bool said = false;  // once: which configs a process runs on is worth one line
+  if (!said) spdlog::info("configs from {}", dir);
+  said = true;
+  return dir;
 }
 
 std::string resolve_config(const std::string& name_or_path, const std::string& subdir) {
@@ -163,18 +213,32 @@ dds::LoopTiming loop_timing(const Args& args) {
 }
 
 int run_main(const std::function<int()>& body) {
-  try {
-    return body();
-  } catch (const config::ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const secure::SecurityError& e) {
-    spdlog::error("security: {}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  const int rc = [&] {
+    try {
+      // What a unit or container gives every process, checked before anything starts: a
+      // domain out of range or a DDS profile that is not there is a configuration error
+      // (exit 2: systemd does not restart it, RestartPreventExitStatus), not a run failure.
+      try {
+        dds::domain_id_from_env();
+        dds::check_profile();
+      } catch (const dds::DdsError& e) {
+        spdlog::error("{}", e.what());
+        return 2;
+      }
+      return body();
+    } catch (const config::ConfigError& e) {
+      spdlog::error("{}", e.what());
+      return 2;
+    } catch (const secure::SecurityError& e) {
+      spdlog::error("security: {}", e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+      return 1;
+    }
+  }();
+  Notify::instance().stopping();
+  return rc;
 }
 
 bool secure_as(const Args& args, const std::string& identity) {

@@ -57,8 +57,9 @@ class StopSignal {
 // naming the option on a bad value.
 dds::LoopTiming loop_timing(const Args& args);
 
-// main()'s body: a configuration error (file, line, field) or a refused security file exits
-// 2, any other error 1; each is said once, by this process.
+// main()'s body: a configuration error (file, line, field), a refused security file, an
+// AERO_DOMAIN_ID out of range or an AERO_DDS_PROFILE that does not load exits 2, any other
+// error 1; each is said once, by this process. Says STOPPING=1 to systemd (notify.h).
 int run_main(const std::function<int()>& body);
 
 // DDS-Security for this process: with --secure DIR (default: $AERO_SECURE_DIR), every
@@ -82,7 +83,9 @@ void init_logging(const std::string& process_name, const std::string& level = "i
 // Logs this process's CPU time (getrusage), one line, for the benchmark.
 void log_cpu_usage();
 
-// Absolute directory of deploy/config: AERO_CONFIG_DIR or the build-time default.
+// The configs (deploy/config in the source, <prefix>/etc/aero installed): --config-dir, else
+// $AERO_CONFIG_DIR, else etc/aero beside the program's bin/, else /etc/aero. Throws
+// config::ConfigError naming a directory it was told that is not there, or where it looked.
 std::string config_dir();
 
 // "NAME" → config_dir()/subdir/NAME.pbtxt; a path with '/' or ".pbtxt" is used as given.

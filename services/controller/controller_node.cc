@@ -8,6 +8,7 @@
 #include "aero/loop/command_authority.h"
 #include "aero/loop/start_barrier.h"
 #include "aero/service/cli.h"
+#include "aero/service/notify.h"
 
 namespace aero::controller {
 namespace {
@@ -159,6 +160,10 @@ int ControllerNode::run() {
     if (schedule_complete_) step_ready();
     if (watch_.over()) break;
     if (!watch_.started()) peers_.update();
+    // systemd: ready once the run goes and the plant and the recorder read our commands (a
+    // restarted controller: from then on it answers, in shadow).
+    service::Notify::instance().loop(watch_.started() && heard(),
+                                     "the loop runs; the plant and the recorder read our commands");
     say_why_silent();
   }
   command_.wait_acknowledged(5.0);

@@ -7,6 +7,7 @@
 #include "aero/dds/one_writer.h"
 #include "aero/estimation/estimator.h"
 #include "aero/service/cli.h"
+#include "aero/service/notify.h"
 #include "aero/service/peer_reporter.h"
 #include "aero/service/run_watch.h"
 
@@ -42,6 +43,8 @@ class EstimatorNode {
       });
       if (watch_.over()) break;
       if (!watch_.started()) peers_.update();
+      // systemd: ready once the run goes (the plant began it: every link of ours matched).
+      service::Notify::instance().loop(watch_.started(), "the loop runs");
     }
     state_.wait_acknowledged(5.0);
     if (invalid_ > 0) spdlog::warn("{} sensor samples gave no valid state", invalid_);

@@ -10,6 +10,7 @@
 #include "aero/dds/convert.h"
 #include "aero/loop/command_authority.h"
 #include "aero/service/cli.h"
+#include "aero/service/notify.h"
 
 namespace aero::plant {
 namespace {
@@ -17,6 +18,7 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t kHeartbeatEvery = 500;  // periods between status heartbeats
+constexpr Clock::duration kLongestWait = std::chrono::milliseconds(200);  // see exchange()
 
 eprosima::fastrtps::Duration_t to_duration(Clock::duration d) {
   return dds::to_duration(std::chrono::duration<double>(d).count());
@@ -129,6 +131,8 @@ bool PlantNode::wait_for_peers() {
     barrier_.report_one({"plant", dds::AppliedTopic::kName, true}, applied_.matched_readers());
     barrier_.report_one({"plant", dds::StatusTopic::kName, true}, status_.matched_readers());
     barrier_.report_one({"plant", dds::CommandTopic::kName, false}, commands_.matched_writers());
+    // systemd: ready once every process of the run has matched every peer it needs.
+    service::Notify::instance().loop(barrier_.ready(), "every process matched: running");
     if (barrier_.ready()) return true;
     if (Clock::now() >= deadline) break;
     waitset_.wait(active, dds::to_duration(0.02));
@@ -152,6 +156,7 @@ bool PlantNode::wait_for_recorder(std::uint64_t k) {
   const auto deadline = after_s(config_.start_timeout_s);
   fdds::ConditionSeq active;
   while (!recorder_.may_begin(k)) {
+    service::Notify::instance().loop(true, "");
     if (service::StopSignal::instance().requested()) return false;
     if (Clock::now() >= deadline) {
       spdlog::error("the recorder has not recorded period {} after {:.0f} s",
@@ -244,6 +249,7 @@ bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point u
   for (;;) {
     // Every condition on the waitset is taken here: one left triggered (the recorder's
     // progress reports, say) would turn the wait below into a busy loop.
+    service::Notify::instance().loop(true, "");
     take_peers();
     take_selects();
     take_commands(k);
@@ -265,7 +271,9 @@ bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point u
       sensors_.write(sample);
       next_resend = now + resend_every;
     }
-    waitset_.wait(active, to_duration(std::min(until, next_resend) - now));
+    // At least every 200 ms a turn, so the watchdog hears from us while the first period
+    // waits for the controllers' start (up to --start-timeout).
+    waitset_.wait(active, to_duration(std::min({until, next_resend, now + kLongestWait}) - now));
   }
 }
 

@@ -11,6 +11,7 @@
 #include "aero/loop/command_authority.h"
 #include "aero/scoring/run_summary.h"
 #include "aero/service/cli.h"
+#include "aero/service/notify.h"
 #include "aero/sim/shadow_predictor.h"
 
 namespace aero::recorder {
@@ -264,6 +265,7 @@ int RecorderNode::run() {
     waitset_.wait(active, started_ ? poll_period(config_.mode) : service::wait_period(false));
     take_all();
     report_progress();
+    service::Notify::instance().loop(started_, "the loop runs; recording");
     if (!finished_) continue;
     if (complete()) break;
     if (Clock::now() - finished_at_ > std::chrono::duration<double>(config_.drain_timeout_s)) {

@@ -8,6 +8,7 @@
 #include "aero/config/text_proto.h"
 #include "aero/dds/convert.h"
 #include "aero/service/cli.h"
+#include "aero/service/notify.h"
 #include "aero/service/peer_reporter.h"
 #include "aero/service/run_watch.h"
 
@@ -55,6 +56,7 @@ int main(int argc, char** argv) {
     while (!service::StopSignal::instance().requested() && !watch.over()) {
       waitset.wait(active, service::wait_period(watch.started()));
       if (!watch.started()) peers.update();
+      service::Notify::instance().loop(watch.started(), "the loop runs");
       if (std::chrono::steady_clock::now() >= next) {
         publish();
         next += std::chrono::milliseconds(500);
