@@ -18,10 +18,12 @@ find_package(GTest REQUIRED)
 find_package(OpenSSL 3 REQUIRED)  # the DDS-Security files are checked before DDS sees them
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
+include(GNUInstallDirs)
 enable_testing()
 
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(tools/cli)
+add_subdirectory(deploy)
 add_subdirectory(tests)
