@@ -19,6 +19,7 @@ CLEANUP_PIDS=()
 cleanup() {
   local p
   for p in "${CLEANUP_PIDS[@]}"; do kill -9 "$p" 2>/dev/null || true; done
+  for p in "${CLEANUP_PIDS[@]}"; do wait "$p" 2>/dev/null || true; done
   if [[ "${AERO_KEEP_TMP:-0}" == 1 ]]; then echo "test files kept in $TMP" >&2; else rm -rf "$TMP"; fi
 }
 trap cleanup EXIT
