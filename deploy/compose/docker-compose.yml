@@ -38,13 +38,13 @@ services:
   estimator:
     <<: *aero
     command: [aero_estimator, --estimator, passthrough, --mode, lockstep, --period, "0.002"]
-    restart: on-failure
+    restart: on-failure:3
     networks:
       aero: {ipv4_address: 10.231.10.11}
   setpoint:
     <<: *aero
     command: [aero_setpoint, --scenario, test1]
-    restart: on-failure
+    restart: on-failure:3
     networks:
       aero: {ipv4_address: 10.231.10.12}
   recorder:
@@ -60,17 +60,20 @@ services:
     networks:
       aero: {ipv4_address: 10.231.10.13}
   # One service per controller; the plant's --controllers is their failover order. A
-  # restarted controller rejoins the running loop as a shadow.
+  # restarted controller rejoins the running loop as a shadow. on-failure:3 (estimator and
+  # setpoint too): compose cannot spare exit 2, a configuration error, as systemd's
+  # RestartPreventExitStatus does, so a service that fails three times stays exited, its
+  # reason in `docker-compose logs`.
   controller-cascade:
     <<: *aero
     command: [aero_controller, --controller, cascade, --mode, lockstep, --period, "0.002"]
-    restart: on-failure
+    restart: on-failure:3
     networks:
       aero: {ipv4_address: 10.231.10.20}
   controller-lqr:
     <<: *aero
     command: [aero_controller, --controller, lqr, --mode, lockstep, --period, "0.002"]
-    restart: on-failure
+    restart: on-failure:3
     networks:
       aero: {ipv4_address: 10.231.10.21}
 
