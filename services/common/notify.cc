@@ -18,6 +18,8 @@ Notify::Notify() {
   systemd_ = socket != nullptr && *socket != '\0';
   const char* health = std::getenv("AERO_HEALTH_FILE");
   if (health != nullptr) health_file_ = health;
+  // A restarted container keeps its files: its dead predecessor's must not say healthy.
+  if (!health_file_.empty()) std::remove(health_file_.c_str());
   std::uint64_t usec = 0;
   // > 0 only when WATCHDOG_USEC is set (and WATCHDOG_PID, if set, is ours). A quarter of
   // the interval: a loop that waits up to 200 ms between turns still pings well within it.

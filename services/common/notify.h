@@ -4,7 +4,8 @@
 // start job, and so aero.target, wait for that), WATCHDOG=1 from its loop (a process whose
 // loop stalls is killed, and its unit's restart policy applies), STOPPING=1 when it leaves
 // (run_main). docker-compose's health check: with AERO_HEALTH_FILE set, the same two facts
-// as that file, touched from the loop once ready (deploy/compose/docker-compose.yml).
+// as that file, touched from the loop once ready and removed at start and at exit
+// (deploy/compose/docker-compose.yml).
 // Without NOTIFY_SOCKET and AERO_HEALTH_FILE, every call does nothing.
 #include <chrono>
 #include <string>

@@ -3,7 +3,9 @@
 # at the service's address on a bridge the test made (as the compose network gives each
 # container), the installed programs standing for the image's (both are `cmake --install`),
 # read-only volumes the files they mount, writable ones the test's own. Each service's health
-# check, run as compose would, passes once its process is ready; the run's summary is ok.
+# check, run as compose would, passes once its process is ready. A shadow controller killed
+# and restarted at once (restart: on-failure) rejoins; the summary misses at most its commands
+# while it was dead.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 COMPOSE="$ROOT/deploy/compose/docker-compose.yml"
 if command -v docker-compose >/dev/null; then dc=(docker-compose); else dc=(docker compose); fi
@@ -47,6 +49,7 @@ for s in $services; do
   for w in "${envs[@]}"; do args+=("$(map "$s" "$w")"); done
   args+=(PATH="$PREFIX/bin:/usr/bin:/bin")
   for w in "${cmd[@]}"; do args+=("$(map "$s" "$w")"); done
+  printf '%s\0' "${args[@]}" >"$TMP/command.$s"
   start "$s" on "$s" env -i "${args[@]}"
 done
 pass "started: $(echo $services)"
@@ -67,12 +70,39 @@ for s in $services; do
 done
 pass "every service healthy by its own health check"
 
+# restart: on-failure, as docker does it: the shadow controller killed, started again at once
+# in its own container (its namespace, its /tmp) with its command. Over UDP alone it rejoins
+# at once (deploy/systemd's RestartSec=4s is for shared memory: docs/DESIGN.md).
+kill -9 "${PIDS[controller-lqr]}"
+wait "${PIDS[controller-lqr]}" 2>/dev/null || true
+sleep 0.1
+mapfile -d '' -t args <"$TMP/command.controller-lqr"
+start controller-lqr-restarted on controller-lqr env -i "${args[@]}"
+wait_for "$TMP/logs/controller-lqr-restarted.log" "answering from this period on" 60
+for _ in $(seq 1 100); do healthy controller-lqr && break; sleep 0.1; done
+healthy controller-lqr || fail "the restarted controller-lqr is not healthy"
+pass "controller-lqr killed and restarted at once: answering again, healthy"
+
 wait_exit plant 600
 ((RC == 0)) || fail "the plant exited $RC: $(tail -3 "$TMP/logs/plant.log")"
 wait_exit recorder 60
-for s in $services; do [[ $s == plant || $s == recorder ]] || wait_exit "$s" 30; done
+for s in $services controller-lqr-restarted; do
+  [[ $s == plant || $s == recorder || $s == controller-lqr ]] || wait_exit "$s" 30
+done
 ! healthy plant || fail "the plant's health check still passes after it ended"
 summary=$(find "$TMP/volumes/recorder" -name summary.json)
 [[ -n "$summary" ]] || fail "no summary.json in the recorder's volume: $(tail -3 "$TMP/logs/recorder.log")"
-[[ $(json "$summary" .ok) == true ]] || fail "the compose run is not ok: $(json "$summary" '.problems | join("; ")')"
-pass "the compose loop over its bridge: $(json "$summary" .scenario), $(json "$summary" '.controllers | keys | join(",")'), ok, lost $(json "$summary" .lost_samples), wall $(json "$summary" .wall_s) s"
+# Lockstep waits up to the step timeout (1 s) for every live controller: a shadow back within
+# it answers the very period the plant waits on, and nothing is missing. Later, it misses the
+# periods it was dead, in one gap, and nothing else may be missing.
+gaps=$(jq -r '.streams[] | select(.writer == "lqr") | .gaps | length' "$summary")
+if [[ $(json "$summary" .ok) == true ]]; then
+  back="back within the step timeout: nothing missing"
+else
+  [[ $(json "$summary" '.problems | length') == 1 && $(json "$summary" '.problems[0]') == *"aero/command samples from lqr"* && $gaps == 1 ]] ||
+    fail "the compose run: $(json "$summary" '.problems | join("; ")'); lqr's gaps: $gaps"
+  back="missing only lqr's $(jq -r '.streams[] | select(.writer == "lqr") | .missing' "$summary") periods while it was dead"
+fi
+[[ $(json "$summary" .controllers.cascade.role) == active && $(json "$summary" .failovers) == 0 ]] ||
+  fail "the shadow's restart moved the motors: $(json "$summary" '.events | join("; ")')"
+pass "the compose loop over its bridge: $(json "$summary" .scenario), cascade in charge, 0 failovers, lost on the way $(json "$summary" .lost_in_transit); lqr $back; wall $(json "$summary" .wall_s) s"
