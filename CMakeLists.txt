@@ -19,10 +19,12 @@ find_package(OpenSSL 3 REQUIRED)  # the DDS-Security files are checked before DD
 find_package(ZLIB REQUIRED)  # the run log's per-record CRC-32
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
+include(GNUInstallDirs)
 enable_testing()
 
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(tools/cli)
+add_subdirectory(deploy)
 add_subdirectory(tests)
