@@ -13,15 +13,30 @@ rc=0; wait "$launcher" || rc=$?
 sleep 1
 left=$(aero_processes)
 [[ -z "$left" ]] || { ps -fp $left >&2; fail "processes left behind after Ctrl-C"; }
-# The controller in charge never answers: bad tuning file read by the controller only.
-sed 's/mixing_factor: 0.9/mixing_factor: -2/' "$AERO_CONFIG_DIR/controllers/cascade.pbtxt" \
-  > "$AERO_CONFIG_DIR/controllers/zz_test_broken.pbtxt"
-trap 'rm -f "$AERO_CONFIG_DIR/controllers/zz_test_broken.pbtxt"; rm -rf "$TMP"' EXIT
+# A bad tuning is refused before anything starts: exit 2, the file and field said, nothing run.
+sed 's/mixing_factor: 0.9/mixing_factor: -2/' "$AERO_CONFIG_DIR/controllers/cascade.pbtxt" > "$TMP/broken.pbtxt"
 rc=0
-aero_run --scenario short --controller zz_test_broken --step-timeout 0.2 --start-timeout 5 --out "$TMP/bad" \
-  >/dev/null 2>"$TMP/err" || rc=$?
-[[ $rc == 1 ]] || { cat "$TMP/err" >&2; fail "a run whose controller fails must exit 1 (got $rc)"; }
-grep -q "mixing_factor" "$TMP/bad/logs/controller-cascade.log" || fail "controller did not say why"
+aero_run --scenario short --controller "$TMP/broken.pbtxt" --out "$TMP/bad" >/dev/null 2>"$TMP/err" || rc=$?
+[[ $rc == 2 ]] || { cat "$TMP/err" >&2; fail "a run with a bad tuning must exit 2 (got $rc)"; }
+grep -q "broken.pbtxt:[0-9]*: field 'cascade.mixing_factor'" "$TMP/err" || { cat "$TMP/err" >&2; fail "the refusal does not name file and field"; }
+[[ ! -e "$TMP/bad" ]] || fail "a refused run made its run directory"
+left=$(aero_processes)
+[[ -z "$left" ]] || { ps -fp $left >&2; fail "processes left behind after a refused run"; }
+# The only controller dies once the run has begun: the run fails (exit 1) and nothing is left.
+env --default-signal=INT "$ROOT/tools/lib/launch.sh" --scenario short --step-timeout 0.2 --start-timeout 5 \
+  --out "$TMP/dead" >/dev/null 2>"$TMP/err2" &
+run_pid=$!
+for _ in $(seq 1 300); do
+  # The controller that runs, not the one the launcher's --check starts first.
+  pid=$(pgrep -af "$AERO_BUILD_DIR/bin/aero_controller --controller cascade" | grep -v -- '--check' |
+          awk 'NR == 1 { print $1 }' || true)
+  [[ -n "$pid" ]] && break
+  sleep 0.05
+done
+[[ -n "$pid" ]] || fail "the controller never started"
+kill -9 "$pid"
+rc=0; wait "$run_pid" || rc=$?
+[[ $rc == 1 ]] || { cat "$TMP/err2" >&2; fail "a run whose controller died must exit 1 (got $rc)"; }
 left=$(aero_processes)
 [[ -z "$left" ]] || { ps -fp $left >&2; fail "processes left behind after a failed run"; }
 pass "no process left behind after Ctrl-C or failure"
