@@ -2,8 +2,8 @@
 # hardening as `systemd-analyze security --offline` scores it (the drop-in that carries it is
 # applied), and bad input: a unit naming a program that is not there fails verify; a missing
 # config, certificate, DDS profile or an out-of-range domain, given through the units' own
-# environment file and ExecStart, stops the process at once with exit 2 (no restart:
-# RestartPreventExitStatus=2) naming the file or field.
+# environment file and ExecStart, or a config directory that is not there, stops the process
+# at once with exit 2 (no restart: RestartPreventExitStatus=2) naming the file or field.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 install_prefix
 U="$PREFIX/lib/systemd/system"
@@ -50,6 +50,7 @@ bad() {
 }
 bad AERO_SCENARIO nope aero-plant.service "" "scenarios/nope.pbtxt"
 bad AERO_MODE lockstep aero-controller@.service nope "controllers/nope.pbtxt"
+bad AERO_CONFIG_DIR /nonexistent/aero aero-plant.service "" "AERO_CONFIG_DIR /nonexistent/aero: no such directory"
 bad AERO_DOMAIN_ID 233 aero-estimator.service "" "AERO_DOMAIN_ID must be an integer in \[0, 232\]"
 bad AERO_DDS_PROFILE /nonexistent/lab.xml aero-setpoint.service "" "AERO_DDS_PROFILE /nonexistent/lab.xml"
 bad AERO_SECURE_DIR "$TMP/no-lab" aero-recorder.service "" "$TMP/no-lab"
