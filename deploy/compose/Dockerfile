@@ -23,8 +23,10 @@ RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libfastrtps2.9 libfastcdr1 libprotobuf32 libspdlog1.10 libfmt9 libssl3 libsystemd0 \
  && rm -rf /var/lib/apt/lists/* \
- && useradd --system --home-dir /var/lib/aero --create-home aero
+ && useradd --system --uid 10231 --user-group --home-dir /var/lib/aero --create-home aero
 COPY --from=build /opt/aero /opt/aero
 ENV PATH=/opt/aero/bin:$PATH
+# A fixed uid: the lab's keys (mode 600) mounted from the host must be readable by it
+# (chown -R 10231 deploy/compose/lab).
 USER aero
 WORKDIR /var/lib/aero

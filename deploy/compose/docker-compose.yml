@@ -56,7 +56,9 @@ services:
       - ../config:/etc/aero/config:ro
       - ../dds:/etc/aero/dds:ro
       - ./lab:/etc/aero/lab:ro
-      - ./runs:/var/lib/aero
+      # A named volume: docker gives it the image's /var/lib/aero, owned by the user aero.
+      # The runs: docker cp "$(docker-compose ps -q recorder)":/var/lib/aero/run ./run
+      - runs:/var/lib/aero
     networks:
       aero: {ipv4_address: 10.231.10.13}
   # One service per controller; the plant's --controllers is their failover order. A
@@ -76,6 +78,9 @@ services:
     restart: on-failure:3
     networks:
       aero: {ipv4_address: 10.231.10.21}
+
+volumes:
+  runs:
 
 networks:
   aero:
