@@ -38,8 +38,9 @@ expect 2 "$TMP/ctl.pbtxt:[0-9]+: field 'cascade.pitch_kp_v_s_rad'" \
   "$AERO_BUILD_DIR/tools/cli/aero_simulate" --controller "$TMP/ctl.pbtxt"
 expect 2 "nonexistent.pbtxt: cannot open file" "$AERO_BUILD_DIR/tools/cli/aero_simulate" --scenario /nonexistent.pbtxt
 
-# A process that cannot create its participant says why and exits non-zero.
-expect 1 "AERO_DOMAIN_ID must be an integer in \[0, 232\]" \
+# A domain out of range is a configuration error, said before any participant: exit 2, as a
+# bad file (systemd does not restart it: deploy/systemd).
+expect 2 "AERO_DOMAIN_ID must be an integer in \[0, 232\]" \
   env AERO_DOMAIN_ID=999 "$AERO_BUILD_DIR/bin/aero_estimator"
 [[ "$(readlink "$ROOT/out/current" 2>/dev/null || true)" == "$current_before" ]] ||
   fail "a test run repointed out/current"
