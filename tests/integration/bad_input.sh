@@ -66,8 +66,9 @@ rc=0; "$cli/aero_estimate" --input "$TMP/keep.csv" --out "$TMP/keep.csv" >"$TMP/
 ((rc != 0)) && grep -q "is an input of this command" "$TMP/out" || { cat "$TMP/out" >&2; fail "estimate onto its input: exit $rc"; }
 [[ $(md5sum < "$TMP/keep.csv") == "$sum_before" ]] || fail "aero_estimate wrote over its input"
 
-# A process that cannot create its participant says why and exits non-zero.
-expect 1 "AERO_DOMAIN_ID must be an integer in \[0, 232\]" \
+# A domain out of range is a configuration error, said before any participant: exit 2, as a
+# bad file (systemd does not restart it: deploy/systemd).
+expect 2 "AERO_DOMAIN_ID must be an integer in \[0, 232\]" \
   env AERO_DOMAIN_ID=999 "$AERO_BUILD_DIR/bin/aero_estimator"
 [[ "$(readlink "$ROOT/out/current" 2>/dev/null || true)" == "$current_before" ]] ||
   fail "a test run repointed out/current"
