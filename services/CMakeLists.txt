@@ -40,4 +40,11 @@ aero_service(topic)
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 aero_service(watch aero_config aero_sim Boost::boost Threads::Threads)
-target_compile_definitions(aero_watch PRIVATE AERO_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
+# The page is found beside the program (share/aero/web), never by a compiled-in path: in the
+# build tree a link to web/, installed a copy with uPlot from node_modules (tools/aero setup).
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share/aero)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/web ${PROJECT_BINARY_DIR}/share/aero/web SYMBOLIC)
+install(FILES ${PROJECT_SOURCE_DIR}/web/index.html ${PROJECT_SOURCE_DIR}/web/watch.css
+              ${PROJECT_SOURCE_DIR}/web/watch.js DESTINATION ${CMAKE_INSTALL_DATADIR}/aero/web)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/node_modules/uplot/dist/
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/aero/web/node_modules/uplot/dist OPTIONAL)

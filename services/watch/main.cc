@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <chrono>
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <thread>
@@ -67,6 +68,17 @@ std::string quoted(const std::string& s) {
 
 }  // namespace
 
+// As the configs are found (service::config_dir): told, else beside the program. No path is
+// compiled in, so an installed watch never reads the source tree.
+std::string web_dir(const std::string& told) {
+  if (!told.empty()) return told;
+  const char* env = std::getenv("AERO_WEB_DIR");
+  if (env != nullptr && *env != '\0') return env;
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("web") : (exe.parent_path().parent_path() / "share/aero/web").string();
+}
+
 int main(int argc, char** argv) {
   service::StopSignal::instance();
   service::Args args(
@@ -90,7 +102,9 @@ int main(int argc, char** argv) {
        {"--netns", "FILE", "",
         "join this network namespace (/proc/PID/ns/net of the run's launcher) for DDS, after "
         "opening the page's port here: the page stays on this 127.0.0.1"},
-       {"--web", "DIR", AERO_WEB_DIR, "the page's files (web/, with node_modules from setup)"},
+       {"--web", "DIR", "",
+        "the page's files (default: $AERO_WEB_DIR, else share/aero/web beside this program's "
+        "bin/: in the build tree a link to web/, with node_modules from setup)"},
        {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("watch", args.get("--log-level"));
   return service::run_main([&] {
@@ -111,7 +125,7 @@ int main(int argc, char** argv) {
       spdlog::error("--frames-per-s {} is outside 1..100", frames_per_s);
       return 2;
     }
-    const std::string web = args.get("--web");
+    const std::string web = web_dir(args.get("--web"));
     const std::string vendor = web + "/node_modules/uplot/dist";
     if (!std::filesystem::exists(web + "/index.html") ||
         !std::filesystem::exists(vendor + "/uPlot.iife.min.js")) {

@@ -108,10 +108,14 @@ add_host() {
   HOST_PIDS+=($pid)
   HOST[$1]=$pid
   HOST_LINK[$1]="v-$n"
-  for _ in $(seq 1 50); do
-    [[ $(readlink /proc/$pid/ns/net) != $(readlink /proc/self/ns/net) ]] && break
-    sleep 0.1
+  # Its own network namespace before its link is made (unshare may take a while on a busy
+  # machine: a link made before would land in ours).
+  local own=0
+  for _ in $(seq 1 600); do
+    [[ $(readlink /proc/$pid/ns/net) != $(readlink /proc/self/ns/net) ]] && { own=1; break; }
+    sleep 0.05
   done
+  ((own)) || fail "host $1: no network namespace of its own after 30 s"
   ip link add "v-$n" type veth peer name eth0 netns "$pid"
   ip link set "v-$n" master br0 up
   nsenter -t "$pid" -n ip addr add "$2" dev eth0

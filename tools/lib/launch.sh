@@ -174,7 +174,9 @@ check_all() {
   for c in "${checks[@]}"; do
     rc=0; wait "${c##*:}" || rc=$?
     ((rc == 0)) && continue
-    echo "aero run: ${c%:*}: $(sed 's/^\[[^]]*\] \[[^]]*\] \[[^]]*\] //' "$check_dir/${c%:*}")" >&2
+    # What it refused: its error lines (not its info lines), without the log prefix.
+    local said; said=$(grep -E '\[(error|critical)\]' "$check_dir/${c%:*}" || cat "$check_dir/${c%:*}")
+    echo "aero run: ${c%:*}: $(sed 's/^\[[^]]*\] \[[^]]*\] \[[^]]*\] //' <<< "$said")" >&2
     rm -rf "$check_dir"
     exit 2
   done
