@@ -23,6 +23,10 @@ cleanup() {
   if [[ "${AERO_KEEP_TMP:-0}" == 1 ]]; then echo "test files kept in $TMP" >&2; else rm -rf "$TMP"; fi
 }
 trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+# What the test starts (start, add_host) gets SIGKILL when the test's shell dies, even when
+# it is killed outright (ctest's timeout): setpriv --pdeathsig.
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 pass() { echo "ok: $*"; }
@@ -58,13 +62,18 @@ unit_command() {
   done
 }
 
-# start NAME CMD...: a process of the test in the background, output to $TMP/logs/NAME.log;
-# its pid in PIDS[NAME].
+# start NAME [on HOST] CMD...: a process of the test in the background (in that host's
+# network namespace), output to $TMP/logs/NAME.log; its pid in PIDS[NAME]. The command is
+# exec'd, never run by a function in a subshell: the pid killed at the end is the program's.
 declare -A PIDS
 start() {
   local name="$1"; shift
+  if [[ "$1" == on ]]; then
+    local host="$2"; shift 2
+    set -- nsenter -t "${HOST[$host]}" -n "$@"
+  fi
   mkdir -p "$TMP/logs"
-  "$@" >"$TMP/logs/$name.log" 2>&1 &
+  setpriv --pdeathsig KILL "$@" >"$TMP/logs/$name.log" 2>&1 &
   PIDS[$name]=$!
   CLEANUP_PIDS+=($!)
 }
@@ -102,7 +111,7 @@ make_bridge() { ip link add br0 type bridge && ip link set br0 up; }
 # add_host NAME ADDRESS/PREFIX: its link is veth "v-<n>" on the bridge (n: the host's number).
 add_host() {
   local n=${#HOST_PIDS[@]}
-  unshare -n sleep 3600 &
+  setpriv --pdeathsig KILL unshare -n sleep 3600 &
   local pid=$!
   CLEANUP_PIDS+=($pid)
   HOST_PIDS+=($pid)
