@@ -1,5 +1,7 @@
 # The AERO loop, one service per process (README, "Deploying"). From the repository's root:
 #   docker-compose -f deploy/compose/docker-compose.yml up --build
+# The scenario: AERO_SCENARIO=hover20 docker-compose ... (default test1), from the shell or a
+# .env file beside this one.
 # Every container has its own network namespace on the bridge network `aero`, at the address
 # deploy/dds/compose.xml lists as its peer: discovery is unicast to those, no multicast.
 # Fast DDS's shared memory is not used between containers: it needs the same IPC namespace
@@ -30,7 +32,7 @@ services:
     build:
       context: ../..
       dockerfile: deploy/compose/Dockerfile
-    command: [aero_plant, --scenario, test1, --controllers, "cascade,lqr", --mode, lockstep]
+    command: [aero_plant, --scenario, "${AERO_SCENARIO:-test1}", --controllers, "cascade,lqr", --mode, lockstep]
     # Not restarted: a new plant is a new run (as its systemd unit).
     restart: "no"
     networks:
@@ -43,13 +45,13 @@ services:
       aero: {ipv4_address: 10.231.10.11}
   setpoint:
     <<: *aero
-    command: [aero_setpoint, --scenario, test1]
+    command: [aero_setpoint, --scenario, "${AERO_SCENARIO:-test1}"]
     restart: on-failure:3
     networks:
       aero: {ipv4_address: 10.231.10.12}
   recorder:
     <<: *aero
-    command: [aero_recorder, --out, /var/lib/aero/run, --scenario, test1, --controllers, "cascade,lqr",
+    command: [aero_recorder, --out, /var/lib/aero/run, --scenario, "${AERO_SCENARIO:-test1}", --controllers, "cascade,lqr",
               --controller-configs, "cascade,lqr", --mode, lockstep]
     restart: "no"
     volumes:

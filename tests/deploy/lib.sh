@@ -117,15 +117,22 @@ add_host() {
   HOST_PIDS+=($pid)
   HOST[$1]=$pid
   HOST_LINK[$1]="v-$n"
+  # Until it is in a namespace of its own (setpriv and unshare exec in turn: the link reads
+  # empty in between).
+  local ns
   for _ in $(seq 1 50); do
-    [[ $(readlink /proc/$pid/ns/net) != $(readlink /proc/self/ns/net) ]] && break
+    ns=$(readlink "/proc/$pid/ns/net" 2>/dev/null || true)
+    [[ -n "$ns" && "$ns" != $(readlink /proc/self/ns/net) ]] && break
     sleep 0.1
   done
+  [[ -n "$ns" && "$ns" != $(readlink /proc/self/ns/net) ]] || fail "host $1 has no namespace of its own"
   ip link add "v-$n" type veth peer name eth0 netns "$pid"
   ip link set "v-$n" master br0 up
   nsenter -t "$pid" -n ip addr add "$2" dev eth0
   nsenter -t "$pid" -n ip link set eth0 up
   nsenter -t "$pid" -n ip link set lo up
+  nsenter -t "$pid" -n ip -4 -o addr show dev eth0 | grep -q " ${2%/*}/" ||
+    fail "host $1 (pid $pid) has not $2 on eth0: $(nsenter -t "$pid" -n ip -o addr 2>&1)"
 }
 declare -A HOST_LINK
 # on HOST CMD...: a command in that host's network namespace.

@@ -20,8 +20,9 @@ AERO_CONFIG_DIR="$PREFIX/etc/aero" "$ROOT/tools/lib/secure.sh" init --out "$TMP/
   fail "secure init: $(tail -3 "$TMP/secure.log")"
 
 # run NAME MODE [RATE DEADLINE]: the loop across the three hosts; every process has only the
-# prefix, the profile and the lab; the loop's processes at the units' real-time priority.
-# Secured processes start 0.4 s apart (README, "Security").
+# prefix, the profile and the lab; in real time the loop's processes at the units' priority.
+# Secured processes start a second apart: across these hosts, over UDP, 0.4 s apart (the
+# launcher's gap, README "Security") left a handshake stuck in 2 of about 20 starts at load 10.
 run() {
   local name="$1" mode="$2" out="$TMP/$1" rate=() period=() deadline=()
   if [[ -n "${3:-}" ]]; then
@@ -30,19 +31,20 @@ run() {
   fi
   local base=(env -i PATH="$PREFIX/bin:/usr/bin:/bin" AERO_DOMAIN_ID=9 AERO_DDS_PROFILE="$PROFILE"
               AERO_SECURE_DIR="$TMP/lab")
-  local rt=(chrt -f 20) order=lqr,mpc,cascade
+  local rt=() order=lqr,mpc,cascade gap=1
+  [[ $mode == realtime ]] && rt=(chrt -f 20)  # as the launcher: real-time priority in real time
   start "$name-recorder" on server "${base[@]}" aero_recorder --out "$out" --scenario short \
     --controllers "$order" --controller-configs "$order" --mode "$mode" "${rate[@]}"
-  sleep 0.4
-  start "$name-setpoint" on server "${base[@]}" aero_setpoint --scenario short; sleep 0.4
+  sleep "$gap"
+  start "$name-setpoint" on server "${base[@]}" aero_setpoint --scenario short; sleep "$gap"
   start "$name-estimator" on server "${rt[@]}" "${base[@]}" aero_estimator --mode "$mode" "${period[@]}"
-  sleep 0.4
+  sleep "$gap"
   local c h
   for c in lqr:lab-pc mpc:lab-pc cascade:rig; do
     h=${c#*:} c=${c%:*}
     start "$name-$c" on "$h" "${rt[@]}" "${base[@]}" aero_controller --controller "$c" --mode "$mode" \
       "${period[@]}"
-    sleep 0.4
+    sleep "$gap"
   done
   start "$name-plant" on rig "${rt[@]}" "${base[@]}" aero_plant --scenario short --controllers "$order" \
     --mode "$mode" "${rate[@]}" "${deadline[@]}" --start-timeout 60
@@ -50,6 +52,8 @@ run() {
 finish() {  # NAME: waits for every process of the run; the plant's and recorder's status
   wait_exit "$1-plant" 180
   PLANT_RC=$RC
+  # A plant that failed ends no run (the launcher's rule): say why, not that the rest waits.
+  ((PLANT_RC == 0)) || fail "$1: the plant exited $PLANT_RC: $(grep -E 'error' "$TMP/logs/$1-plant.log" | head -8)"
   wait_exit "$1-recorder" 60
   RECORDER_RC=$RC
   local p
