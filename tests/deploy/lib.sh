@@ -23,6 +23,10 @@ cleanup() {
   if [[ "${AERO_KEEP_TMP:-0}" == 1 ]]; then echo "test files kept in $TMP" >&2; else rm -rf "$TMP"; fi
 }
 trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+# What the test starts (start, add_host) gets SIGKILL when the test's shell dies, even when
+# it is killed outright (ctest's timeout): setpriv --pdeathsig.
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 pass() { echo "ok: $*"; }
@@ -58,13 +62,18 @@ unit_command() {
   done
 }
 
-# start NAME CMD...: a process of the test in the background, output to $TMP/logs/NAME.log;
-# its pid in PIDS[NAME].
+# start NAME [on HOST] CMD...: a process of the test in the background (in that host's
+# network namespace), output to $TMP/logs/NAME.log; its pid in PIDS[NAME]. The command is
+# exec'd, never run by a function in a subshell: the pid killed at the end is the program's.
 declare -A PIDS
 start() {
   local name="$1"; shift
+  if [[ "$1" == on ]]; then
+    local host="$2"; shift 2
+    set -- nsenter -t "${HOST[$host]}" -n "$@"
+  fi
   mkdir -p "$TMP/logs"
-  "$@" >"$TMP/logs/$name.log" 2>&1 &
+  setpriv --pdeathsig KILL "$@" >"$TMP/logs/$name.log" 2>&1 &
   PIDS[$name]=$!
   CLEANUP_PIDS+=($!)
 }
@@ -102,25 +111,28 @@ make_bridge() { ip link add br0 type bridge && ip link set br0 up; }
 # add_host NAME ADDRESS/PREFIX: its link is veth "v-<n>" on the bridge (n: the host's number).
 add_host() {
   local n=${#HOST_PIDS[@]}
-  unshare -n sleep 3600 &
+  setpriv --pdeathsig KILL unshare -n sleep 3600 &
   local pid=$!
   CLEANUP_PIDS+=($pid)
   HOST_PIDS+=($pid)
   HOST[$1]=$pid
   HOST_LINK[$1]="v-$n"
-  # Its own network namespace before its link is made (unshare may take a while on a busy
-  # machine: a link made before would land in ours).
-  local own=0
+  # Until it is in a namespace of its own (setpriv and unshare exec in turn: the link reads
+  # empty in between; a busy machine may take seconds): a link made before would land in ours.
+  local ns
   for _ in $(seq 1 600); do
-    [[ $(readlink /proc/$pid/ns/net) != $(readlink /proc/self/ns/net) ]] && { own=1; break; }
+    ns=$(readlink "/proc/$pid/ns/net" 2>/dev/null || true)
+    [[ -n "$ns" && "$ns" != $(readlink /proc/self/ns/net) ]] && break
     sleep 0.05
   done
-  ((own)) || fail "host $1: no network namespace of its own after 30 s"
+  [[ -n "$ns" && "$ns" != $(readlink /proc/self/ns/net) ]] || fail "host $1 has no namespace of its own after 30 s"
   ip link add "v-$n" type veth peer name eth0 netns "$pid"
   ip link set "v-$n" master br0 up
   nsenter -t "$pid" -n ip addr add "$2" dev eth0
   nsenter -t "$pid" -n ip link set eth0 up
   nsenter -t "$pid" -n ip link set lo up
+  nsenter -t "$pid" -n ip -4 -o addr show dev eth0 | grep -q " ${2%/*}/" ||
+    fail "host $1 (pid $pid) has not $2 on eth0: $(nsenter -t "$pid" -n ip -o addr 2>&1)"
 }
 declare -A HOST_LINK
 # on HOST CMD...: a command in that host's network namespace.
