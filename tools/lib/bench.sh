@@ -44,18 +44,7 @@ mkdir -p "$out"
 launch="$ROOT/tools/lib/launch.sh"
 four=(--active cascade --shadow lqr,mpc,mrac)
 
-# The plant's own count: from its start until every process had matched every peer.
-startup_ms() { sed -n 's/.*every process matched in \([0-9]*\) ms.*/\1/p' "$1/logs/plant.log" | head -n1; }
-
-cpu_json() {  # run dir -> {"process": cpu_fraction_of_one_core}
-  local dir="$1" wall; wall=$(jq .wall_s "$dir/summary.json")
-  for f in "$dir"/logs/*.log; do
-    local line; line=$(grep -o 'cpu: user [0-9.]* s, system [0-9.]* s' "$f" | tail -n1) || true
-    [[ -n "$line" ]] || continue
-    echo "$line" | awk -v n="$(basename "$f" .log)" -v w="$wall" \
-      '{ printf "\"%s\": %.3f\n", n, ($3 + $6) / (w > 0 ? w : 1) }'
-  done | paste -sd, | sed 's/^/{/; s/$/}/'
-}
+source "$ROOT/tools/lib/bench_common.sh"  # startup_ms, cpu_json
 
 loop_case() {  # name rate args...
   local name="$1" rate="$2"; shift 2
