@@ -20,6 +20,8 @@ target_link_libraries(setpoint_collector_test PRIVATE aero_service)
 target_link_libraries(bound_test PRIVATE aero_bound)
 # The security files' checks (OpenSSL), linked by the DDS layer only.
 target_link_libraries(security_files_test PRIVATE aero_secure)
+# Which participant id a process may take (the DDS layer's shared-memory ports).
+target_link_libraries(shm_ports_test PRIVATE aero_dds)
 
 add_subdirectory(integration)
 add_subdirectory(hil)

@@ -12,6 +12,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "aero/dds/shm_ports.h"
+
 namespace aero::dds {
 namespace {
 
@@ -95,9 +97,41 @@ const fdds::DomainParticipantQos& profile_qos() {
   return qos;
 }
 
-fdds::DomainParticipantQos participant_qos(const std::string& name) {
+bool uses_shared_memory(const fdds::DomainParticipantQos& qos) {
+  using eprosima::fastdds::rtps::SharedMemTransportDescriptor;
+  if (qos.transport().use_builtin_transports) return true;
+  for (const auto& t : qos.transport().user_transports) {
+    if (std::dynamic_pointer_cast<SharedMemTransportDescriptor>(t)) return true;
+  }
+  return false;
+}
+
+// An id no killed process left its shared-memory ports on (dds/shm_ports.h says why); Fast
+// DDS's own choice when every one we would try is taken.
+void choose_participant_id(fdds::DomainParticipantQos& qos, int domain_id) {
+  if (!uses_shared_memory(qos) || qos.wire_protocol().participant_id >= 0) return;
+  const auto& p = qos.wire_protocol().port;
+  PortRule rule{p.portBase, p.domainIDGain, p.participantIDGain, p.offsetd1, p.offsetd3};
+  ShmPortScan scan;
+  const auto id =
+      first_free_participant_id(static_cast<std::uint32_t>(domain_id), kDiscoveryPeers, rule,
+                                [&](std::uint32_t port) { return scan.taken(port); });
+  if (!id) {
+    spdlog::warn(
+        "every participant id 0-{} of domain {} has its shared-memory ports in use; "
+        "Fast DDS chooses one (a process restarted after a kill may not hear others)",
+        kDiscoveryPeers - 1, domain_id);
+    return;
+  }
+  qos.wire_protocol().participant_id = static_cast<std::int32_t>(*id);
+  spdlog::debug("participant id {} on domain {} (its shared-memory ports are free)", *id,
+                domain_id);
+}
+
+fdds::DomainParticipantQos participant_qos(const std::string& name, int domain_id) {
   fdds::DomainParticipantQos qos = profile_qos();
   qos.name(name);
+  choose_participant_id(qos, domain_id);
   if (const auto& files = security()) {
     for (const auto& [key, value] : secure::dds_properties(*files)) {
       qos.properties().properties().emplace_back(key, value);
@@ -210,8 +244,8 @@ Participant::Participant(const std::string& name, int domain_id) : name_(name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // The directory listens from the start: a writer is in it before it can match (Fast DDS
   // adds a discovered writer's data, and calls us, before pairing it with our readers).
-  participant_ = factory->create_participant(domain_id, participant_qos(name), &directory_,
-                                             fdds::StatusMask::none());
+  participant_ = factory->create_participant(domain_id, participant_qos(name, domain_id),
+                                             &directory_, fdds::StatusMask::none());
   if (participant_ == nullptr) {
     if (const auto& files = security()) {
       throw DdsError("DDS-Security refused the participant '" + name + "' as identity '" +

@@ -7,6 +7,8 @@
 
 #include <csignal>
 #include <cstdlib>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -137,11 +139,26 @@ StopSignal& StopSignal::instance() {
   return s;
 }
 
+// Fast DDS's own messages go to stderr with ours, never into a tool's stdout (a JSON reply);
+// AERO_DDS_LOG=warning (or info) lets through more than its errors, to see what it does.
+static void route_fast_dds_log() {
+  using eprosima::fastdds::dds::Log;
+  auto consumer = std::make_unique<eprosima::fastdds::dds::StdoutErrConsumer>();
+  consumer->stderr_threshold(Log::Kind::Info);
+  Log::ClearConsumers();
+  Log::RegisterConsumer(std::move(consumer));
+  const char* env = std::getenv("AERO_DDS_LOG");
+  const std::string kind = env == nullptr ? "" : env;
+  if (kind == "warning") Log::SetVerbosity(Log::Kind::Warning);
+  if (kind == "info") Log::SetVerbosity(Log::Kind::Info);
+}
+
 void init_logging(const std::string& process_name, const std::string& level) {
   auto logger = spdlog::stderr_color_mt(process_name);
   logger->set_pattern("[%H:%M:%S.%e] [%n] [%^%l%$] %v");
   spdlog::set_default_logger(logger);
   spdlog::set_level(spdlog::level::from_str(level));
+  route_fast_dds_log();
 }
 
 void log_cpu_usage() {
