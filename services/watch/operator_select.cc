@@ -19,6 +19,9 @@ bool valid_order(const std::string& order) {
   });
 }
 
+// Below the page's own 30 s wait for the answer (web/tests/watch_page.mjs).
+constexpr const char* kAnswerTimeout_s = "20";
+
 }  // namespace
 
 OperatorSelect::OperatorSelect(std::string ctl_path, std::string secure_dir, std::string identity)
@@ -55,7 +58,9 @@ void OperatorSelect::select(const std::string& order,
 // aero_ctl select ORDER, its stdout and stderr together: what the operator would have read.
 SelectAnswer OperatorSelect::run(const std::string& order) const {
   SelectAnswer answer{order, -1, ""};
-  std::vector<std::string> args = {ctl_path_, "select", order};
+  // The run is known to be going (the page shows it): what takes time is a new participant's
+  // discovery, seconds on a loaded machine, so the wait is longer than aero_ctl's own 5 s.
+  std::vector<std::string> args = {ctl_path_, "select", order, "--timeout", kAnswerTimeout_s};
   if (!secure_dir_.empty())
     args.insert(args.end(), {"--secure", secure_dir_, "--identity", identity_});
   std::vector<char*> argv;
