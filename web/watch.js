@@ -167,7 +167,20 @@ function onFrame(frame) {
   document.getElementById("rate").textContent = `${(state.framesAt.length / 2).toFixed(0)} updates/s`;
   drawBoard(frame);
   addEvents(frame.events);
-  redraw();
+  scheduleRedraw();
+}
+
+// The plots are drawn once per animation frame, with whatever has come: a browser short of CPU
+// then takes the frames it is sent (cheap) and draws less often, instead of drawing every one
+// and falling behind for good (on a loaded machine the page stopped answering at all).
+let redrawPending = false;
+function scheduleRedraw() {
+  if (redrawPending) return;
+  redrawPending = true;
+  requestAnimationFrame(() => {
+    redrawPending = false;
+    redraw();
+  });
 }
 
 function connect() {

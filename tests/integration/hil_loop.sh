@@ -5,15 +5,20 @@
 source "$(dirname "$0")/lib.sh"
 emulator="$AERO_BUILD_DIR/tests/hil/libaero_hil_emulator.so"
 [[ -f "$emulator" ]] || fail "emulator not built: $emulator"
+# What this test checks is the loop on the HIL backend, not the machine's timing (the bench
+# measures that): this VM stalls for up to ~100 ms (cyclictest, `tools/aero bench` machine),
+# which with an 80 ms step timeout failed both controllers over once under a CPU hog.
+# So 0.5 s for the controllers, and a board buffer (500 periods, 1 s) and watchdog (250
+# periods) that let a stall that long pass; the loop still runs at real-time priority.
 sed -e "s|^library: .*|library: \"$emulator\"|" -e 's|^error_library: .*||' \
+  -e 's|^watchdog_periods: .*|watchdog_periods: 250|' -e 's|^task_buffer_samples: .*|task_buffer_samples: 500|' \
   "$AERO_CONFIG_DIR/hil/aero.pbtxt" > "$TMP/emulated.pbtxt"
+grep -q "^watchdog_periods: 250" "$TMP/emulated.pbtxt" && grep -q "^task_buffer_samples: 500" "$TMP/emulated.pbtxt" ||
+  fail "the emulated board's config was not edited: $(grep -E 'watchdog|task_buffer' "$TMP/emulated.pbtxt")"
 
-# 80 ms a period for the controllers, past the machine's stalls, so the one in charge never
-# misses by luck, and within the emulated board's buffer (50 periods, 100 ms); the loop runs
-# at real-time priority, as on a rig, so a busy machine does not hold it up.
 rc=0
 aero_run --plant hil --hil-config "$TMP/emulated.pbtxt" --scenario short --estimator kalman \
-  --shadow lqr --step-timeout 0.08 --out "$TMP/run" >"$TMP/run.txt" 2>&1 || rc=$?
+  --shadow lqr --step-timeout 0.5 --out "$TMP/run" >"$TMP/run.txt" 2>&1 || rc=$?
 [[ $rc == 0 ]] || { cat "$TMP/run.txt" "$TMP/run/logs/plant.log" >&2; fail "hil run exit $rc"; }
 RUN="$TMP/run"
 s="$RUN/summary.json"
