@@ -71,6 +71,7 @@ GreyBoxModel::Moments GreyBoxModel::driving(const GreyState& x, double v0_v, dou
                  b.centrifugal_kg_m2 * wy * wy * s * c;
   mo.yaw_n_m = (g1 * f1 * d - b.pitch_motor.cross_torque * f0 * d - react0) * c -
                b.damping_yaw_n_m_s * wy - b.damping_yaw_quad_n_m_s2 * wy * std::abs(wy);
+  mo.cos_pitch = c;
   return mo;
 }
 
@@ -81,7 +82,7 @@ GreyState GreyBoxModel::derivative(const GreyState& x, double v0_v, double v1_v)
   double pitch_acc =
       (m.pitch_n_m - coulomb(x[kGPitchRate], m.pitch_n_m, b.coulomb_pitch_n_m)) / b.j_p_kg_m2;
   // Eq. 144 has the exponent 1: skip pow (the simulation's cost is in these lines).
-  const double cp = std::cos(x[kGPitch]);
+  const double cp = m.cos_pitch;
   const double jy =
       b.j_y0_kg_m2 *
       (b.yaw_inertia_pitch_exponent == 1.0 ? cp : std::pow(cp, b.yaw_inertia_pitch_exponent));

@@ -79,6 +79,7 @@ class GreyBoxModel {
  private:
   struct Moments {
     double pitch_n_m, yaw_n_m;
+    double cos_pitch;  // cos θp, computed once per evaluation
   };
   Moments driving(const GreyState& x, double v0_v, double v1_v, double* dw0, double* dw1) const;
   void constrain(GreyState& x, double v0_v, double v1_v) const;

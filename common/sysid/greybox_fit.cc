@@ -65,6 +65,44 @@ Trajectory simulate(const GreyBoxModel& model, const Record& r, std::size_t star
   return t;
 }
 
+Trajectory simulate_sampled(const GreyBoxModel& model, const Record& r, std::size_t start,
+                            std::size_t end, const GreyState& x0, std::size_t stride,
+                            double max_step_s, GreyState* x_end) {
+  Trajectory t;
+  stride = std::max<std::size_t>(1, stride);
+  const std::size_t n = end > start ? (end - start + stride - 1) / stride : 0;
+  t.pitch.reserve(n), t.yaw.reserve(n), t.rotor[0].reserve(n), t.rotor[1].reserve(n);
+  const auto& p = model.params();
+  const int d0 = p.rotor[0].delay_periods, d1 = p.rotor[1].delay_periods;
+  // Periods per step where the input is constant, and RK4 steps per such block.
+  const std::size_t max_block =
+      static_cast<std::size_t>(std::max(1.0, std::floor(max_step_s / r.period_s + 1e-9)));
+  const double step_s = std::max(max_step_s, 0.002);
+  GreyState x = x0;
+  std::size_t next_out = start;
+  for (std::size_t i = start; i < end;) {
+    const double v0 = delayed_input(r, 0, i, d0), v1 = delayed_input(r, 1, i, d1);
+    if (i == next_out) {
+      t.pitch.push_back(x[kGPitch]);
+      t.yaw.push_back(x[kGYaw]);
+      t.rotor[0].push_back(model.rotor_speed(x, 0, v0));
+      t.rotor[1].push_back(model.rotor_speed(x, 1, v1));
+      next_out += stride;
+    }
+    std::size_t len = 1;
+    const std::size_t limit = std::min({max_block, end - i, next_out - i});
+    while (len < limit && delayed_input(r, 0, i + len, d0) == v0 &&
+           delayed_input(r, 1, i + len, d1) == v1)
+      ++len;
+    const double dt = static_cast<double>(len) * r.period_s;
+    const int sub = std::max(1, static_cast<int>(std::ceil(dt / step_s - 1e-9)));
+    x = model.advance(x, v0, v1, dt, sub);
+    i += len;
+  }
+  if (x_end) *x_end = x;
+  return t;
+}
+
 GreyState measured_state(const Record& r, std::size_t i, const GreyState& own) {
   GreyState x = own;
   const int m = std::max(3, static_cast<int>(std::lround(0.1 / r.period_s)));
@@ -139,23 +177,25 @@ Residuals residuals(const GreyBoxParams& p, const std::vector<FitSet>& sets, boo
     const GreyBoxModel model(p, r.held);
     Trajectory t;
     std::size_t start = 0, end = s.est_end;
+    const std::size_t stride =
+        std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(o.sample_s / r.period_s)));
     if (validation) {
       start = s.est_end, end = r.size();
       if (end <= start + 1) continue;
-      const std::vector<GreyState> own = own_states(model, r, start + 1);
-      t = simulate(model, r, start, end, measured_state(r, start, own.back()));
+      GreyState own = rest_state(r);
+      simulate_sampled(model, r, 0, start, rest_state(r), start, o.max_step_s, &own);
+      t = simulate_sampled(model, r, start, end, measured_state(r, start, own), stride,
+                           o.max_step_s);
     } else {
-      t = simulate(model, r, 0, end, own_states(model, r, 1)[0]);
+      t = simulate_sampled(model, r, 0, end, rest_state(r), stride, o.max_step_s);
     }
-    const std::size_t stride =
-        std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(o.sample_s / r.period_s)));
     for (const Channel& c : chans) {
       if (c.record != &r) continue;
       const auto& y = channel_data(c);
       const auto& h = channel_sim(c, t);
       const std::size_t b = out.e.size();
-      for (std::size_t i = start; i < end; i += stride)
-        out.e.push_back((h[i - start] - y[i]) / c.scale);
+      for (std::size_t i = start, k = 0; i < end; i += stride, ++k)
+        out.e.push_back((h[k] - y[i]) / c.scale);
       const std::size_t n = out.e.size() - b;
       if (n == 0) continue;
       double ss = 0.0, lag1 = 0.0;

@@ -38,6 +38,13 @@ std::vector<GreyState> own_states(const GreyBoxModel& model, const Record& r, st
 // Free run over [start, end) from x0.
 Trajectory simulate(const GreyBoxModel& model, const Record& r, std::size_t start, std::size_t end,
                     const GreyState& x0);
+// The free run sampled: the state at start, start + stride, ... < end, from x0 (at start);
+// *x_end (if given) the state at end. Where both delayed inputs stay constant (an open-loop
+// record's steps), one RK4 step spans up to max_step_s (whole periods, cut at every
+// sample kept and input change); max_step_s <= 2 ms gives the steps of simulate().
+Trajectory simulate_sampled(const GreyBoxModel& model, const Record& r, std::size_t start,
+                            std::size_t end, const GreyState& x0, std::size_t stride,
+                            double max_step_s, GreyState* x_end = nullptr);
 // The state at sample i as measured where it is logged (angles, their rates from a cubic
 // Savitzky-Golay fit over ±0.1 s, rotor speeds) and the model's own elsewhere.
 GreyState measured_state(const Record& r, std::size_t i, const GreyState& own);
@@ -49,6 +56,9 @@ struct FitSet {
 
 struct FitOptions {
   double sample_s = 0.02;
+  // Longest RK4 step where the inputs are constant (simulate_sampled): 2 ms is the model's
+  // own integration (what predict and the metrics use); the selection screens with longer.
+  double max_step_s = 0.002;
   int max_iterations = 12;
   std::vector<Param> fixed;  // held at their start values (an axis kept as given)
   bool posterior = true;     // the Laplace σ (np more simulations; candidates skip it)

@@ -416,7 +416,11 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
 
   // 1. The declared structure, fitted on the selection sets.
   say(o, "sysid: fitting the declared model (Eq. 18-19, thesis values as priors)");
-  FitOptions cand = quiet;
+  // The selection's free runs step over the inputs' constant stretches (selection_step_s);
+  // the final fit, the guard and every metric integrate at the model's own 2 ms.
+  FitOptions coarse = quiet;
+  coarse.max_step_s = o.selection_step_s;
+  FitOptions cand = coarse;
   cand.posterior = false;
   // The selection compares fits at their optimum (LM until its step gains < 0.01 in L):
   // a base fit stopped early would let any candidate win by the extra iterations it gets.
@@ -425,10 +429,10 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   FitResult cur = fit_greybox(res.declared, sel, converge);
   // n_c of the declared fit's residual for every comparison: the same for every model
   // compared (a better fit whitens its residual; counting that as more data would punish it).
-  const std::vector<double> neff = n_eff_of(channel_errors(cur.params, sel, false, quiet));
+  const std::vector<double> neff = n_eff_of(channel_errors(cur.params, sel, false, coarse));
   const double n_total = total(neff);
-  double cur_ll = neg2ll(channel_errors(cur.params, sel, false, quiet), neff);
-  double cur_val = angle_cost(channel_errors(cur.params, sel, true, quiet));
+  double cur_ll = neg2ll(channel_errors(cur.params, sel, false, coarse), neff);
+  double cur_val = angle_cost(channel_errors(cur.params, sel, true, coarse));
 
   // 2. The library, one effect at a time: each candidate warm-started from the current fit
   // (screened with a few iterations, then fitted to its optimum when promising); of those
@@ -451,7 +455,7 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     FitResult f = fit_greybox(start, sel, fit_o, neff);
     for (int pass = 0; pass < 3 && e.name == "input_delay"; ++pass) {
       GreyBoxParams again = f.params;
-      again.rotor[e.motor].delay_periods = best_delay(again, e.motor, sel, quiet, neff, max_delay);
+      again.rotor[e.motor].delay_periods = best_delay(again, e.motor, sel, coarse, neff, max_delay);
       if (again.rotor[e.motor].delay_periods == f.params.rotor[e.motor].delay_periods) break;
       f = fit_greybox(again, sel, fit_o, neff);
     }
@@ -464,19 +468,19 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
   const auto profiled_delay = [&](const GreyBoxParams& p, int motor) -> GreyBoxParams {
     const int step = std::max(1, static_cast<int>(std::lround(0.01 / records[0].period_s)));
     FitOptions two = cand;
-    two.max_iterations = 2;
+    two.max_iterations = 1;
     int best = 0;
-    double best_ll = neg2ll(channel_errors(p, sel, false, quiet), neff);
+    double best_ll = neg2ll(channel_errors(p, sel, false, coarse), neff);
     GreyBoxParams best_p = p;
     for (int d = step; d <= max_delay; d += step) {
       GreyBoxParams q = p;
       q.rotor[motor].delay_periods = d;
       const FitResult f = fit_greybox(q, sel, two, neff);
-      const double ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
+      const double ll = neg2ll(channel_errors(f.params, sel, false, coarse), neff);
       if (ll < best_ll) best_ll = ll, best = d, best_p = f.params;
     }
     best_p.rotor[motor].delay_periods =
-        best == 0 ? 0 : best_delay(best_p, motor, sel, quiet, neff, max_delay);
+        best == 0 ? 0 : best_delay(best_p, motor, sel, coarse, neff, max_delay);
     return best_p;
   };
   for (int round = 1; round <= o.max_steps; ++round) {
@@ -506,19 +510,19 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
       FitOptions short_fit = cand;
       short_fit.max_iterations = 2;
       FitResult f = fit_delay_searched(start, e, short_fit);
-      double ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
+      double ll = neg2ll(channel_errors(f.params, sel, false, coarse), neff);
       double dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
       // Promising on either count (BIC falls, or the validation cost by the margin): fitted
       // on to the optimum, where both are judged. A short fit can be far from it either way.
       bool converged = false;
-      const double val_screen = angle_cost(channel_errors(f.params, sel, true, quiet));
+      const double val_screen = angle_cost(channel_errors(f.params, sel, true, coarse));
       if (dbic < 0.0 || val_screen < (1.0 - o.min_validation_gain) * cur_val) {
         f = fit_delay_searched(f.params, e, converge);
-        ll = neg2ll(channel_errors(f.params, sel, false, quiet), neff);
+        ll = neg2ll(channel_errors(f.params, sel, false, coarse), neff);
         dbic = ll - cur_ll + added * std::log(std::max(2.0, n_total));
         converged = true;
       }
-      const double val = angle_cost(channel_errors(f.params, sel, true, quiet));
+      const double val = angle_cost(channel_errors(f.params, sel, true, coarse));
       EffectDecision d{effect_label(e), round, ll, val, dbic, false, ""};
       std::vector<std::string> implausible;
       for (std::size_t j = 0; j < f.free.size(); ++j) {
@@ -563,8 +567,8 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     }
     res.effects.push_back(effect_label(e));
     cur = best_fit;
-    cur_ll = neg2ll(channel_errors(cur.params, sel, false, quiet), neff);
-    cur_val = angle_cost(channel_errors(cur.params, sel, true, quiet));
+    cur_ll = neg2ll(channel_errors(cur.params, sel, false, coarse), neff);
+    cur_val = angle_cost(channel_errors(cur.params, sel, true, coarse));
   }
 
   // 3. The chosen structure on all estimation data (warm start), with its posterior.

@@ -99,6 +99,9 @@ struct GreyOptions {
   // Selection fits (the declared one, each candidate after screening) run until an LM step
   // gains < 0.01 in L or this many iterations: candidates are compared at their optimum.
   int selection_max_iterations = 30;
+  // The selection's free runs: one RK4 step over up to this much time where the inputs are
+  // constant (FitOptions::max_step_s); the final fit and the metrics use the model's 2 ms.
+  double selection_step_s = 0.004;
   double min_validation_gain = 0.05;  // share of the validation cost an effect must remove
   double unexplained_nrmse = 0.05;    // k-step (0.5 s) residual share above which it is said
   std::function<void(const std::string&)> progress;
