@@ -110,12 +110,10 @@ bool uses_shared_memory(const fdds::DomainParticipantQos& qos) {
 // DDS's own choice when every one we would try is taken.
 void choose_participant_id(fdds::DomainParticipantQos& qos, int domain_id) {
   if (!uses_shared_memory(qos) || qos.wire_protocol().participant_id >= 0) return;
-  const auto& p = qos.wire_protocol().port;
-  PortRule rule{p.portBase, p.domainIDGain, p.participantIDGain, p.offsetd1, p.offsetd3};
   ShmPortScan scan;
-  const auto id =
-      first_free_participant_id(static_cast<std::uint32_t>(domain_id), kDiscoveryPeers, rule,
-                                [&](std::uint32_t port) { return scan.taken(port); });
+  const auto id = first_free_participant_id(static_cast<std::uint32_t>(domain_id), kDiscoveryPeers,
+                                            qos.wire_protocol().port,
+                                            [&](std::uint32_t port) { return scan.taken(port); });
   if (!id) {
     spdlog::warn(
         "every participant id 0-{} of domain {} has its shared-memory ports in use; "

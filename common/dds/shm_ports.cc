@@ -17,11 +17,24 @@ static std::string port_file_name(std::uint32_t port) {
   return "fastrtps_port" + std::to_string(port);
 }
 
+std::uint32_t discovery_port(const eprosima::fastrtps::rtps::PortParameters& ports,
+                             std::uint32_t domain, std::uint32_t id) {
+  return ports.getUnicastPort(domain, id);
+}
+
+std::uint32_t user_port(const eprosima::fastrtps::rtps::PortParameters& ports, std::uint32_t domain,
+                        std::uint32_t id) {
+  return ports.portBase + ports.domainIDGain * domain + ports.offsetd3 +
+         ports.participantIDGain * id;
+}
+
 std::optional<std::uint32_t> first_free_participant_id(
-    std::uint32_t domain, std::uint32_t candidates, const PortRule& rule,
+    std::uint32_t domain, std::uint32_t candidates,
+    const eprosima::fastrtps::rtps::PortParameters& ports,
     const std::function<bool(std::uint32_t port)>& port_taken) {
   for (std::uint32_t id = 0; id < candidates; ++id) {
-    if (!port_taken(rule.discovery_port(domain, id)) && !port_taken(rule.user_port(domain, id))) {
+    if (!port_taken(discovery_port(ports, domain, id)) &&
+        !port_taken(user_port(ports, domain, id))) {
       return id;
     }
   }

@@ -9,6 +9,8 @@
 // (docs/DESIGN.md, "A restarted process"; a restarted controller waited for the setpoint
 // schedule forever). So a participant that uses shared memory takes the lowest id whose two
 // unicast port files either do not exist or are mapped by no live process.
+#include <fastdds/rtps/common/PortParameters.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -18,26 +20,17 @@
 
 namespace aero::dds {
 
-// The RTPS well-known unicast ports of a participant (RTPS 2.2 sec. 9.6.1.1; Fast DDS's
-// defaults): discovery at base + gain·domain + d1 + pgain·id, user data one further (d3).
-struct PortRule {
-  std::uint32_t base = 7400;
-  std::uint32_t domain_gain = 250;
-  std::uint32_t participant_gain = 2;
-  std::uint32_t offset_discovery = 10;
-  std::uint32_t offset_user = 11;
-
-  std::uint32_t discovery_port(std::uint32_t domain, std::uint32_t id) const {
-    return base + domain_gain * domain + offset_discovery + participant_gain * id;
-  }
-  std::uint32_t user_port(std::uint32_t domain, std::uint32_t id) const {
-    return base + domain_gain * domain + offset_user + participant_gain * id;
-  }
-};
+// The RTPS well-known unicast ports of a participant (RTPS 2.2 sec. 9.6.1.1), from the port
+// parameters of its QoS: discovery at Fast DDS's getUnicastPort, user data at offset d3.
+std::uint32_t discovery_port(const eprosima::fastrtps::rtps::PortParameters& ports,
+                             std::uint32_t domain, std::uint32_t id);
+std::uint32_t user_port(const eprosima::fastrtps::rtps::PortParameters& ports, std::uint32_t domain,
+                        std::uint32_t id);
 
 // The lowest id in [0, candidates) neither of whose unicast ports is taken; nullopt if all are.
 std::optional<std::uint32_t> first_free_participant_id(
-    std::uint32_t domain, std::uint32_t candidates, const PortRule& rule,
+    std::uint32_t domain, std::uint32_t candidates,
+    const eprosima::fastrtps::rtps::PortParameters& ports,
     const std::function<bool(std::uint32_t port)>& port_taken);
 
 // The shared-memory ports as this host has them now: a port is taken when its file exists and

@@ -14,26 +14,29 @@ namespace aero::dds {
 namespace {
 namespace fs = std::filesystem;
 
-TEST(PortRule, GivesTheRtpsWellKnownUnicastPorts) {
-  const PortRule rule;
-  EXPECT_EQ(rule.discovery_port(0, 0), 7410u);
-  EXPECT_EQ(rule.user_port(0, 0), 7411u);
+using eprosima::fastrtps::rtps::PortParameters;
+
+TEST(UnicastPorts, AreTheRtpsWellKnownOnesWithFastDdsDefaults) {
+  const PortParameters ports;
+  EXPECT_EQ(discovery_port(ports, 0, 0), 7410u);
+  EXPECT_EQ(user_port(ports, 0, 0), 7411u);
   // Domain 7, participant 1: the user port a restarted controller reset in the stuck run.
-  EXPECT_EQ(rule.discovery_port(7, 1), 9162u);
-  EXPECT_EQ(rule.user_port(7, 1), 9163u);
+  EXPECT_EQ(discovery_port(ports, 7, 1), 9162u);
+  EXPECT_EQ(user_port(ports, 7, 1), 9163u);
 }
 
 TEST(FirstFreeParticipantId, SkipsAnIdWithEitherPortTaken) {
-  const PortRule rule;
-  const std::set<std::uint32_t> taken = {rule.discovery_port(3, 0), rule.user_port(3, 1)};
+  const PortParameters ports;
+  const std::set<std::uint32_t> taken = {discovery_port(ports, 3, 0), user_port(ports, 3, 1)};
   const auto id =
-      first_free_participant_id(3, 24, rule, [&](std::uint32_t p) { return taken.count(p) > 0; });
+      first_free_participant_id(3, 24, ports, [&](std::uint32_t p) { return taken.count(p) > 0; });
   ASSERT_TRUE(id.has_value());
   EXPECT_EQ(*id, 2u);
 }
 
 TEST(FirstFreeParticipantId, NoneWhenEveryCandidateIsTaken) {
-  EXPECT_FALSE(first_free_participant_id(0, 4, PortRule{}, [](std::uint32_t) { return true; }));
+  EXPECT_FALSE(
+      first_free_participant_id(0, 4, PortParameters{}, [](std::uint32_t) { return true; }));
 }
 
 class ShmPortScanTest : public ::testing::Test {
