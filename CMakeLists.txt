@@ -17,6 +17,7 @@ find_package(fastrtps REQUIRED)
 find_package(GTest REQUIRED)
 find_package(OpenSSL 3 REQUIRED)  # the DDS-Security files are checked before DDS sees them
 find_package(ZLIB REQUIRED)  # the run log's per-record CRC-32
+find_package(Threads REQUIRED)  # the self-tuning controller designs on a thread of its own
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 include(GNUInstallDirs)

@@ -4,6 +4,7 @@
 # include that runs back up the layers fails to compile, and a link that does fails to link.
 #
 #   model ← scenario, control, estimation, loop ← scoring ← sim ← config ← studies, sysid
+#   control ← tuning (the self-tuning controller) ← config
 #   log (the run log), util (CSV, plots)          dds (in ../common/dds: wire ↔ core)
 #   secure (DDS-Security files and their checks) ← dds
 #   model, scenario ← bound (the performance bound of issue 15: an optimiser, no controller)
@@ -59,13 +60,15 @@ target_link_libraries(aero_proto PUBLIC protobuf::libprotobuf)
 target_compile_options(aero_proto PRIVATE -w)
 set_target_properties(aero_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-foreach(layer model scenario bound control estimation loop scoring sim log util config studies sysid)
+foreach(layer model scenario bound control tuning estimation loop scoring sim log util config studies sysid)
   aero_sources(${layer}_SRCS ${layer})
 endforeach()
 aero_layer(model SOURCES ${model_SRCS} DEPENDS Eigen3::Eigen)
 aero_layer(scenario SOURCES ${scenario_SRCS} DEPENDS aero_model)
 aero_layer(bound SOURCES ${bound_SRCS} DEPENDS aero_model aero_scenario)
 aero_layer(control SOURCES ${control_SRCS} DEPENDS aero_model)
+# The self-tuning controller: online identification and re-design over the controllers.
+aero_layer(tuning SOURCES ${tuning_SRCS} DEPENDS aero_control Threads::Threads)
 aero_layer(estimation SOURCES ${estimation_SRCS} DEPENDS aero_model)
 aero_layer(loop SOURCES ${loop_SRCS} DEPENDS aero_model)
 aero_layer(scoring SOURCES ${scoring_SRCS} DEPENDS aero_scenario aero_proto)
@@ -74,7 +77,7 @@ aero_layer(sim SOURCES ${sim_SRCS} DEPENDS aero_control aero_estimation aero_loo
 aero_layer(log SOURCES ${log_SRCS} DEPENDS aero_proto aero_util ZLIB::ZLIB)
 aero_layer(util SOURCES ${util_SRCS} DEPENDS aero_model)  # the rig's ranges for data checks
 aero_layer(config SOURCES ${config_SRCS}
-           DEPENDS aero_proto aero_model aero_scenario aero_control aero_estimation)
+           DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation)
 aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)
 aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
 

@@ -13,6 +13,7 @@
 #include "aero/control/mpc.h"
 #include "aero/control/mrac.h"
 #include "aero/model/rig.h"
+#include "aero/tuning/self_tuning_controller.h"
 
 namespace aero {
 namespace {
@@ -198,9 +199,78 @@ MracConfig mrac_config(const TextProtoFile& file, const config::MracTuning& t,
   file.fail(block + "." + rest.substr(0, rest.find(' ')), rest.substr(rest.find(' ') + 1));
 }
 
+SelfTuningConfig self_tuning_config(const TextProtoFile& file, const config::SelfTuningTuning& t) {
+  SelfTuningConfig c;
+  InputMatrixIdentifierConfig& id = c.identifier;
+  id.block_periods = static_cast<int>(t.block_periods());
+  id.forgetting = t.forgetting();
+  id.prior_std_rad_s2_v = t.prior_std_rad_s2_v();
+  id.min_input_v = volts(file, "self_tuning.min_input_v", t.min_input_v());
+  id.b_limit_rad_s2_v = t.b_limit_rad_s2_v();
+  c.redesign_change = t.redesign_change();
+  c.converged_relative_std = t.converged_relative_std();
+  c.min_updates = static_cast<long>(t.min_updates());
+  c.design_latency_periods = t.design_latency_periods();
+  c.warm_periods = t.warm_periods();
+  c.probe_pitch_rad = deg_to_rad(t.probe_pitch_deg());
+  c.probe_yaw_rad = deg_to_rad(t.probe_yaw_deg());
+  c.probe_hold_s = t.probe_hold_s();
+  c.promotion_margin = t.promotion_margin();
+  c.retry_periods = t.retry_periods();
+  return c;
+}
+
+// Both slots of the self-tuning controller start from the config's lqr or mpc design; every
+// re-design is that design with the identified B.
+std::unique_ptr<Controller> make_self_tuning(const TextProtoFile& file,
+                                             const config::ControllerConfig& proto,
+                                             const std::string& config_dir) {
+  if (!proto.has_self_tuning()) file.fail("self_tuning", "is missing (the self_tuning block)");
+  if (proto.has_lqr() == proto.has_mpc()) {
+    file.fail("self_tuning", "needs exactly one design block beside it: lqr or mpc");
+  }
+  SelfTuningConfig c = self_tuning_config(file, proto.self_tuning());
+  Designer designer;
+  if (proto.has_lqr()) {
+    const LqrConfig base = lqr_config(file, proto.lqr(), config_dir);
+    c.variant = "lqr";
+    c.identifier.a = base.a;
+    c.identifier.b_prior = base.b;
+    c.identifier.period_s = base.control_period_s;
+    c.voltage_limit_v = base.voltage_limit_v;
+    designer = [base](const InputMatrix& b) -> std::unique_ptr<Controller> {
+      LqrConfig d = base;
+      d.b = b;
+      return std::make_unique<LqrController>(d);
+    };
+  } else {
+    const MpcConfig base = mpc_config(file, proto.mpc(), config_dir);
+    c.variant = "mpc";
+    c.identifier.a = base.a;
+    c.identifier.b_prior = base.b;
+    c.voltage_limit_v = base.voltage_limit_v;
+    designer = [base](const InputMatrix& b) -> std::unique_ptr<Controller> {
+      MpcConfig d = base;
+      d.b = b;
+      return std::make_unique<MpcController>(d);
+    };
+  }
+  try {
+    return std::make_unique<SelfTuningController>(c, designer, c.identifier.b_prior);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    rethrow_at(file,
+               what.rfind("self_tuning", 0) == 0 || what.rfind("identifier", 0) == 0 ? "self_tuning"
+                                                                                     : c.variant,
+               e);
+  }
+}
+
 }  // namespace
 
-std::vector<std::string> known_algorithms() { return {"cascade", "lqr", "mpc", "mrac"}; }
+std::vector<std::string> known_algorithms() {
+  return {"cascade", "lqr", "mpc", "mrac", "self_tuning"};
+}
 
 LoadedController load_controller_config(const std::string& path) {
   LoadedController out;
@@ -254,6 +324,7 @@ std::unique_ptr<Controller> make_controller(const LoadedController& loaded,
       rethrow_at(file, "mrac", e);
     }
   }
+  if (loaded.algorithm == "self_tuning") return make_self_tuning(file, proto, config_dir);
   throw ConfigError(loaded.path + ": no factory for algorithm '" + loaded.algorithm + "'");
 }
 

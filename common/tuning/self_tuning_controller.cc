@@ -1,0 +1,292 @@
+#include "aero/tuning/self_tuning_controller.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "aero/model/integrator.h"
+
+namespace aero {
+namespace {
+
+void require(bool ok, const std::string& field, const std::string& what) {
+  if (!ok) throw std::invalid_argument("self_tuning: " + field + " " + what);
+}
+
+struct ReplayStep {
+  std::int64_t offset_ns;  // from the start of the probe
+  Reference reference;
+};
+
+struct Run {
+  double pi = 0.0;
+  bool bounded = true;
+};
+
+// One copy in charge of the identified model over the replayed command signal, from x0 (ideal
+// state, the plant's ±limit gate): the evaluation of a slot.
+Run run_on_model(Controller& c, const PlantSimulator& sim, const std::vector<ReplayStep>& replay,
+                 StateVector x, InputVector applied, std::uint64_t k0, double period_s,
+                 std::uint64_t periods, double limit_v) {
+  constexpr double kPitchBound_rad = 1.2;  // past the AERO's travel: the loop ran away
+  Run run;
+  std::size_t next = 0;
+  Reference r = replay.empty() ? Reference{} : replay.front().reference;
+  for (std::uint64_t j = 0; j < periods; ++j) {
+    const auto t_ns = static_cast<std::int64_t>(std::llround(j * period_s * 1e9));
+    while (next < replay.size() && replay[next].offset_ns <= t_ns) r = replay[next++].reference;
+    ControlInput in;
+    in.k = k0 + j;
+    in.period_s = period_s;
+    in.x = x;
+    in.reference = r;
+    in.applied = applied;
+    applied = c.step(in).u.cwiseMax(-limit_v).cwiseMin(limit_v);
+    x = sim.advance(x, applied, period_s);
+    const double ep = r.pitch_rad - x[kPitch], ey = r.yaw_rad - x[kYaw];
+    run.pi += (ep * ep + ey * ey) * period_s;
+    if (!x.allFinite() || std::abs(x[kPitch]) > kPitchBound_rad) {
+      run.bounded = false;
+      run.pi = INFINITY;
+      break;
+    }
+  }
+  return run;
+}
+
+double relative_change(const InputMatrix& b, const InputMatrix& from) {
+  return (b - from).norm() / from.norm();
+}
+
+}  // namespace
+
+const char* to_string(TunerEvent::Kind kind) {
+  switch (kind) {
+    case TunerEvent::Kind::kDesignStarted:
+      return "design_started";
+    case TunerEvent::Kind::kDesignFailed:
+      return "design_failed";
+    case TunerEvent::Kind::kInstalled:
+      return "installed";
+    case TunerEvent::Kind::kPromoted:
+      return "promoted";
+    case TunerEvent::Kind::kRejected:
+      return "rejected";
+    case TunerEvent::Kind::kFrozen:
+      return "frozen";
+  }
+  return "?";
+}
+
+SelfTuningController::SelfTuningController(SelfTuningConfig config, Designer designer,
+                                           const InputMatrix& b_design)
+    : config_(std::move(config)),
+      designer_(std::move(designer)),
+      b_initial_(b_design),
+      identifier_(config_.identifier) {
+  require(static_cast<bool>(designer_), "designer", "is missing");
+  require(config_.redesign_change > 0.0, "redesign_change", "must be > 0");
+  require(config_.converged_relative_std > 0.0, "converged_relative_std", "must be > 0");
+  require(config_.min_updates >= 1, "min_updates", "must be >= 1");
+  require(config_.design_latency_periods >= 1, "design_latency_periods", "must be >= 1");
+  require(config_.probe_hold_s > 0.0, "probe_hold_s", "must be > 0");
+  require(std::isfinite(config_.probe_pitch_rad) && std::isfinite(config_.probe_yaw_rad) &&
+              (config_.probe_pitch_rad != 0.0 || config_.probe_yaw_rad != 0.0),
+          "probe_pitch_deg", "and probe_yaw_deg must be finite, not both 0");
+  require(config_.promotion_margin >= 0.0 && config_.promotion_margin < 1.0, "promotion_margin",
+          "must be in [0, 1)");
+  require(config_.voltage_limit_v > 0.0, "voltage_limit_v", "must be > 0");
+  reset();
+}
+
+SelfTuningController::~SelfTuningController() = default;
+
+void SelfTuningController::reset() {
+  for (int s = 0; s < kSlots; ++s) {
+    slots_[s] = designer_(b_initial_);
+    require(slots_[s] && slots_[s]->clone() != nullptr, "variant",
+            "must be an algorithm that can be copied (lqr, mpc)");
+    b_[s] = b_initial_;
+  }
+  identifier_ = InputMatrixIdentifier(config_.identifier);
+  in_charge_ = 0;
+  hand_over_.reset();
+  swap_next_.reset();
+  phase_ = Phase::kWatching;
+  due_k_ = retry_after_k_ = 0;
+  if (design_.valid()) design_.wait();
+  if (evaluation_.valid()) evaluation_.wait();
+  design_ = {};
+  evaluation_ = {};
+  frozen_said_ = false;
+  events_.clear();
+}
+
+void SelfTuningController::say(std::uint64_t k, TunerEvent::Kind kind, std::string text,
+                               double pi_c, double pi_i) {
+  events_.push_back({k, kind, std::move(text), pi_c, pi_i});
+}
+
+std::vector<TunerEvent> SelfTuningController::take_events() {
+  std::vector<TunerEvent> out;
+  out.swap(events_);
+  return out;
+}
+
+template <class T>
+bool SelfTuningController::due(std::future<T>& f, std::uint64_t k) const {
+  if (k < due_k_) return false;
+  if (config_.wait_for_background) {
+    f.wait();
+    return true;
+  }
+  return f.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+}
+
+ControlOutput SelfTuningController::step(const ControlInput& in) {
+  hand_over_.reset();
+  if (in.period_s > 0.0 && in.period_s != config_.identifier.period_s) {
+    // The loop's period, not the design's, is what the regression needs (once, at the start).
+    config_.identifier.period_s = in.period_s;
+    identifier_ = InputMatrixIdentifier(config_.identifier);
+  }
+  if (swap_next_) {
+    in_charge_ = *swap_next_;
+    swap_next_.reset();
+  }
+  // The copies for an evaluation are taken before this period is computed: each then starts
+  // from the state x(k) the slots are about to act on.
+  if (phase_ == Phase::kWarming && in.k >= due_k_) start_evaluation(in);
+  for (int s = 0; s < kSlots; ++s) outputs_[s] = slots_[s]->step(in);
+
+  identifier_.observe(in.k, in.x, in.applied);
+  switch (phase_) {
+    case Phase::kWatching:
+      watch(in.k);
+      break;
+    case Phase::kDesigning:
+      if (due(design_, in.k)) finish_design(in.k);
+      break;
+    case Phase::kEvaluating:
+      if (due(evaluation_, in.k)) finish_evaluation(in.k);
+      break;
+    case Phase::kWarming:
+      break;
+  }
+  return outputs_[in_charge_ < 0 ? 0 : in_charge_];
+}
+
+void SelfTuningController::watch(std::uint64_t k) {
+  if (identifier_.rls().frozen()) {
+    if (!frozen_said_) {
+      say(k, TunerEvent::Kind::kFrozen,
+          identifier_.rls().why() == InputMatrixIdentifier::Rls::Why::kDiverged
+              ? "identification diverged (prediction errors far past their RMS): frozen, no "
+                "more designs"
+              : "identification met a non-finite value: frozen, no more designs");
+      frozen_said_ = true;
+    }
+    return;
+  }
+  if (k < retry_after_k_ || identifier_.rls().updates() < config_.min_updates) return;
+  const InputMatrix b = identifier_.b();
+  const double scale = b.bottomRows<2>().cwiseAbs().maxCoeff();
+  if (identifier_.b_std().maxCoeff() > config_.converged_relative_std * scale) return;
+  const double change = relative_change(b, b_in_charge());
+  if (change <= config_.redesign_change) return;
+  b_candidate_ = b;
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "B identified (pitch row %.4f %.4f, yaw row %.4f %.4f rad/s² per V), %.0f %% "
+                "from the design in charge: designing on it",
+                b(kPitchRate, kV0), b(kPitchRate, kV1), b(kYawRate, kV0), b(kYawRate, kV1),
+                100.0 * change);
+  say(k, TunerEvent::Kind::kDesignStarted, text);
+  design_ = std::async(std::launch::async, [designer = designer_, b] { return designer(b); });
+  phase_ = Phase::kDesigning;
+  due_k_ = k + config_.design_latency_periods;
+}
+
+void SelfTuningController::finish_design(std::uint64_t k) {
+  std::unique_ptr<Controller> candidate;
+  try {
+    candidate = design_.get();
+  } catch (const std::exception& e) {
+    say(k, TunerEvent::Kind::kDesignFailed, std::string("the design failed: ") + e.what());
+  }
+  if (!candidate || !candidate->clone()) {
+    if (candidate) say(k, TunerEvent::Kind::kDesignFailed, "the design cannot be copied");
+    phase_ = Phase::kWatching;
+    retry_after_k_ = k + config_.retry_periods;
+    return;
+  }
+  const int s = idle();
+  slots_[s] = std::move(candidate);
+  b_[s] = b_candidate_;
+  say(k, TunerEvent::Kind::kInstalled,
+      "the new design runs as the shadow in slot " + std::to_string(s));
+  phase_ = Phase::kWarming;
+  due_k_ = k + config_.warm_periods;
+}
+
+void SelfTuningController::start_evaluation(const ControlInput& in) {
+  const int incumbent = in_charge_ < 0 ? 0 : in_charge_;
+  std::shared_ptr<Controller> a = slots_[incumbent]->clone(), c = slots_[idle()]->clone();
+  const double period_s = in.period_s;
+  // The probe, from the command in force: a pitch step, then a yaw step, then back.
+  const auto hold_ns = static_cast<std::int64_t>(std::llround(config_.probe_hold_s * 1e9));
+  const Reference r = in.reference;
+  const std::vector<ReplayStep> replay{{0, {r.pitch_rad + config_.probe_pitch_rad, r.yaw_rad}},
+                                       {hold_ns, {r.pitch_rad, r.yaw_rad + config_.probe_yaw_rad}},
+                                       {2 * hold_ns, r}};
+  const auto model = std::make_shared<LinearModel>(config_.identifier.a, identifier_.b());
+  const auto periods =
+      static_cast<std::uint64_t>(std::llround(3.0 * config_.probe_hold_s / period_s));
+  const double limit = config_.voltage_limit_v;
+  evaluation_ = std::async(std::launch::async, [=] {
+    const PlantSimulator sim(model, 2);
+    Evaluation e;
+    const Run ra = run_on_model(*a, sim, replay, in.x, in.applied, in.k, period_s, periods, limit);
+    const Run rc = run_on_model(*c, sim, replay, in.x, in.applied, in.k, period_s, periods, limit);
+    e.pi_in_charge = ra.pi;
+    e.pi_candidate = rc.pi;
+    e.candidate_bounded = rc.bounded;
+    return e;
+  });
+  phase_ = Phase::kEvaluating;
+  due_k_ = in.k + config_.design_latency_periods;
+}
+
+void SelfTuningController::finish_evaluation(std::uint64_t k) {
+  const Evaluation e = evaluation_.get();
+  phase_ = Phase::kWatching;
+  retry_after_k_ = k + config_.retry_periods;
+  char text[240];
+  const bool better = e.pi_candidate <= (1.0 - config_.promotion_margin) * e.pi_in_charge;
+  if (!e.candidate_bounded) {
+    std::snprintf(text, sizeof text,
+                  "not promoted: on the identified model the new design ran away in the probe");
+  } else if (in_charge_ < 0) {
+    std::snprintf(text, sizeof text,
+                  "not promoted: predicted PI %.4f against %.4f, but neither slot is in charge",
+                  e.pi_candidate, e.pi_in_charge);
+  } else if (!better) {
+    std::snprintf(text, sizeof text,
+                  "not promoted: predicted PI %.4f against %.4f of the design in charge (must "
+                  "be %.0f %% lower) in the probe",
+                  e.pi_candidate, e.pi_in_charge, 100.0 * config_.promotion_margin);
+  } else {
+    std::snprintf(text, sizeof text,
+                  "promoted: predicted PI %.4f against %.4f of the design in charge in the "
+                  "probe; slot %d takes charge from the next period",
+                  e.pi_candidate, e.pi_in_charge, idle());
+    hand_over_ = idle();
+    if (!external_) swap_next_ = idle();
+    say(k, TunerEvent::Kind::kPromoted, text, e.pi_candidate, e.pi_in_charge);
+    return;
+  }
+  say(k, TunerEvent::Kind::kRejected, text, e.pi_candidate, e.pi_in_charge);
+}
+
+}  // namespace aero

@@ -1,0 +1,152 @@
+#pragma once
+// A controller that re-tunes itself (issue 15): it identifies the plant's input matrix B
+// online (input_matrix_identifier.h), re-designs its LQR or MPC on the identified model in
+// the background, runs the new design as a shadow, and hands it the motors only when its
+// predicted performance index beats the design in charge.
+//
+// Two slots, each a complete controller of the chosen algorithm; one is in charge, the other
+// its shadow. Both compute every period with the input really applied, so either can take
+// over without a bump (each tracks the applied input, controller.h). One re-tuning:
+//
+//   watching    B̂ has converged (every element's σ ≤ converged_relative_std × max|B̂|) and
+//               differs from the in-charge design's B by more than redesign_change (relative,
+//               Frobenius): a design of the idle slot's algorithm on (A, B̂) starts in the
+//               background
+//   designing   the design arrives at k + design_latency_periods; it goes into the idle slot
+//               (a design that throws is never installed: an event, then watching again)
+//   warming     it runs as the shadow for warm_periods (its observer and integrators settle)
+//   evaluating  both slots are copied, and each copy is run in closed loop on the identified
+//               model (A, B̂) from the measured state through the probe: from the command in
+//               force, a pitch step of probe_pitch, then a yaw step of probe_yaw, then back,
+//               each held probe_hold_s; the result arrives design_latency_periods later
+//   promote     when the candidate's predicted PI ≤ (1 − promotion_margin) × the in-charge
+//               design's, and its run stayed bounded: the slots swap roles from the next
+//               period. Otherwise the candidate stays the shadow and the next try waits
+//               retry_periods.
+//
+// Why a probe, not the command signal: the signal still to come would be preview, and the one
+// just past may not have moved every axis (Test 2's first 30 s move only the pitch, and the
+// damage is in the yaw); the probe states what the rig is to be good at, on both axes.
+// Determinism: in lockstep every background result is used at its due period, waited for if
+// late (wait_for_background), so a run is the same at any speed. In real time a result is
+// used at the first period it is ready.
+// Never on the control path: designs and evaluations run on their own thread; the step
+// itself does not allocate, except at the few periods where a copy is taken or a design is
+// installed.
+#include <array>
+#include <functional>
+#include <future>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aero/control/controller.h"
+#include "aero/tuning/input_matrix_identifier.h"
+
+namespace aero {
+
+// A design of the controller's algorithm on the model (A of the config, this B). Runs on the
+// background thread; throws std::invalid_argument when the design is impossible.
+using Designer = std::function<std::unique_ptr<Controller>(const InputMatrix& b)>;
+
+struct SelfTuningConfig {
+  std::string variant = "lqr";  // the algorithm of both slots: lqr or mpc
+  InputMatrixIdentifierConfig identifier;
+  double redesign_change = 0.10;         // relative change of B̂ that asks for a design
+  double converged_relative_std = 0.05;  // σ of every element ≤ this × max|B̂_v|
+  long min_updates = 20;                 // identification blocks before the first design
+  std::uint64_t design_latency_periods = 50;
+  std::uint64_t warm_periods = 100;
+  double probe_pitch_rad = 0.349066;  // 20°
+  double probe_yaw_rad = 0.785398;    // 45°
+  double probe_hold_s = 5.0;
+  double promotion_margin = 0.01;
+  std::uint64_t retry_periods = 1000;
+  bool wait_for_background = true;  // lockstep: yes; real time: no
+  double voltage_limit_v = 24.0;
+};
+
+struct TunerEvent {
+  enum class Kind {
+    kDesignStarted,  // B̂ converged and changed: a design on it started
+    kDesignFailed,   // the design threw: never installed
+    kInstalled,      // the candidate runs as the shadow
+    kPromoted,       // the candidate takes charge from the next period
+    kRejected,       // its predicted PI did not beat the one in charge (or it diverged)
+    kFrozen,         // the identification stopped: diverged or non-finite data
+  };
+  std::uint64_t k = 0;
+  Kind kind = Kind::kDesignStarted;
+  std::string text;
+  double pi_candidate = 0.0, pi_in_charge = 0.0;  // kPromoted, kRejected
+};
+const char* to_string(TunerEvent::Kind kind);
+
+class SelfTuningController final : public Controller {
+ public:
+  // `b_design`: the B the first design was made on (the config's design model). Throws
+  // std::invalid_argument when the config or the first design is bad.
+  SelfTuningController(SelfTuningConfig config, Designer designer, const InputMatrix& b_design);
+  ~SelfTuningController() override;
+
+  ControlOutput step(const ControlInput& in) override;
+  void reset() override;
+  std::string algorithm() const override { return "self_tuning_" + config_.variant; }
+
+  // For a host that publishes both slots (the DDS controller process): what each slot
+  // computed in the last step, which one the plant has in charge, and whether the slot in
+  // charge asked, in that step, to hand the motors to the other from the next period.
+  static constexpr int kSlots = 2;
+  const ControlOutput& slot_output(int slot) const { return outputs_[slot]; }
+  int in_charge() const { return in_charge_; }
+  std::optional<int> hand_over() const { return hand_over_; }
+  // With external arbitration the slots change roles only when the host says so (the plant
+  // applied the hand-over); otherwise the controller swaps them itself at the next step (an
+  // in-process run, where nobody else decides). -1: neither slot is in charge.
+  void set_external_arbitration(bool on) { external_ = on; }
+  void plant_has_in_charge(int slot) { in_charge_ = slot; }
+
+  std::vector<TunerEvent> take_events();
+  const std::vector<TunerEvent>& events() const { return events_; }
+  const InputMatrixIdentifier& identifier() const { return identifier_; }
+  InputMatrix b_in_charge() const { return in_charge_ < 0 ? b_[0] : b_[in_charge_]; }
+
+ private:
+  enum class Phase { kWatching, kDesigning, kWarming, kEvaluating };
+  struct Evaluation {
+    double pi_in_charge = 0.0, pi_candidate = 0.0;
+    bool candidate_bounded = false;
+  };
+
+  int idle() const { return in_charge_ == 1 ? 0 : 1; }
+  template <class T>
+  bool due(std::future<T>& f, std::uint64_t k) const;
+  void watch(std::uint64_t k);
+  void start_evaluation(const ControlInput& in);
+  void finish_design(std::uint64_t k);
+  void finish_evaluation(std::uint64_t k);
+  void say(std::uint64_t k, TunerEvent::Kind kind, std::string text, double pi_c = 0,
+           double pi_i = 0);
+
+  SelfTuningConfig config_;
+  Designer designer_;
+  InputMatrix b_initial_;
+  InputMatrixIdentifier identifier_;
+  std::array<std::unique_ptr<Controller>, kSlots> slots_;
+  std::array<InputMatrix, kSlots> b_;  // the B each slot was designed on
+  std::array<ControlOutput, kSlots> outputs_{};
+  int in_charge_ = 0;
+  bool external_ = false;
+  std::optional<int> hand_over_, swap_next_;
+
+  Phase phase_ = Phase::kWatching;
+  std::uint64_t due_k_ = 0, retry_after_k_ = 0;
+  InputMatrix b_candidate_ = InputMatrix::Zero();
+  std::future<std::unique_ptr<Controller>> design_;
+  std::future<Evaluation> evaluation_;
+  bool frozen_said_ = false;
+  std::vector<TunerEvent> events_;
+};
+
+}  // namespace aero
