@@ -18,6 +18,8 @@ endforeach()
 target_link_libraries(setpoint_collector_test PRIVATE aero_service)
 # The performance bound's layer is linked by no other layer.
 target_link_libraries(bound_test PRIVATE aero_bound)
+# The self-tuning controller is checked against the bound of its case.
+target_link_libraries(self_tuning_test PRIVATE aero_bound)
 # The security files' checks (OpenSSL), linked by the DDS layer only.
 target_link_libraries(security_files_test PRIVATE aero_secure)
 # Which participant id a process may take (the DDS layer's shared-memory ports).

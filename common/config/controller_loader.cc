@@ -217,6 +217,7 @@ SelfTuningConfig self_tuning_config(const TextProtoFile& file, const config::Sel
   c.probe_hold_s = t.probe_hold_s();
   c.promotion_margin = t.promotion_margin();
   c.retry_periods = t.retry_periods();
+  c.pause_periods = t.pause_periods();
   return c;
 }
 

@@ -21,24 +21,27 @@ InputMatrixIdentifier::Rls::Config rls_config(const InputMatrixIdentifierConfig&
   // noise a block leaves (about 1 mrad/s); the RLS learns the true one.
   constexpr double kErrorRms0 = 1e-3;
   r.initial_error_rms = kErrorRms0;
-  r.initial_covariance = std::pow(c.prior_std_rad_s2_v / kErrorRms0, 2);
-  r.min_regressor_norm = c.min_input_v * c.period_s * c.block_periods;
-  r.divergence_sigmas = c.divergence_sigmas;
+  r.initial_variance.head<4>().setConstant(std::pow(c.prior_std_rad_s2_v / kErrorRms0, 2));
+  r.initial_variance.tail<2>().setConstant(std::pow(c.offset_prior_std_rad_s2 / kErrorRms0, 2));
+  r.min_regressor_norm = 0.0;  // the offset's column is never small: excitation is judged on u
   r.divergence_samples = c.divergence_samples;
-  r.lower.setConstant(-c.b_limit_rad_s2_v);
-  r.upper.setConstant(c.b_limit_rad_s2_v);
+  r.lower.head<4>().setConstant(-c.b_limit_rad_s2_v);
+  r.upper.head<4>().setConstant(c.b_limit_rad_s2_v);
+  r.lower.tail<2>().setConstant(-c.offset_limit_rad_s2);
+  r.upper.tail<2>().setConstant(c.offset_limit_rad_s2);
   return r;
 }
 
-Eigen::Vector4d vec_bv(const InputMatrix& b) {
-  return Eigen::Vector4d(b(kPitchRate, kV0), b(kYawRate, kV0), b(kPitchRate, kV1),
-                         b(kYawRate, kV1));
+InputMatrixIdentifier::Rls::Parameters theta0(const InputMatrix& b) {
+  InputMatrixIdentifier::Rls::Parameters t;
+  t << b(kPitchRate, kV0), b(kYawRate, kV0), b(kPitchRate, kV1), b(kYawRate, kV1), 0.0, 0.0;
+  return t;
 }
 
 }  // namespace
 
 InputMatrixIdentifier::InputMatrixIdentifier(const InputMatrixIdentifierConfig& config)
-    : config_(config), rls_(rls_config(config), vec_bv(config.b_prior)) {
+    : config_(config), rls_(rls_config(config), theta0(config.b_prior)) {
   require(config.a.allFinite() && config.b_prior.allFinite(), "design model", "must be finite");
   require(config.period_s > 0.0, "period_s", "must be > 0");
   require(config.block_periods >= 1 && config.block_periods <= kMaxBlockPeriods, "block_periods",
@@ -75,16 +78,21 @@ void InputMatrixIdentifier::observe(std::uint64_t k, const StateVector& x,
   last_k_ = k;
   const int j = static_cast<int>(k - 1 - k0_);  // applied_prev is u(k−1) = u(k0 + j)
   phi_.leftCols<2>() += applied_prev[kV0] * g_[j];
-  phi_.rightCols<2>() += applied_prev[kV1] * g_[j];
+  phi_.middleCols<2>(2) += applied_prev[kV1] * g_[j];
+  phi_.rightCols<2>() += g_[j];
   input_sum_v_ += applied_prev.cwiseAbs().maxCoeff();
   if (j + 1 < config_.block_periods) return;
   const Eigen::Vector2d y = x.tail<2>() - ad_n_v_ * x0_;
-  if (rls_.update(phi_, y) == RlsOutcome::kNotExcited) ++skipped_;
+  if (input_sum_v_ < config_.min_input_v * config_.block_periods) {
+    ++skipped_;
+  } else {
+    rls_.update(phi_, y);
+  }
   start_block(k, x);
 }
 
 InputMatrix InputMatrixIdentifier::b() const {
-  const Eigen::Vector4d t = rls_.theta();
+  const Rls::Parameters t = rls_.theta();
   InputMatrix b = InputMatrix::Zero();
   b(kPitchRate, kV0) = t[0];
   b(kYawRate, kV0) = t[1];
@@ -94,10 +102,14 @@ InputMatrix InputMatrixIdentifier::b() const {
 }
 
 Eigen::Matrix2d InputMatrixIdentifier::b_std() const {
-  const Eigen::Vector4d s = rls_.standard_deviation();
+  const Rls::Parameters s = rls_.standard_deviation();
   Eigen::Matrix2d out;
   out << s[0], s[2], s[1], s[3];
   return out;
 }
 
+}  // namespace aero
+
+namespace aero {
+Eigen::Vector2d InputMatrixIdentifier::offset_rad_s2() const { return rls_.theta().tail<2>(); }
 }  // namespace aero

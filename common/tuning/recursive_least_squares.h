@@ -12,11 +12,15 @@
 //               information lets P grow without bound ("covariance wind-up") until one noisy
 //               sample throws θ anywhere.
 //   bounds      θ is clamped into [lower, upper] after every update (physical ranges).
-//   divergence  a prediction error beyond `divergence_sigmas` × its running RMS for
-//               `divergence_samples` updates in a row, or a non-finite value anywhere, freezes
-//               the estimator: it keeps its last θ and takes no more data (frozen(), why()).
+//   divergence  θ held at a bound by the clamp for `divergence_samples` updates in a row (the
+//               data ask for a plant outside its physical range), or a non-finite value
+//               anywhere, freezes the estimator: it keeps its last θ and takes no more data
+//               (frozen(), why()). A large prediction error alone is no reason: it is what a
+//               plant that just changed (a damaged rotor) looks like, and forgetting is there
+//               to follow it.
 // Fixed sizes, no allocation: safe to call every control period.
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 namespace aero {
@@ -32,12 +36,11 @@ class RecursiveLeastSquares {
   using Covariance = Eigen::Matrix<double, P, P>;
 
   struct Config {
-    double forgetting = 0.995;        // λ in (0, 1]: memory ≈ 1 / (1 − λ) updates
-    double initial_covariance = 1.0;  // P(0) = p0 I: how little θ(0) is trusted
-    double min_regressor_norm = 0.0;  // ‖Φ‖_F below this: no update
-    double divergence_sigmas = 50.0;  // |e| past this many running RMS ...
-    int divergence_samples = 20;      // ... this many updates in a row: frozen
-    double initial_error_rms = 1.0;   // the running RMS before the first update
+    double forgetting = 0.995;  // λ in (0, 1]: memory ≈ 1 / (1 − λ) updates
+    Parameters initial_variance = Parameters::Ones();  // P(0) = diag: how little θ(0) is trusted
+    double min_regressor_norm = 0.0;                   // ‖Φ‖_F below this: no update
+    int divergence_samples = 20;                       // updates in a row held at a bound: frozen
+    double initial_error_rms = 1.0;                    // the running RMS before the first update
     Parameters lower = Parameters::Constant(-INFINITY);
     Parameters upper = Parameters::Constant(INFINITY);
   };
@@ -50,9 +53,9 @@ class RecursiveLeastSquares {
 
   void reset(const Parameters& theta0) {
     theta_ = theta0.cwiseMax(config_.lower).cwiseMin(config_.upper);
-    p_ = Covariance::Identity() * config_.initial_covariance;
+    p_ = config_.initial_variance.asDiagonal();
     error_ms_ = config_.initial_error_rms * config_.initial_error_rms;
-    outliers_ = 0;
+    clamped_ = 0;
     updates_ = 0;
     why_ = Why::kNone;
   }
@@ -63,22 +66,21 @@ class RecursiveLeastSquares {
     if (phi.norm() < config_.min_regressor_norm) return RlsOutcome::kNotExcited;
     const Output e = y - phi * theta_;
     const double e2 = e.squaredNorm() / O;
-    const double limit = config_.divergence_sigmas * config_.divergence_sigmas * error_ms_;
-    if (updates_ > 0 && e2 > limit) {
-      // An outlier is not learnt from; a run of them means the model no longer holds.
-      if (++outliers_ >= config_.divergence_samples) return freeze(Why::kDiverged);
-      return RlsOutcome::kNotExcited;
-    }
-    outliers_ = 0;
     const double lambda = config_.forgetting;
     const Eigen::Matrix<double, O, O> s =
         lambda * Eigen::Matrix<double, O, O>::Identity() + phi * p_ * phi.transpose();
     const Eigen::Matrix<double, P, O> k = p_ * phi.transpose() * s.inverse();
-    theta_ = (theta_ + k * e).cwiseMax(config_.lower).cwiseMin(config_.upper);
+    const Parameters free = theta_ + k * e;
+    theta_ = free.cwiseMax(config_.lower).cwiseMin(config_.upper);
+    clamped_ = theta_ == free ? 0 : clamped_ + 1;
     p_ = (p_ - k * phi * p_) / lambda;
     p_ = 0.5 * (p_ + p_.transpose());  // keeps P symmetric against rounding
-    error_ms_ = lambda * error_ms_ + (1.0 - lambda) * e2;
-    if (!theta_.allFinite() || !p_.allFinite()) return freeze(Why::kNonFinite);
+    // The error's mean square over the same memory as θ (all samples alike while fewer than
+    // 1 / (1 − λ) have come, and forever without forgetting).
+    const double w = std::max(1.0 - lambda, 1.0 / static_cast<double>(updates_ + 1));
+    error_ms_ = (1.0 - w) * error_ms_ + w * e2;
+    if (!free.allFinite() || !p_.allFinite()) return freeze(Why::kNonFinite);
+    if (clamped_ >= config_.divergence_samples) return freeze(Why::kDiverged);
     ++updates_;
     return RlsOutcome::kUpdated;
   }
@@ -104,7 +106,7 @@ class RecursiveLeastSquares {
   Parameters theta_;
   Covariance p_;
   double error_ms_ = 1.0;
-  int outliers_ = 0;
+  int clamped_ = 0;
   long updates_ = 0;
   Why why_ = Why::kNone;
 };

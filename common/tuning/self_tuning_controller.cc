@@ -75,6 +75,10 @@ const char* to_string(TunerEvent::Kind kind) {
       return "rejected";
     case TunerEvent::Kind::kFrozen:
       return "frozen";
+    case TunerEvent::Kind::kPaused:
+      return "paused";
+    case TunerEvent::Kind::kResumed:
+      return "resumed";
   }
   return "?";
 }
@@ -119,7 +123,9 @@ void SelfTuningController::reset() {
   if (evaluation_.valid()) evaluation_.wait();
   design_ = {};
   evaluation_ = {};
-  frozen_said_ = false;
+  frozen_said_ = paused_ = false;
+  updates_seen_ = 0;
+  last_update_k_ = 0;
   events_.clear();
 }
 
@@ -161,6 +167,7 @@ ControlOutput SelfTuningController::step(const ControlInput& in) {
   for (int s = 0; s < kSlots; ++s) outputs_[s] = slots_[s]->step(in);
 
   identifier_.observe(in.k, in.x, in.applied);
+  watch_identification(in.k);
   switch (phase_) {
     case Phase::kWatching:
       watch(in.k);
@@ -177,18 +184,36 @@ ControlOutput SelfTuningController::step(const ControlInput& in) {
   return outputs_[in_charge_ < 0 ? 0 : in_charge_];
 }
 
-void SelfTuningController::watch(std::uint64_t k) {
-  if (identifier_.rls().frozen()) {
+void SelfTuningController::watch_identification(std::uint64_t k) {
+  const InputMatrixIdentifier::Rls& rls = identifier_.rls();
+  if (rls.frozen()) {
     if (!frozen_said_) {
       say(k, TunerEvent::Kind::kFrozen,
-          identifier_.rls().why() == InputMatrixIdentifier::Rls::Why::kDiverged
-              ? "identification diverged (prediction errors far past their RMS): frozen, no "
-                "more designs"
+          rls.why() == InputMatrixIdentifier::Rls::Why::kDiverged
+              ? "identification diverged (B held at its bound): frozen, no more designs"
               : "identification met a non-finite value: frozen, no more designs");
       frozen_said_ = true;
     }
     return;
   }
+  if (rls.updates() != updates_seen_) {
+    updates_seen_ = rls.updates();
+    last_update_k_ = k;
+    if (paused_) say(k, TunerEvent::Kind::kResumed, "excited again: identification resumed");
+    paused_ = false;
+  } else if (!paused_ && k >= last_update_k_ + config_.pause_periods) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "no excitation for %llu periods (mean |u| below the threshold): B holds, "
+                  "identification paused",
+                  static_cast<unsigned long long>(config_.pause_periods));
+    say(k, TunerEvent::Kind::kPaused, text);
+    paused_ = true;
+  }
+}
+
+void SelfTuningController::watch(std::uint64_t k) {
+  if (identifier_.rls().frozen()) return;
   if (k < retry_after_k_ || identifier_.rls().updates() < config_.min_updates) return;
   const InputMatrix b = identifier_.b();
   const double scale = b.bottomRows<2>().cwiseAbs().maxCoeff();

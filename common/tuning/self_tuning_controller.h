@@ -63,7 +63,8 @@ struct SelfTuningConfig {
   double probe_hold_s = 5.0;
   double promotion_margin = 0.01;
   std::uint64_t retry_periods = 1000;
-  bool wait_for_background = true;  // lockstep: yes; real time: no
+  std::uint64_t pause_periods = 2500;  // without an update: said to be paused
+  bool wait_for_background = true;     // lockstep: yes; real time: no
   double voltage_limit_v = 24.0;
 };
 
@@ -75,6 +76,8 @@ struct TunerEvent {
     kPromoted,       // the candidate takes charge from the next period
     kRejected,       // its predicted PI did not beat the one in charge (or it diverged)
     kFrozen,         // the identification stopped: diverged or non-finite data
+    kPaused,         // no excitation for pause_periods: B̂ holds, nothing is learnt
+    kResumed,        // excitation is back: the identification learns again
   };
   std::uint64_t k = 0;
   Kind kind = Kind::kDesignStarted;
@@ -123,6 +126,7 @@ class SelfTuningController final : public Controller {
   template <class T>
   bool due(std::future<T>& f, std::uint64_t k) const;
   void watch(std::uint64_t k);
+  void watch_identification(std::uint64_t k);
   void start_evaluation(const ControlInput& in);
   void finish_design(std::uint64_t k);
   void finish_evaluation(std::uint64_t k);
@@ -145,7 +149,9 @@ class SelfTuningController final : public Controller {
   InputMatrix b_candidate_ = InputMatrix::Zero();
   std::future<std::unique_ptr<Controller>> design_;
   std::future<Evaluation> evaluation_;
-  bool frozen_said_ = false;
+  bool frozen_said_ = false, paused_ = false;
+  long updates_seen_ = 0;
+  std::uint64_t last_update_k_ = 0;
   std::vector<TunerEvent> events_;
 };
 
