@@ -59,17 +59,27 @@ GreyBoxModel::Moments GreyBoxModel::driving(const GreyState& x, double v0_v, dou
   if (p_.rotor[1].inflow) {
     f1 *= std::max(0.0, 1.0 - p_.rotor[1].inflow_s_rad * x[kGYawRate] * (f1 >= 0.0 ? 1.0 : -1.0));
   }
-  const double g0 = e[0] >= 0.0 ? b.pitch_motor.thrust_positive : b.pitch_motor.thrust_negative;
-  const double g1 = e[1] >= 0.0 ? b.yaw_motor.thrust_positive : b.yaw_motor.thrust_negative;
+  // Per axis: the thrusts (and the sign that picks the gain) its terms see.
+  double fa[2][2] = {{f0, f1}, {f0, f1}}, ea[2][2] = {{e[0], e[1]}, {e[0], e[1]}};
+  for (int a = 0; a < 2; ++a) {
+    if (!p_.thrust_on_voltage[a]) continue;
+    for (int m = 0; m < 2; ++m) {
+      if (!p_.rotor[m].lag && !p_.rotor[m].inflow) continue;  // already the voltage's
+      fa[a][m] = thrust_.thrust_n(v[m]);
+      ea[a][m] = v[m];
+    }
+  }
+  const double g0 = ea[0][0] >= 0.0 ? b.pitch_motor.thrust_positive : b.pitch_motor.thrust_negative;
+  const double g1 = ea[1][1] >= 0.0 ? b.yaw_motor.thrust_positive : b.yaw_motor.thrust_negative;
   const double d = b.arm_m, pitch = x[kGPitch], wy = x[kGYawRate];
   const double c = std::cos(pitch), s = std::sin(pitch);
   const double react1 = p_.rotor[1].reaction ? p_.rotor[1].inertia_kg_m2 * dw[1] : 0.0;
   const double react0 = p_.rotor[0].reaction ? p_.rotor[0].inertia_kg_m2 * dw[0] : 0.0;
   Moments mo;
-  mo.pitch_n_m = g0 * f0 * d + b.yaw_motor.cross_torque * f1 * d + react1 -
+  mo.pitch_n_m = g0 * fa[0][0] * d + b.yaw_motor.cross_torque * fa[0][1] * d + react1 -
                  b.damping_pitch_n_m_s * x[kGPitchRate] - b.mass_moment_kg_m * b.gravity_m_s2 * s -
                  b.centrifugal_kg_m2 * wy * wy * s * c;
-  mo.yaw_n_m = (g1 * f1 * d - b.pitch_motor.cross_torque * f0 * d - react0) * c -
+  mo.yaw_n_m = (g1 * fa[1][1] * d - b.pitch_motor.cross_torque * fa[1][0] * d - react0) * c -
                b.damping_yaw_n_m_s * wy - b.damping_yaw_quad_n_m_s2 * wy * std::abs(wy);
   mo.cos_pitch = c;
   return mo;
@@ -409,6 +419,12 @@ std::string greybox_pbtxt(const GreyBoxParams& p, double period_s, const std::st
         << "\" params { key: \"delay_s\" value: " << r.delay_periods * period_s << " } }\n";
     }
   }
+  for (int a = 0; a < 2; ++a) {
+    if (p.thrust_on_voltage[a]) {
+      o << "effects { name: \"thrust_on_voltage\" axis: \"" << (a == 0 ? "pitch" : "yaw")
+        << "\" }\n";
+    }
+  }
   return o.str();
 }
 
@@ -421,6 +437,13 @@ GreyBoxParams load_greybox(const std::string& path, double period_s) {
   for (int i = 0; i < plant.proto.effects_size(); ++i) {
     const auto& e = plant.proto.effects(i);
     const std::string where = path + ": effects[" + std::to_string(i) + "] (" + e.name() + ")";
+    if (e.name() == "thrust_on_voltage") {
+      if (e.axis() != "pitch" && e.axis() != "yaw") {
+        throw config::ConfigError(where + ": axis must be pitch or yaw, not '" + e.axis() + "'");
+      }
+      p.thrust_on_voltage[e.axis() == "yaw" ? 1 : 0] = true;
+      continue;
+    }
     if (e.axis() != "v0" && e.axis() != "v1") {
       throw config::ConfigError(where + ": axis must be v0 or v1, not '" + e.axis() + "'");
     }
@@ -446,7 +469,8 @@ GreyBoxParams load_greybox(const std::string& path, double period_s) {
     } else {
       throw config::ConfigError(
           where +
-          ": not a grey-box effect (motor_lag, rotor_reaction, thrust_inflow, input_delay)");
+          ": not a grey-box effect (motor_lag, rotor_reaction, thrust_inflow, input_delay, "
+          "thrust_on_voltage)");
     }
   }
   try {

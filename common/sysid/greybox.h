@@ -23,6 +23,11 @@
 // axis, so J_r1 ω̇1 acts on the pitch. A motor drives its rotor and the body takes the
 // opposite: the reaction has the sign of the steady cross-torque (drag) of that rotor.
 // M_rp, M_ry: Coulomb friction with stiction, as in NonlinearModel. |θp| ≤ 60°: the stop.
+// thrust_on_voltage[axis]: that axis's thrust and cross-torque terms are Eq. 140-141 of the
+// (delayed) voltage, without the lag and the inflow, as in the thesis: an axis whose own
+// values are kept as given keeps the input path they were found with (sec. 6.2.1 tuned them
+// with the thrust following the voltage); the rotor speed state still drives the other axis'
+// terms and the reaction.
 // State x = (θp, θy, θ̇p, θ̇y, ω0, ω1); an axis that is held (locked joint) stays at 0.
 #include <Eigen/Core>
 #include <array>
@@ -57,6 +62,7 @@ struct RotorParams {
 struct GreyBoxParams {
   NonlinearParams body;
   RotorParams rotor[2];
+  bool thrust_on_voltage[2] = {false, false};  // pitch, yaw (see the header comment)
 };
 
 // Which joints are locked in a record (a test rig with one axis clamped).
@@ -142,7 +148,8 @@ std::vector<Param> free_params(const GreyBoxParams& p);
 // Thesis values of nonlinear.pbtxt as the prior model (no effects).
 GreyBoxParams thesis_prior(const NonlinearParams& body);
 
-// PlantConfig text (nonlinear block + effects motor_lag / rotor_reaction / input_delay).
+// PlantConfig text (nonlinear block + effects motor_lag / rotor_reaction / thrust_inflow /
+// input_delay, and thrust_on_voltage with axis pitch or yaw).
 std::string greybox_pbtxt(const GreyBoxParams& p, double period_s, const std::string& name,
                           const std::string& description);
 // A PlantConfig with a nonlinear block (and such effects) → parameters. Throws ConfigError

@@ -318,12 +318,16 @@ std::vector<Param> axis_params(int axis) {
           Param::kDampingYaw,   Param::kDampingYawQuad, Param::kRotorInertiaV0};
 }
 
-// p with one axis's own parameters (and effects) as in `given`.
+// p with one axis's own parameters (and effects) as in `given`, and its input path as given:
+// the values were found with the thrust that `given` has (the thesis': of the voltage), so
+// with a lag or an inflow in front of them they describe another model.
 GreyBoxParams axis_as_given(GreyBoxParams p, const GreyBoxParams& given, int axis) {
   for (Param q : axis_params(axis)) set_param(p, q, get_param(given, q));
   // The reaction of rotor 0 acts on the yaw, that of rotor 1 on the pitch.
   RotorParams& r = p.rotor[axis == 0 ? 1 : 0];
   r.reaction = given.rotor[axis == 0 ? 1 : 0].reaction;
+  // `given` is the declared Eq. 18-19 (identify_greybox takes NonlinearParams): no rotor state.
+  p.thrust_on_voltage[axis] = true;
   return p;
 }
 
@@ -622,7 +626,9 @@ GreyResult identify_greybox(std::vector<Record>& records, const NonlinearParams&
     const AxisScore h_sc = score(h.params);
     why << axis_name[a] << " is worse than as given, so its own parameters ("
         << (a == 0 ? "Eq. 18" : "Eq. 19")
-        << " alone) were set as given and the rest refitted: " << scores(h_sc);
+        << " alone, its thrust terms on the voltage as in the thesis) were set as given and the "
+           "rest refitted: "
+        << scores(h_sc);
     if (!worse(h_sc.pitch, given_sc.pitch) && !worse(h_sc.yaw, given_sc.yaw)) {
       res.written = h.params;
       res.axis_as_given[a] = true;

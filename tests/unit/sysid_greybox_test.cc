@@ -9,6 +9,7 @@
 #include <string>
 
 #include "aero/config/plant_loader.h"
+#include "aero/config/text_proto.h"
 #include "aero/sysid/greybox_experiment.h"
 #include "aero/sysid/greybox_identify.h"
 
@@ -87,6 +88,51 @@ TEST(GreyModel, TailRotorSpinDownKicksThePitchDownAndRotorSettlesAtGainTimesVolt
     a = m.advance(a, 0.0, 0.0, 0.002, 1), b = m0.advance(b, 0.0, 0.0, 0.002, 1);
   // J_r ω̇ with ω̇ < 0 acts like the cross-torque of V1 < 0: the pitch rate drops further.
   EXPECT_LT(a[kGPitchRate], b[kGPitchRate] - 0.05);
+}
+
+// An axis kept as given keeps the thesis' input path: with thrust_on_voltage on the yaw, the
+// yaw moves as Eq. 19 of the voltage whatever lags the rotors have (they still act on the
+// pitch), so with the pitch locked it is the thesis model's yaw to rounding; without the
+// flag the lag shows in the yaw.
+TEST(GreyModel, AnAxisWithItsThrustOnTheVoltageMovesAsTheThesisModelWhateverTheRotorLag) {
+  GreyBoxParams lagged = thesis_prior(thesis());
+  add_effect(lagged, {"motor_lag", 0});
+  add_effect(lagged, {"rotor_reaction", 1});
+  lagged.rotor[0].time_constant_s = 0.15, lagged.rotor[1].time_constant_s = 0.3;
+  GreyBoxParams on_voltage = lagged;
+  on_voltage.thrust_on_voltage[1] = true;
+  const HeldAxes pitch_locked{true, false};
+  const GreyBoxModel thesis_m(thesis_prior(thesis()), pitch_locked);
+  const GreyBoxModel on_voltage_m(on_voltage, pitch_locked), lagged_m(lagged, pitch_locked);
+  GreyState a = GreyState::Zero(), b = a, c = a;
+  double worst_equal = 0.0, worst_lagged = 0.0;
+  for (int i = 0; i < 4000; ++i) {  // 8 s: v0 at 12 V, then v1 at 15 V, then both off
+    const double v0 = i < 1500 ? 12.0 : 0.0, v1 = i >= 1500 && i < 2500 ? 15.0 : 0.0;
+    a = thesis_m.advance(a, v0, v1, 0.002, 1);
+    b = on_voltage_m.advance(b, v0, v1, 0.002, 1);
+    c = lagged_m.advance(c, v0, v1, 0.002, 1);
+    worst_equal = std::max(worst_equal, std::abs(a[kGYaw] - b[kGYaw]));
+    worst_lagged = std::max(worst_lagged, std::abs(a[kGYaw] - c[kGYaw]));
+  }
+  EXPECT_LT(worst_equal, 1e-12);
+  EXPECT_GT(worst_lagged, 0.01);  // the lag does change the yaw when it acts on it
+  EXPECT_GT(b[kGRotor1], 0.0);    // the rotor state still runs (for the pitch's terms)
+}
+
+TEST(GreyModel, ThrustOnVoltageIsWrittenToAndReadFromThePlantConfig) {
+  GreyBoxParams p = thesis_prior(thesis());
+  add_effect(p, {"rotor_reaction", 1});
+  p.thrust_on_voltage[1] = true;
+  const std::string path = ::testing::TempDir() + "thrust_on_voltage.pbtxt";
+  std::ofstream(path) << greybox_pbtxt(p, 0.002, "t", "round trip");
+  const GreyBoxParams q = load_greybox(path, 0.002);
+  EXPECT_FALSE(q.thrust_on_voltage[0]);
+  EXPECT_TRUE(q.thrust_on_voltage[1]);
+  EXPECT_TRUE(q.rotor[1].reaction);
+  const std::string bad = temp_csv("thrust_on_voltage_bad.pbtxt",
+                                   greybox_pbtxt(thesis_prior(thesis()), 0.002, "t", "bad") +
+                                       "effects { name: \"thrust_on_voltage\" axis: \"v1\" }\n");
+  EXPECT_THROW(load_greybox(bad, 0.002), config::ConfigError);
 }
 
 // The selection's coarser free run: at 2 ms it is simulate() sample for sample; at 4 ms
