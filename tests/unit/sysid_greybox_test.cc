@@ -231,6 +231,36 @@ TEST(GreyIdentify, EffectOutsideTheLibraryIsReportedUnexplainedNotNamed) {
   EXPECT_TRUE(pitch);
 }
 
+// Why the yaw kept as given cannot meet "no worse than as given" beside a good pitch
+// (docs/SYSID.md, on the real AERO): Eq. 19 with the thesis' values, run over the held-out
+// part with the measured pitch in place of the model's own, is worse on yaw than the model as
+// given, whose pitch stays too high (J_y0 cos θp divides the yaw friction).
+TEST(GreyIdentify, RealRigThesisYawWithTheMeasuredPitchIsWorseThanWithItsOwn) {
+  std::vector<Record> recs = load_records(
+      {kReal + "model_verification.csv", kReal + "model_verification_rotor_speeds.csv"});
+  const Record& r = recs.front();
+  const std::size_t s0 = validation_split(r, 0.6).index;
+  const GreyBoxParams given = thesis_prior(thesis());
+  const GreyBoxModel m(given);
+  GreyState x = measured_state(r, s0, own_states(m, r, s0 + 1)[s0]);
+  double num = 0.0, den = 0.0, mean = 0.0;
+  for (std::size_t i = s0; i < r.size(); ++i) mean += r.yaw_rad[i];
+  mean /= static_cast<double>(r.size() - s0);
+  for (std::size_t i = s0; i < r.size(); ++i) {
+    num += (r.yaw_rad[i] - x[kGYaw]) * (r.yaw_rad[i] - x[kGYaw]);
+    den += (r.yaw_rad[i] - mean) * (r.yaw_rad[i] - mean);
+    if (i + 1 == r.size()) break;
+    x = m.advance(x, r.v0_v[i], r.v1_v[i], r.period_s, 1);
+    const GreyState meas = measured_state(r, i + 1, x);
+    x[kGPitch] = meas[kGPitch], x[kGPitchRate] = meas[kGPitchRate];
+  }
+  const double with_measured_pitch = std::sqrt(num / den);
+  const double own = free_run_nrmse(r, s0, r.size(), Predictor::kModel, &given).yaw;
+  EXPECT_NEAR(own, 0.0844, 5e-4);
+  EXPECT_NEAR(with_measured_pitch, 0.0966, 5e-4);
+  EXPECT_GT(with_measured_pitch, own + 0.01);
+}
+
 // The targets are pitch <= 0.35 and yaw <= 0.20, both <= the model as given. What
 // the tool guarantees is the last: the final model (model.pbtxt) is never worse than the
 // model as given on either axis of the held-out part. The pitch target is not met yet
