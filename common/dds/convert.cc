@@ -35,6 +35,7 @@ static_assert(same_value(loop::EventReason::kSignal, msg::REASON_SIGNAL));
 static_assert(same_value(loop::EventReason::kPeersMissing, msg::REASON_PEERS_MISSING));
 static_assert(same_value(loop::EventReason::kRecorderSilent, msg::REASON_RECORDER_SILENT));
 static_assert(same_value(loop::EventReason::kNotItsId, msg::REASON_NOT_ITS_ID));
+static_assert(same_value(loop::EventReason::kHandOver, msg::REASON_HAND_OVER));
 static_assert(same_value(ControlStatus::kOk, msg::CONTROL_OK));
 static_assert(same_value(ControlStatus::kSaturated, msg::CONTROL_SATURATED));
 static_assert(same_value(ControlStatus::kInvalidInput, msg::CONTROL_INVALID_INPUT));
@@ -158,7 +159,7 @@ loop::LoopEvent from_msg(const msg::LoopEvent& m) {
   if (kind <= static_cast<int>(loop::EventKind::kCommandRejected)) {
     e.kind = static_cast<loop::EventKind>(kind);
   }
-  if (reason <= static_cast<int>(loop::EventReason::kNotItsId)) {
+  if (reason <= static_cast<int>(loop::EventReason::kHandOver)) {
     e.reason = static_cast<loop::EventReason>(reason);
   }
   e.k = m.k();

@@ -44,7 +44,8 @@ const std::string& Arbiter::active() const { return order_.empty() ? kNone : ord
 
 void Arbiter::begin_period(std::uint64_t k) { current_k_ = std::max(current_k_, k); }
 
-Offer Arbiter::offer(const std::string& id, std::uint64_t k, const InputVector& u_v) {
+Offer Arbiter::offer(const std::string& id, std::uint64_t k, const InputVector& u_v,
+                     const std::string& hand_over_to) {
   if (!is_known(id)) {
     ++unknown_commands_;
     return Offer::kUnknown;
@@ -57,7 +58,7 @@ Offer Arbiter::offer(const std::string& id, std::uint64_t k, const InputVector& 
   const auto it = latest_.find(id);
   if (it != latest_.end() && k <= it->second.k) return Offer::kStale;  // a repeat, or older
   const bool next = it != latest_.end() && k == it->second.k + 1;
-  latest_[id] = {k, u_v, next ? it->second.streak + 1 : 1};
+  latest_[id] = {k, u_v, next ? it->second.streak + 1 : 1, hand_over_to};
   return Offer::kAccepted;
 }
 
@@ -160,6 +161,37 @@ void Arbiter::fail_active(std::uint64_t k, EventReason why, std::vector<LoopEven
   events.push_back(e);
 }
 
+// The order after a hand-over: the new one in charge, the one that handed over, the rest as
+// they were. Applied at once or refused: a controller that asks to hand over is in charge
+// now, and a hand-over that waited would land on a rig the asker no longer predicted.
+void Arbiter::hand_over(Latest& applied, std::vector<LoopEvent>& events) {
+  if (applied.hand_over_to.empty()) return;
+  const std::string to = std::move(applied.hand_over_to);
+  applied.hand_over_to.clear();
+  const std::string from = active();
+  LoopEvent e;
+  e.k = current_k_;
+  e.controller = to;
+  e.next = from;
+  if (!is_known(to) || to == from) {
+    e.kind = EventKind::kSelectRefused;
+    e.reason = is_known(to) ? EventReason::kDuplicate : EventReason::kUnknownController;
+  } else if (!in_step(to)) {
+    e.kind = EventKind::kSelectRefused;
+    e.reason = EventReason::kNotInStep;
+    e.newest_k = newest(to);
+  } else {
+    std::vector<std::string> order{to, from};
+    for (const auto& id : order_) {
+      if (id != to && id != from) order.push_back(id);
+    }
+    order_ = order;  // an operator's deferred select still stands, and wins when it resolves
+    e.kind = EventKind::kSelectApplied;
+    e.reason = EventReason::kHandOver;
+  }
+  events.push_back(e);
+}
+
 bool Arbiter::accept(std::uint64_t k, const InputVector& u, Decision& d) {
   if (!u.allFinite()) {
     fail_active(k, EventReason::kNonFinite, d.events);
@@ -208,7 +240,10 @@ Decision Arbiter::decide(std::uint64_t k, bool deadline_passed) {
       fail_active(k, EventReason::kMissedPeriod, d.events);
       continue;
     }
-    if (accept(k, latest_[id].u_v, d)) return d;
+    if (accept(k, latest_[id].u_v, d)) {
+      hand_over(latest_[id], d.events);
+      return d;
+    }
   }
   return d;
 }
@@ -224,7 +259,10 @@ Decision Arbiter::decide_latest(std::uint64_t k) {
       fail_active(k, EventReason::kMissedDeadline, d.events);
       continue;
     }
-    if (accept(k, it->second.u_v, d)) return d;
+    if (accept(k, it->second.u_v, d)) {
+      hand_over(it->second, d.events);
+      return d;
+    }
   }
   return d;
 }

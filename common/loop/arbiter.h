@@ -59,8 +59,11 @@ class Arbiter {
   void begin_period(std::uint64_t k);
   std::uint64_t period() const { return current_k_; }
 
-  // A command of `id` for period k.
-  Offer offer(const std::string& id, std::uint64_t k, const InputVector& u_v);
+  // A command of `id` for period k. `hand_over_to`: the command also asks that this controller
+  // take charge from the next period; honoured only when `id` is in charge and this command
+  // is the one applied, and only towards a controller in step (else refused, never deferred).
+  Offer offer(const std::string& id, std::uint64_t k, const InputVector& u_v,
+              const std::string& hand_over_to = {});
 
   // The operator's order; the answer is one of kSelectApplied, kSelectDeferred or
   // kSelectRefused (with its reason), for request `request_id`.
@@ -95,6 +98,7 @@ class Arbiter {
     std::uint64_t k = 0;
     InputVector u_v = InputVector::Zero();
     std::uint64_t streak = 1;  // periods answered in a row, ending at k
+    std::string hand_over_to;  // asked with this command ("": nothing), cleared once done
   };
   struct PendingSelect {
     std::vector<std::string> order;
@@ -113,6 +117,8 @@ class Arbiter {
   void fail_active(std::uint64_t k, EventReason why, std::vector<LoopEvent>& events);
   // Gates the in-charge controller's command; false (and a failover) when it is unusable.
   bool accept(std::uint64_t k, const InputVector& u, Decision& d);
+  // The hand-over the applied command of the one in charge asked for, if any.
+  void hand_over(Latest& applied, std::vector<LoopEvent>& events);
 
   ArbiterConfig config_;
   std::vector<std::string> order_;

@@ -58,6 +58,8 @@ const char* to_string(EventReason reason) {
       return "the recorder stopped recording";
     case EventReason::kNotItsId:
       return "sent by a writer bound to another controller";
+    case EventReason::kHandOver:
+      return "handed over by the controller in charge";
   }
   return "?";
 }
@@ -78,6 +80,10 @@ std::string describe(const LoopEvent& e) {
     case EventKind::kStoppedAnswering:
       return at + "controller " + e.controller + " stopped answering";
     case EventKind::kSelectApplied:
+      if (e.reason == EventReason::kHandOver) {
+        return at + e.next + " handed the motors to " + e.controller + ": in charge " +
+               e.controller;
+      }
       return at + "select" + req + ": in charge " + e.controller;
     case EventKind::kSelectDeferred:
       return at + "select" + req + ": deferred until " + e.controller + " is in step";

@@ -35,6 +35,7 @@ enum class EventReason : std::uint8_t {
   kPeersMissing,
   kRecorderSilent,
   kNotItsId,  // a command claiming an id its writer is not bound to; `next`: the bound id
+  kHandOver,  // select: `next`, in charge, handed the motors to `controller`
 };
 
 struct LoopEvent {
@@ -43,7 +44,8 @@ struct LoopEvent {
   std::uint64_t k = 0;           // the period it happened at
   std::string controller;        // whom it is about
   std::string next;              // failover: who is in charge now ("": the safe output);
-                                 // kNotItsId: the id the writer is bound to ("": none)
+                                 // kNotItsId: the id the writer is bound to ("": none);
+                                 // kHandOver: who handed the motors over
   std::uint32_t request_id = 0;  // select: the request answered (0: scripted)
   std::uint64_t newest_k = 0;    // the newest period `controller` answered, where it matters
 

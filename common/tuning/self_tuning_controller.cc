@@ -307,7 +307,7 @@ void SelfTuningController::finish_evaluation(std::uint64_t k) {
                   "probe; slot %d takes charge from the next period",
                   e.pi_candidate, e.pi_in_charge, idle());
     hand_over_ = idle();
-    if (!external_) swap_next_ = idle();
+    swap_next_ = idle();
     say(k, TunerEvent::Kind::kPromoted, text, e.pi_candidate, e.pi_in_charge);
     return;
   }

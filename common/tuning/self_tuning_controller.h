@@ -104,11 +104,12 @@ class SelfTuningController final : public Controller {
   const ControlOutput& slot_output(int slot) const { return outputs_[slot]; }
   int in_charge() const { return in_charge_; }
   std::optional<int> hand_over() const { return hand_over_; }
-  // With external arbitration the slots change roles only when the host says so (the plant
-  // applied the hand-over); otherwise the controller swaps them itself at the next step (an
-  // in-process run, where nobody else decides). -1: neither slot is in charge.
-  void set_external_arbitration(bool on) { external_ = on; }
+  // The slots swap roles at the step after a promotion, as the plant does when it applies
+  // the hand-over. A host that hears the plant's own word (its status) says it here when it
+  // changes: a hand-over refused, an operator's select. -1: neither slot is in charge (then
+  // designs still run as the shadow, and none is promoted).
   void plant_has_in_charge(int slot) { in_charge_ = slot; }
+  void set_wait_for_background(bool wait) { config_.wait_for_background = wait; }
 
   std::vector<TunerEvent> take_events();
   const std::vector<TunerEvent>& events() const { return events_; }
@@ -141,7 +142,6 @@ class SelfTuningController final : public Controller {
   std::array<InputMatrix, kSlots> b_;  // the B each slot was designed on
   std::array<ControlOutput, kSlots> outputs_{};
   int in_charge_ = 0;
-  bool external_ = false;
   std::optional<int> hand_over_, swap_next_;
 
   Phase phase_ = Phase::kWatching;

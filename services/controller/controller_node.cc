@@ -13,12 +13,49 @@
 namespace aero::controller {
 namespace {
 namespace fdds = eprosima::fastdds::dds;
+
+SelfTuningController* self_tuning(Controller* c) { return dynamic_cast<SelfTuningController*>(c); }
+
 }  // namespace
+
+// Slot b's endpoints: what the plant's start barrier counts for a controller id (it reads the
+// state, the set-points and the status, and writes commands), on our participant. Only the
+// command writer is used: both slots are computed from slot a's state stream in one step, so
+// its readers only match (and keep their last samples, unread).
+struct ControllerNode::SecondSlot {
+  SecondSlot(dds::Participant& p, const dds::LoopTiming& timing, std::string slot_id)
+      : id(std::move(slot_id)),
+        state(p, timing),
+        setpoint(p),
+        status(p),
+        command(p, timing, loop::command_partition(id)),
+        peers(p, loop::StartBarrier::controller_process(id), msg::ROLE_CONTROLLER) {
+    peers.watch(state);
+    peers.watch(setpoint);
+    peers.watch(status);
+    peers.watch(command);
+  }
+  std::string id;
+  dds::Reader<dds::StateTopic> state;
+  dds::Reader<dds::SetpointTopic> setpoint;
+  dds::Reader<dds::StatusTopic> status;
+  dds::Writer<dds::CommandTopic> command;
+  service::PeerReporter peers;
+};
+
+std::vector<std::string> ControllerNode::wire_ids(const std::string& id,
+                                                  const Controller& controller) {
+  if (!dynamic_cast<const SelfTuningController*>(&controller)) return {id};
+  return {id + "-a", id + "-b"};
+}
+
+ControllerNode::~ControllerNode() = default;
 
 ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> controller,
                                const dds::LoopTiming& timing)
-    : id_(std::move(id)),
+    : id_(wire_ids(id, *controller).front()),
       controller_(std::move(controller)),
+      tuner_(self_tuning(controller_.get())),
       timing_(timing),
       participant_("aero_controller_" + id_),
       state_(participant_, timing),
@@ -38,6 +75,49 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
     waitset_.attach_condition(*c);
   }
   waitset_.attach_condition(service::StopSignal::instance().condition());
+  if (tuner_) {
+    second_ = std::make_unique<SecondSlot>(participant_, timing, wire_ids(id, *tuner_).back());
+    // Lockstep waits for a design at its due period, so the run is the same at any speed; in
+    // real time a design is used when it is ready.
+    tuner_->set_wait_for_background(timing.mode == dds::TimingMode::kLockstep);
+  }
+}
+
+msg::Command ControllerNode::command_of(const std::string& id, std::uint64_t k,
+                                        const ControlOutput& out, std::int64_t compute_ns) const {
+  msg::Command c;
+  c.controller_id(id);
+  c.k(k);
+  c.v0_v(out.u[kV0]);
+  c.v1_v(out.u[kV1]);
+  c.compute_ns(compute_ns);
+  c.status(dds::to_wire(out.status));
+  return c;
+}
+
+// Both slots' commands; the slot in charge carries the hand-over when the tuner promotes.
+void ControllerNode::write_slots(std::uint64_t k, std::int64_t compute_ns) {
+  const std::string ids[] = {id_, second_->id};
+  for (int s = 0; s < SelfTuningController::kSlots; ++s) {
+    msg::Command c = command_of(ids[s], k, tuner_->slot_output(s), compute_ns);
+    if (tuner_->hand_over() && s == tuner_->in_charge()) c.hand_over_to(ids[*tuner_->hand_over()]);
+    (s == 0 ? command_ : second_->command).write(c);
+    if (s == 0) last_command_ = c;
+  }
+  for (const TunerEvent& e : tuner_->take_events()) {
+    spdlog::info("k={}: self-tuning: {}", e.k, e.text);
+  }
+}
+
+// The plant's word on who is in charge, when it changes: a hand-over it applied, one it
+// refused, or an operator's select. Between changes the tuner's own view stands (it swaps
+// its slots at the period after the hand-over it asked for, as the plant does in lockstep).
+void ControllerNode::follow_in_charge() {
+  const std::string active = watch_.last().active().to_string();
+  if (active == active_) return;
+  active_ = active;
+  const int slot = active == id_ ? 0 : active == second_->id ? 1 : -1;
+  tuner_->plant_has_in_charge(slot);
 }
 
 void ControllerNode::compute(const loop::StepInput& in) {
@@ -52,18 +132,16 @@ void ControllerNode::compute(const loop::StepInput& in) {
   const auto compute_ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0)
           .count();
-  msg::Command c;
-  c.controller_id(id_);
-  c.k(in.state.k);
-  c.v0_v(out.u[kV0]);
-  c.v1_v(out.u[kV1]);
-  c.compute_ns(compute_ns);
-  if (inject_nan_from_k_ >= 0 && in.state.k >= static_cast<std::uint64_t>(inject_nan_from_k_)) {
-    c.v0_v(std::nan(""));  // fault injection for the tests (--inject-nan-from)
+  if (tuner_) {
+    write_slots(in.state.k, compute_ns);
+  } else {
+    msg::Command c = command_of(id_, in.state.k, out, compute_ns);
+    if (inject_nan_from_k_ >= 0 && in.state.k >= static_cast<std::uint64_t>(inject_nan_from_k_)) {
+      c.v0_v(std::nan(""));  // fault injection for the tests (--inject-nan-from)
+    }
+    command_.write(c);
+    last_command_ = c;
   }
-  c.status(dds::to_wire(out.status));
-  command_.write(c);
-  last_command_ = c;
   if (commands_++ == 0) spdlog::info("k={}: answering from this period on", in.state.k);
 }
 
@@ -85,7 +163,11 @@ void ControllerNode::take_setpoints() {
 // matched), or, holding the states that came meanwhile, answer them too late. So the states
 // before that are let go, and it joins at the first one after.
 bool ControllerNode::heard() {
-  if (!heard_) heard_ = command_.matched_readers() >= loop::StartBarrier::kCommandReaders;
+  if (!heard_) {
+    heard_ =
+        command_.matched_readers() >= loop::StartBarrier::kCommandReaders &&
+        (!second_ || second_->command.matched_readers() >= loop::StartBarrier::kCommandReaders);
+  }
   return heard_;
 }
 
@@ -161,7 +243,11 @@ int ControllerNode::run() {
     take_states();
     if (schedule_complete_) step_ready();
     if (watch_.over()) break;
-    if (!watch_.started()) peers_.update();
+    if (tuner_) follow_in_charge();
+    if (!watch_.started()) {
+      peers_.update();
+      if (second_) second_->peers.update();
+    }
     // systemd: ready once the run goes and the plant and the recorder read our commands (a
     // restarted controller: from then on it answers, in shadow).
     service::Notify::instance().loop(watch_.started() && heard(),
@@ -169,6 +255,7 @@ int ControllerNode::run() {
     say_why_silent();
   }
   command_.wait_acknowledged(5.0);
+  if (second_) second_->command.wait_acknowledged(5.0);
   if (lockstep_.skipped_periods() > 0) {
     spdlog::warn("fell behind the history: skipped {} periods without their applied input",
                  lockstep_.skipped_periods());

@@ -2,6 +2,11 @@
 // The generic controller process: hosts any Controller (chosen by config) on the loop.
 // Every controller computes every period, in charge or not (shadow mode). Which period to
 // compute, and with what, is the pure pairing of common/loop/step_pairing.h.
+//
+// A self-tuning controller (common/tuning/self_tuning_controller.h) is two controllers on
+// the loop, "<id>-a" and "<id>-b", one per slot: both are computed in one step from the
+// first id's state stream, each slot's command goes out under its id, and a promotion is the
+// hand-over the slot in charge asks for in its command (the plant's select path).
 #include <chrono>
 #include <memory>
 
@@ -15,6 +20,7 @@
 #include "aero/service/peer_reporter.h"
 #include "aero/service/run_watch.h"
 #include "aero/service/setpoint_collector.h"
+#include "aero/tuning/self_tuning_controller.h"
 
 namespace aero::controller {
 
@@ -22,6 +28,10 @@ class ControllerNode {
  public:
   ControllerNode(std::string id, std::unique_ptr<Controller> controller,
                  const dds::LoopTiming& timing);
+  ~ControllerNode();
+  // The ids a controller of this config answers under on the loop: its own, or its two
+  // slots' for a self-tuning controller.
+  static std::vector<std::string> wire_ids(const std::string& id, const Controller& controller);
   int run();
   // Fault injection (tests only): publish a non-finite command from period k on.
   void inject_nan_from(std::int64_t k) { inject_nan_from_k_ = k; }
@@ -34,9 +44,16 @@ class ControllerNode {
   void step_ready();
   void compute(const loop::StepInput& in);
   void watch_state_silence(bool got_state);
+  msg::Command command_of(const std::string& id, std::uint64_t k, const ControlOutput& out,
+                          std::int64_t compute_ns) const;
+  void write_slots(std::uint64_t k, std::int64_t compute_ns);
+  void follow_in_charge();
 
-  std::string id_;
+  struct SecondSlot;
+
+  std::string id_;  // the first (or only) id on the wire
   std::unique_ptr<Controller> controller_;
+  SelfTuningController* tuner_ = nullptr;  // controller_, when it is a self-tuning one
   dds::LoopTiming timing_;
   dds::Participant participant_;
   dds::Reader<dds::StateTopic> state_;
@@ -45,6 +62,8 @@ class ControllerNode {
   dds::Writer<dds::CommandTopic> command_;
   service::RunWatch watch_;
   service::PeerReporter peers_;
+  std::unique_ptr<SecondSlot> second_;  // a self-tuning controller's slot b
+  std::string active_;                  // who the plant last said is in charge
   eprosima::fastdds::dds::WaitSet waitset_;
 
   service::SetpointCollector setpoints_;

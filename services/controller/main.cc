@@ -32,8 +32,22 @@ int main(int argc, char** argv) {
       throw config::ConfigError("controller id '" + loaded.id +
                                 "' must be 1 to 32 characters of A-Z a-z 0-9 _ -");
     }
-    service::secure_as(args, secure::controller_identity(loaded.id));
     auto controller = make_controller(loaded, service::config_dir());
+    const auto ids = controller::ControllerNode::wire_ids(loaded.id, *controller);
+    for (const auto& id : ids) {
+      if (!loop::valid_controller_id(id)) {
+        throw config::ConfigError(loaded.path + ": id '" + id + "' (of id '" + loaded.id +
+                                  "') must be 1 to 32 characters of A-Z a-z 0-9 _ -");
+      }
+    }
+    // DDS-Security binds one controller id to one identity; a self-tuning controller answers
+    // under two from one participant.
+    if (service::secure_as(args, secure::controller_identity(loaded.id)) && ids.size() > 1) {
+      throw config::ConfigError(loaded.path +
+                                ": a self-tuning controller answers as two ids from one "
+                                "process, which DDS-Security's one identity per id does not "
+                                "allow: run it without --secure");
+    }
     if (args.check_only()) return 0;
     controller::ControllerNode node(loaded.id, std::move(controller), service::loop_timing(args));
     node.inject_nan_from(args.integer("--inject-nan-from"));

@@ -190,7 +190,8 @@ void PlantNode::take_commands(std::uint64_t k) {
       reject_not_its_id(k, id, bound);
       return;
     }
-    const loop::Offer offer = arbiter_.offer(id, c.k(), dds::voltages(c));
+    const loop::Offer offer =
+        arbiter_.offer(id, c.k(), dds::voltages(c), c.hand_over_to().to_string());
     if (offer != loop::Offer::kUnknown && offer != loop::Offer::kFuture) return;
     // Said once per writer id; every one is counted (Arbiter::unknown_commands, future_commands).
     if (std::find(rejected_.begin(), rejected_.end(), id) != rejected_.end()) return;

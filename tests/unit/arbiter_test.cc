@@ -787,3 +787,101 @@ TEST(ArbiterDeterminism, SameCallsGiveTheSameDecisions) {
 
 }  // namespace
 }  // namespace aero::loop
+
+// ---------------------------------------------------------------------------------------
+// Hand-over: the controller in charge hands the motors to another with its command (the
+// self-tuning controller's promotion), through the select path.
+namespace aero::loop {
+namespace {
+
+std::vector<std::string> three() { return {"st-a", "st-b", "cascade"}; }
+
+void all_answer(Arbiter& a, std::uint64_t k, const std::string& a_hands_to = {}) {
+  ASSERT_EQ(a.offer("st-a", k, volts(1.0, 1.0), a_hands_to), Offer::kAccepted);
+  ASSERT_EQ(a.offer("st-b", k, volts(2.0, 2.0)), Offer::kAccepted);
+  ASSERT_EQ(a.offer("cascade", k, volts(3.0, 3.0)), Offer::kAccepted);
+}
+
+TEST(ArbiterHandOver, TheOneInChargeHandsOverFromTheNextPeriod) {
+  Arbiter a(config(three()));
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    a.begin_period(k);
+    all_answer(a, k);
+    a.decide(k, false);
+  }
+  a.begin_period(3);
+  all_answer(a, 3, "st-b");
+  const Decision d = a.decide(3, false);
+  expect_volts(d.u_v, 1.0, 1.0);  // period 3 is still st-a's
+  EXPECT_EQ(d.from, "st-a");
+  const auto applied = events_of(d, EventKind::kSelectApplied);
+  ASSERT_EQ(applied.size(), 1u);
+  EXPECT_EQ(applied[0].reason, EventReason::kHandOver);
+  EXPECT_EQ(applied[0].controller, "st-b");
+  EXPECT_EQ(applied[0].next, "st-a");
+  EXPECT_EQ(applied[0].k, 3u);
+  EXPECT_EQ(a.order(), (std::vector<std::string>{"st-b", "st-a", "cascade"}));
+  a.begin_period(4);
+  all_answer(a, 4);
+  expect_volts(a.decide(4, false).u_v, 2.0, 2.0);
+  EXPECT_EQ(describe(applied[0]), "k=3: st-a handed the motors to st-b: in charge st-b");
+}
+
+TEST(ArbiterHandOver, AShadowCannotHandOverWhatItDoesNotHold) {
+  Arbiter a(config(three()));
+  for (std::uint64_t k = 0; k < 4; ++k) {
+    a.begin_period(k);
+    ASSERT_EQ(a.offer("st-a", k, volts(1.0, 1.0)), Offer::kAccepted);
+    ASSERT_EQ(a.offer("st-b", k, volts(2.0, 2.0), "st-b"), Offer::kAccepted);
+    ASSERT_EQ(a.offer("cascade", k, volts(3.0, 3.0), "cascade"), Offer::kAccepted);
+    const Decision d = a.decide(k, false);
+    EXPECT_TRUE(d.events.empty());
+    EXPECT_EQ(d.from, "st-a");
+  }
+}
+
+TEST(ArbiterHandOver, IsRefusedTowardsAControllerNotInStepOrUnknown) {
+  Arbiter a(config(three()));
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    a.begin_period(k);
+    ASSERT_EQ(a.offer("st-a", k, volts(1.0, 1.0)), Offer::kAccepted);
+    if (k != 2) ASSERT_EQ(a.offer("st-b", k, volts(2.0, 2.0)), Offer::kAccepted);
+    a.decide(k, true);
+  }
+  // st-b missed period 2: on its first answer again it is not warm, so not in step.
+  a.begin_period(3);
+  ASSERT_EQ(a.offer("st-a", 3, volts(1.0, 1.0), "st-b"), Offer::kAccepted);
+  ASSERT_EQ(a.offer("st-b", 3, volts(2.0, 2.0)), Offer::kAccepted);
+  Decision d = a.decide(3, true);
+  auto refused = events_of(d, EventKind::kSelectRefused);
+  ASSERT_EQ(refused.size(), 1u);
+  EXPECT_EQ(refused[0].reason, EventReason::kNotInStep);
+  EXPECT_EQ(a.active(), "st-a");
+  a.begin_period(4);
+  ASSERT_EQ(a.offer("st-a", 4, volts(1.0, 1.0), "nobody"), Offer::kAccepted);
+  d = a.decide(4, true);
+  refused = events_of(d, EventKind::kSelectRefused);
+  ASSERT_EQ(refused.size(), 1u);
+  EXPECT_EQ(refused[0].reason, EventReason::kUnknownController);
+  EXPECT_EQ(a.active(), "st-a");
+}
+
+// Real time: a command held over several periods hands over once.
+TEST(ArbiterHandOver, RealTimeActsOnceOnAHeldCommand) {
+  Arbiter a(config(three(), 3));
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    a.begin_period(k);
+    all_answer(a, k);
+    a.decide_latest(k);
+  }
+  a.begin_period(3);
+  all_answer(a, 3, "st-b");
+  EXPECT_EQ(events_of(a.decide_latest(3), EventKind::kSelectApplied).size(), 1u);
+  a.begin_period(4);  // nobody answers 4: st-b's command of 3 holds, nothing is handed again
+  const Decision d = a.decide_latest(4);
+  EXPECT_TRUE(events_of(d, EventKind::kSelectApplied).empty());
+  EXPECT_EQ(d.from, "st-b");
+}
+
+}  // namespace
+}  // namespace aero::loop

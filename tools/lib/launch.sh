@@ -28,7 +28,10 @@ options:
                       (default: cascade); --active is the same
   --shadow A,B,...    more controllers, each its own process, computing every period in
                       shadow; they are also the failover order after the one in charge
-                      (at most 8 controllers in all)
+                      (at most 8 controllers in all). A self-tuning controller
+                      (lqr_self_tuning, mpc_self_tuning) is two ids on the loop, ID-a in
+                      charge at the start and ID-b its shadow, from one process; a
+                      promotion shows as "ID-a handed the motors to ID-b"
   --realtime          run on the wall clock instead of lockstep
   --rate HZ           real-time loop rate (default 500; 1000 supported)
   --deadline N        real time: a controller whose newest command is N periods old fails
@@ -110,9 +113,23 @@ controller_id() {
   local id; id=$(sed -n 's/^id: *"\(.*\)".*/\1/p' "$f" 2>/dev/null | head -n1)
   echo "${id:-$(basename "$1" .pbtxt)}"
 }
+# A self-tuning controller answers on the loop as two ids, "<id>-a" (in charge at the start)
+# and "<id>-b" (its shadow), from one process (services/controller/controller_node.h).
+self_tuning() {
+  local f="$1"; [[ "$f" == */* ]] || f="$CONFIG/controllers/$1.pbtxt"
+  grep -q '^algorithm: *"self_tuning"' "$f" 2>/dev/null
+}
 names=("$controller" "${shadows[@]}")
-ids=()
-for c in "${names[@]}"; do ids+=("$(controller_id "$c")"); done
+ids=() wire_ids=() wire_names=()
+for c in "${names[@]}"; do
+  ids+=("$(controller_id "$c")")
+  if self_tuning "$c"; then
+    wire_ids+=("${ids[-1]}-a" "${ids[-1]}-b") wire_names+=("$c" "$c")
+  else
+    wire_ids+=("${ids[-1]}") wire_names+=("$c")
+  fi
+done
+((${#wire_ids[@]} <= 8)) || { echo "aero run: at most 8 controller ids (a self-tuning controller is two)" >&2; exit 2; }
 # Secured: every process's identity must be in the lab, or it would stop at start.
 sec=()
 if [[ -n "$secure" ]]; then
@@ -124,7 +141,7 @@ if [[ -n "$secure" ]]; then
     }
   done
 fi
-order=$(IFS=,; echo "${ids[*]}")
+order=$(IFS=,; echo "${wire_ids[*]}")
 timing=(--mode "$mode")
 [[ -n "$rate" ]] && timing+=(--rate "$rate")
 plant_timing=()
@@ -139,7 +156,7 @@ plant_model=(--plant "$plant")
 procs() {
   local each="$1" i fault late
   "$each" recorder "$BIN/aero_recorder" --out "$out" --scenario "$scenario" --plant "$plant" \
-    --estimator "$estimator" --controllers "$order" --controller-configs "$(IFS=,; echo "${names[*]}")" \
+    --estimator "$estimator" --controllers "$order" --controller-configs "$(IFS=,; echo "${wire_names[*]}")" \
     "${timing[@]}" "${sec[@]}"
   "$each" setpoint "$BIN/aero_setpoint" --scenario "$scenario" "${sec[@]}"
   "$each" estimator "$BIN/aero_estimator" --estimator "$estimator" --mode "$mode" --period "$period" "${sec[@]}"
@@ -227,7 +244,7 @@ echo "${AERO_DOMAIN_ID:-0}" > "$out/domain"
 if [[ -n "$secure" ]]; then echo "$secure" > "$out/secure"; else rm -f "$out/secure"; fi
 # For `tools/aero watch`: what the run is, as aero_watch's options, one a line.
 model="$plant"; [[ "$plant" == hil ]] && model=nonlinear
-printf '%s\n' --controllers "$order" --controller-configs "$(IFS=,; echo "${names[*]}")" \
+printf '%s\n' --controllers "$order" --controller-configs "$(IFS=,; echo "${wire_names[*]}")" \
   --model "$model" --mode "$mode" --period "$period" > "$out/watch.args"
 # out/current: the newest run in the project's own out/ (what `aero ctl` talks to by default);
 # a run written elsewhere (a test's temporary directory) never repoints it.
