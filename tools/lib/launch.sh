@@ -133,6 +133,9 @@ done
 # Secured: every process's identity must be in the lab, or it would stop at start.
 sec=()
 if [[ -n "$secure" ]]; then
+  for c in "${names[@]}"; do
+    ! self_tuning "$c" || { echo "aero run: $c is a self-tuning controller: two ids from one process, which DDS-Security's one identity per id cannot secure; run it without --secure" >&2; exit 2; }
+  done
   sec=(--secure "$secure")
   for who in plant estimator setpoint recorder "${ids[@]/#/controller.}"; do
     [[ -d "$secure/identities/$who" ]] || {

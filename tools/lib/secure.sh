@@ -249,6 +249,9 @@ check_id() {
 config_controller_ids() {
   local f id
   for f in "$CONFIG"/controllers/*.pbtxt; do
+    # A self-tuning controller answers as two ids from one participant, which one identity
+    # per id cannot secure: it runs unsecured only (aero_controller refuses --secure).
+    grep -q '^algorithm: *"self_tuning"' "$f" && continue
     id=$(sed -n 's/^id: *"\(.*\)".*/\1/p' "$f" | head -n1)
     echo "${id:-$(basename "$f" .pbtxt)}"
   done
