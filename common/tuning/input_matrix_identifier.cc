@@ -1,5 +1,6 @@
 #include "aero/tuning/input_matrix_identifier.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -85,8 +86,15 @@ void InputMatrixIdentifier::observe(std::uint64_t k, const StateVector& x,
   const Eigen::Vector2d y = x.tail<2>() - ad_n_v_ * x0_;
   if (input_sum_v_ < config_.min_input_v * config_.block_periods) {
     ++skipped_;
-  } else {
-    rls_.update(phi_, y);
+    start_block(k, x);
+    return;
+  }
+  last_phi_ = phi_;
+  last_y_ = y;
+  ++blocks_;
+  if (rls_.update(phi_, y) == RlsOutcome::kUpdated) {
+    const double w = std::max(1.0 - config_.forgetting, 1.0 / static_cast<double>(rls_.updates()));
+    y_ms_ = (1.0 - w) * y_ms_ + w * y.squaredNorm() / 2.0;
   }
   start_block(k, x);
 }
@@ -112,4 +120,14 @@ Eigen::Matrix2d InputMatrixIdentifier::b_std() const {
 
 namespace aero {
 Eigen::Vector2d InputMatrixIdentifier::offset_rad_s2() const { return rls_.theta().tail<2>(); }
+
+double InputMatrixIdentifier::block_error(const InputMatrix& b) const {
+  Rls::Parameters t = theta0(b);
+  t.tail<2>() = rls_.theta().tail<2>();
+  return (last_y_ - last_phi_ * t).squaredNorm();
+}
+
+double InputMatrixIdentifier::explained() const {
+  return y_ms_ > 0.0 ? 1.0 - rls_.error_rms() / std::sqrt(y_ms_) : 0.0;
+}
 }  // namespace aero

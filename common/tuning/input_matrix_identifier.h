@@ -31,7 +31,7 @@ struct InputMatrixIdentifierConfig {
   InputMatrix b_prior = InputMatrix::Zero();  // θ(0): the design model's B
   double period_s = 0.002;
   int block_periods = 5;                 // N, [1, kMaxBlockPeriods]
-  double forgetting = 0.995;             // per block: memory ≈ N T / (1 − λ)
+  double forgetting = 0.999;             // per block: memory ≈ N T / (1 − λ)
   double prior_std_rad_s2_v = 0.05;      // how far from b_prior each element may be, 1σ
   double offset_prior_std_rad_s2 = 0.5;  // the offset c's, about 0
   double offset_limit_rad_s2 = 10.0;     // |c| bound
@@ -54,6 +54,13 @@ class InputMatrixIdentifier {
   InputMatrix b() const;                  // the estimate (upper rows zero)
   Eigen::Matrix2d b_std() const;          // 1σ of each element of B_v
   Eigen::Vector2d offset_rad_s2() const;  // c
+  // How much of the velocity change A leaves unexplained the model with B̂ and c explains:
+  // 1 − RMS(prediction error) / RMS(y), over the RLS's memory. Near 1: the model holds.
+  double explained() const;
+  // The last excited block's squared prediction error with input matrix `b` (and the
+  // identified offset): how well `b` predicted data it may not have been fitted to.
+  double block_error(const InputMatrix& b) const;
+  long blocks() const { return blocks_; }  // excited blocks so far
   const Rls& rls() const { return rls_; }
   long skipped_blocks() const { return skipped_; }
 
@@ -69,6 +76,10 @@ class InputMatrixIdentifier {
   StateVector x0_ = StateVector::Zero();
   Rls::Regressor phi_ = Rls::Regressor::Zero();
   double input_sum_v_ = 0.0;
+  double y_ms_ = 0.0;  // mean square of y over the RLS's memory
+  Rls::Regressor last_phi_ = Rls::Regressor::Zero();
+  Eigen::Vector2d last_y_ = Eigen::Vector2d::Zero();
+  long blocks_ = 0;
   long skipped_ = 0;
 };
 

@@ -168,6 +168,7 @@ ControlOutput SelfTuningController::step(const ControlInput& in) {
 
   identifier_.observe(in.k, in.x, in.applied);
   watch_identification(in.k);
+  validate();
   switch (phase_) {
     case Phase::kWatching:
       watch(in.k);
@@ -212,6 +213,16 @@ void SelfTuningController::watch_identification(std::uint64_t k) {
   }
 }
 
+// Each new excited block, while a candidate waits: which B predicts it better.
+void SelfTuningController::validate() {
+  if (identifier_.blocks() == blocks_seen_) return;
+  blocks_seen_ = identifier_.blocks();
+  if (phase_ != Phase::kWarming && phase_ != Phase::kEvaluating) return;
+  validation_candidate_ += identifier_.block_error(b_candidate_);
+  validation_in_charge_ += identifier_.block_error(b_in_charge());
+  ++validation_blocks_;
+}
+
 void SelfTuningController::watch(std::uint64_t k) {
   if (identifier_.rls().frozen()) return;
   if (k < retry_after_k_ || identifier_.rls().updates() < config_.min_updates) return;
@@ -223,10 +234,11 @@ void SelfTuningController::watch(std::uint64_t k) {
   b_candidate_ = b;
   char text[200];
   std::snprintf(text, sizeof text,
-                "B identified (pitch row %.4f %.4f, yaw row %.4f %.4f rad/s² per V), %.0f %% "
-                "from the design in charge: designing on it",
+                "B identified (pitch row %.4f %.4f, yaw row %.4f %.4f rad/s² per V; the model "
+                "explains %.1f %% of the rates' change), %.0f %% from the design in charge: "
+                "designing on it",
                 b(kPitchRate, kV0), b(kPitchRate, kV1), b(kYawRate, kV0), b(kYawRate, kV1),
-                100.0 * change);
+                100.0 * identifier_.explained(), 100.0 * change);
   say(k, TunerEvent::Kind::kDesignStarted, text);
   design_ = std::async(std::launch::async, [designer = designer_, b] { return designer(b); });
   phase_ = Phase::kDesigning;
@@ -249,6 +261,8 @@ void SelfTuningController::finish_design(std::uint64_t k) {
   const int s = idle();
   slots_[s] = std::move(candidate);
   b_[s] = b_candidate_;
+  validation_blocks_ = 0;
+  validation_candidate_ = validation_in_charge_ = 0.0;
   say(k, TunerEvent::Kind::kInstalled,
       "the new design runs as the shadow in slot " + std::to_string(s));
   phase_ = Phase::kWarming;
@@ -287,9 +301,21 @@ void SelfTuningController::finish_evaluation(std::uint64_t k) {
   const Evaluation e = evaluation_.get();
   phase_ = Phase::kWatching;
   retry_after_k_ = k + config_.retry_periods;
-  char text[240];
+  char text[320];
   const bool better = e.pi_candidate <= (1.0 - config_.promotion_margin) * e.pi_in_charge;
-  if (!e.candidate_bounded) {
+  const double rms_c = std::sqrt(validation_candidate_ / std::max(1L, validation_blocks_));
+  const double rms_i = std::sqrt(validation_in_charge_ / std::max(1L, validation_blocks_));
+  if (validation_blocks_ < config_.min_validation_blocks) {
+    std::snprintf(text, sizeof text,
+                  "not promoted: %ld excited blocks since the design, %ld needed to check that "
+                  "the identified B predicts better",
+                  validation_blocks_, config_.min_validation_blocks);
+  } else if (rms_c >= rms_i) {
+    std::snprintf(text, sizeof text,
+                  "not promoted: the identified B predicted the %ld blocks since the design no "
+                  "better than the B in charge (RMS error %.3g against %.3g rad/s)",
+                  validation_blocks_, rms_c, rms_i);
+  } else if (!e.candidate_bounded) {
     std::snprintf(text, sizeof text,
                   "not promoted: on the identified model the new design ran away in the probe");
   } else if (in_charge_ < 0) {
@@ -304,8 +330,9 @@ void SelfTuningController::finish_evaluation(std::uint64_t k) {
   } else {
     std::snprintf(text, sizeof text,
                   "promoted: predicted PI %.4f against %.4f of the design in charge in the "
-                  "probe; slot %d takes charge from the next period",
-                  e.pi_candidate, e.pi_in_charge, idle());
+                  "probe, the identified B predicted %ld new blocks with RMS error %.3g against "
+                  "%.3g rad/s; slot %d takes charge from the next period",
+                  e.pi_candidate, e.pi_in_charge, validation_blocks_, rms_c, rms_i, idle());
     hand_over_ = idle();
     swap_next_ = idle();
     say(k, TunerEvent::Kind::kPromoted, text, e.pi_candidate, e.pi_in_charge);

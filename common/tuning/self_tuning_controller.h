@@ -19,10 +19,15 @@
 //               model (A, B̂) from the measured state through the probe: from the command in
 //               force, a pitch step of probe_pitch, then a yaw step of probe_yaw, then back,
 //               each held probe_hold_s; the result arrives design_latency_periods later
-//   promote     when the candidate's predicted PI ≤ (1 − promotion_margin) × the in-charge
-//               design's, and its run stayed bounded: the slots swap roles from the next
-//               period. Otherwise the candidate stays the shadow and the next try waits
-//               retry_periods.
+//   validate    meanwhile, every new excited block of data (data B̂ was not fitted to when
+//               the design started) is predicted with B̂ and with the in-charge design's B:
+//               B̂ must predict at least min_validation_blocks of them better, or the
+//               identified model is not trusted (on the nonlinear rig the best linear B
+//               wanders with the operating point, and a design on it can be worse)
+//   promote     when B̂ predicted better and the candidate's predicted PI ≤
+//               (1 − promotion_margin) × the in-charge design's, and its run stayed bounded:
+//               the slots swap roles from the next period. Otherwise the candidate stays the
+//               shadow and the next try waits retry_periods.
 //
 // Why a probe, not the command signal: the signal still to come would be preview, and the one
 // just past may not have moved every axis (Test 2's first 30 s move only the pitch, and the
@@ -64,6 +69,7 @@ struct SelfTuningConfig {
   double promotion_margin = 0.01;
   std::uint64_t retry_periods = 1000;
   std::uint64_t pause_periods = 2500;  // without an update: said to be paused
+  long min_validation_blocks = 10;     // new excited blocks B̂ must predict before promotion
   bool wait_for_background = true;     // lockstep: yes; real time: no
   double voltage_limit_v = 24.0;
 };
@@ -128,6 +134,7 @@ class SelfTuningController final : public Controller {
   bool due(std::future<T>& f, std::uint64_t k) const;
   void watch(std::uint64_t k);
   void watch_identification(std::uint64_t k);
+  void validate();
   void start_evaluation(const ControlInput& in);
   void finish_design(std::uint64_t k);
   void finish_evaluation(std::uint64_t k);
@@ -150,6 +157,8 @@ class SelfTuningController final : public Controller {
   std::future<std::unique_ptr<Controller>> design_;
   std::future<Evaluation> evaluation_;
   bool frozen_said_ = false, paused_ = false;
+  long blocks_seen_ = 0, validation_blocks_ = 0;
+  double validation_candidate_ = 0.0, validation_in_charge_ = 0.0;  // Σ squared errors
   long updates_seen_ = 0;
   std::uint64_t last_update_k_ = 0;
   std::vector<TunerEvent> events_;

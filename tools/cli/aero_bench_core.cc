@@ -46,6 +46,8 @@ const char* kUsage =
     "In-process benchmarks of the core, written as JSON (units in the key names):\n"
     "  controller_step_us   step() of cascade, lqr, mpc, mrac over nonlinear Test 1\n"
     "                       (p50/p99/max over all 40000 periods of one run)\n"
+    "  controller_step_us_linear_test2  lqr, mpc and their self-tuning versions on linear\n"
+    "                       Test 2, where the self-tuning ones re-design and promote\n"
     "  mpc_sample_step_us   the MPC's step() in the periods it solves its QP\n"
     "  mpc_qp_iterations    active-set iterations per MPC sample\n"
     "  estimator_update_us  update() of passthrough and kalman on 'aero' sensor readings\n"
@@ -229,6 +231,30 @@ int main(int argc, char** argv) {
       }
     }
     js << "  \"controller_step_us\": {\n" << steps_js.str() << "  },\n" << mpc_js.str();
+
+    // The self-tuning controllers where they re-tune: linear Test 2 (both slots, the RLS, and
+    // the periods that copy a slot or install a design), beside the fixed designs.
+    {
+      const auto damaged = config::load_plant(config_dir + "/plant/linear_damaged.pbtxt");
+      const PlantSimulator dsim(damaged.model, integration_substeps(test1.period_s));
+      const std::vector<std::string> tuned = {"lqr", "lqr_self_tuning", "mpc", "mpc_self_tuning"};
+      js << "  \"controller_step_us_linear_test2\": {\n";
+      for (std::size_t n = 0; n < tuned.size(); ++n) {
+        std::cerr << "aero_bench_core: " << tuned[n] << " over linear Test 2 ... " << std::flush;
+        auto controller = make_controller(
+            load_controller_config(config_dir + "/controllers/" + tuned[n] + ".pbtxt"), config_dir);
+        TimedController timed(*controller, test1.steps());
+        IdealSensors sensors;
+        PassthroughEstimator estimator;
+        const ClosedLoopResult r = run_closed_loop(test1, dsim, sensors, estimator, timed);
+        const Stats st = stats(timed.step_us_);
+        std::cerr << "step p50 " << num(st.p50) << " us, p99 " << num(st.p99) << " us, max "
+                  << num(st.max) << " us (PI " << num(r.performance_index) << ")\n";
+        js << "    \"" << tuned[n] << "\": " << json(st) << (n + 1 < tuned.size() ? "," : "")
+           << "\n";
+      }
+      js << "  },\n";
+    }
 
     // Estimators on the AERO sensor stream.
     const auto sensors =

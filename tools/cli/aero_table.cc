@@ -43,7 +43,7 @@ const char* kUsage =
     "Runs every controller in-process on {linear, nonlinear} x {test1, test2, test1_edited}\n"
     "and writes DIR/table.md (thesis Tables 5-6 form), DIR/table.json and one PNG per cell.\n"
     "  --controllers  controller files in D/controllers (default: cascade,lqr,mpc,mrac,\n"
-    "                 mrac_mit,mrac_normalized,mrac_fixed)\n"
+    "                 mrac_mit,mrac_normalized,mrac_fixed,lqr_self_tuning,mpc_self_tuning)\n"
     "  --cases        subset of linear_test1,nonlinear_test1,linear_test2,nonlinear_test2,\n"
     "                 linear_test1_edited,nonlinear_test1_edited\n"
     "  --sensors      the simulated sensors: a name in D/sensors or a .pbtxt (default: aero,\n"
@@ -146,8 +146,15 @@ int main(int argc, char** argv) {
   std::string out_dir, config_dir = AERO_CONFIG_DIR, estimator_name = "kalman",
                        sensors_name = "aero";
   std::optional<std::uint64_t> seed;
-  std::vector<std::string> controllers = {"cascade",         "lqr",       "mpc", "mrac", "mrac_mit",
-                                          "mrac_normalized", "mrac_fixed"};
+  std::vector<std::string> controllers = {"cascade",
+                                          "lqr",
+                                          "mpc",
+                                          "mrac",
+                                          "mrac_mit",
+                                          "mrac_normalized",
+                                          "mrac_fixed",
+                                          "lqr_self_tuning",
+                                          "mpc_self_tuning"};
   std::vector<std::string> case_filter;
   bool plots = true;
   bool with_bound = true;
