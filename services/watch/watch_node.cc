@@ -69,17 +69,25 @@ void WatchNode::start_prediction() {
       config_.controller_configs.size() != config_.controllers.size()) {
     return;
   }
+  std::shared_ptr<const PlantModel> model;
   try {
-    const auto model = service::prediction_model(config_.plant_path);
-    for (std::size_t i = 0; i < config_.controllers.size(); ++i) {
+    model = service::prediction_model(config_.plant_path);
+  } catch (const std::exception& e) {
+    spdlog::warn("no shadow prediction: {}", e.what());
+    return;
+  }
+  // One controller that cannot be predicted (a self-tuning one cannot copy itself) leaves
+  // the others' predictions.
+  for (std::size_t i = 0; i < config_.controllers.size(); ++i) {
+    try {
       scores_.set_predictor(
           config_.controllers[i],
           service::make_shadow_predictor(config_.controller_configs[i], model,
                                          SetpointSchedule(setpoints_.steps()), config_.period_s));
+      predicting_ = true;
+    } catch (const std::exception& e) {
+      spdlog::warn("no shadow prediction for {}: {}", config_.controllers[i], e.what());
     }
-    predicting_ = true;
-  } catch (const std::exception& e) {
-    spdlog::warn("no shadow prediction: {}", e.what());
   }
 }
 
