@@ -218,7 +218,7 @@ SelfTuningConfig self_tuning_config(const TextProtoFile& file, const config::Sel
   c.promotion_margin = t.promotion_margin();
   c.retry_periods = t.retry_periods();
   c.pause_periods = t.pause_periods();
-  c.min_validation_blocks = static_cast<long>(t.min_validation_blocks());
+  c.max_closed_loop_nrmse = t.max_closed_loop_nrmse();
   return c;
 }
 

@@ -89,9 +89,6 @@ void InputMatrixIdentifier::observe(std::uint64_t k, const StateVector& x,
     start_block(k, x);
     return;
   }
-  last_phi_ = phi_;
-  last_y_ = y;
-  ++blocks_;
   if (rls_.update(phi_, y) == RlsOutcome::kUpdated) {
     const double w = std::max(1.0 - config_.forgetting, 1.0 / static_cast<double>(rls_.updates()));
     y_ms_ = (1.0 - w) * y_ms_ + w * y.squaredNorm() / 2.0;
@@ -120,12 +117,6 @@ Eigen::Matrix2d InputMatrixIdentifier::b_std() const {
 
 namespace aero {
 Eigen::Vector2d InputMatrixIdentifier::offset_rad_s2() const { return rls_.theta().tail<2>(); }
-
-double InputMatrixIdentifier::block_error(const InputMatrix& b) const {
-  Rls::Parameters t = theta0(b);
-  t.tail<2>() = rls_.theta().tail<2>();
-  return (last_y_ - last_phi_ * t).squaredNorm();
-}
 
 double InputMatrixIdentifier::explained() const {
   return y_ms_ > 0.0 ? 1.0 - rls_.error_rms() / std::sqrt(y_ms_) : 0.0;

@@ -57,10 +57,6 @@ class InputMatrixIdentifier {
   // How much of the velocity change A leaves unexplained the model with B̂ and c explains:
   // 1 − RMS(prediction error) / RMS(y), over the RLS's memory. Near 1: the model holds.
   double explained() const;
-  // The last excited block's squared prediction error with input matrix `b` (and the
-  // identified offset): how well `b` predicted data it may not have been fitted to.
-  double block_error(const InputMatrix& b) const;
-  long blocks() const { return blocks_; }  // excited blocks so far
   const Rls& rls() const { return rls_; }
   long skipped_blocks() const { return skipped_; }
 
@@ -77,9 +73,6 @@ class InputMatrixIdentifier {
   Rls::Regressor phi_ = Rls::Regressor::Zero();
   double input_sum_v_ = 0.0;
   double y_ms_ = 0.0;  // mean square of y over the RLS's memory
-  Rls::Regressor last_phi_ = Rls::Regressor::Zero();
-  Eigen::Vector2d last_y_ = Eigen::Vector2d::Zero();
-  long blocks_ = 0;
   long skipped_ = 0;
 };
 

@@ -55,6 +55,33 @@ Run run_on_model(Controller& c, const PlantSimulator& sim, const std::vector<Rep
   return run;
 }
 
+// The recorded closed loop again, from its start, with a copy of the design that was in charge
+// on `sim`: NRMSE of the angles against the recorded ones, ‖y − ŷ‖ / ‖y − ȳ‖ over both axes.
+double replay_nrmse(const Controller& in_charge, const PlantSimulator& sim, StateVector x,
+                    InputVector applied, std::uint64_t k0, double period_s,
+                    const std::vector<Eigen::Vector2d>& angles,
+                    const std::vector<Reference>& reference, double limit_v) {
+  if (angles.size() < 2) return INFINITY;
+  const std::unique_ptr<Controller> c = in_charge.clone();
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& y : angles) mean += y / static_cast<double>(angles.size());
+  double error = 0.0, spread = 0.0;
+  for (std::size_t i = 0; i < angles.size(); ++i) {
+    error += (angles[i] - Eigen::Vector2d(x[kPitch], x[kYaw])).squaredNorm();
+    spread += (angles[i] - mean).squaredNorm();
+    ControlInput in;
+    in.k = k0 + i;
+    in.period_s = period_s;
+    in.x = x;
+    in.reference = reference[i];
+    in.applied = applied;
+    applied = c->step(in).u.cwiseMax(-limit_v).cwiseMin(limit_v);
+    x = sim.advance(x, applied, period_s);
+    if (!x.allFinite()) return INFINITY;
+  }
+  return spread > 0.0 ? std::sqrt(error / spread) : INFINITY;
+}
+
 double relative_change(const InputMatrix& b, const InputMatrix& from) {
   return (b - from).norm() / from.norm();
 }
@@ -95,6 +122,7 @@ SelfTuningController::SelfTuningController(SelfTuningConfig config, Designer des
   require(config_.min_updates >= 1, "min_updates", "must be >= 1");
   require(config_.design_latency_periods >= 1, "design_latency_periods", "must be >= 1");
   require(config_.probe_hold_s > 0.0, "probe_hold_s", "must be > 0");
+  require(config_.max_closed_loop_nrmse > 0.0, "max_closed_loop_nrmse", "must be > 0");
   require(std::isfinite(config_.probe_pitch_rad) && std::isfinite(config_.probe_yaw_rad) &&
               (config_.probe_pitch_rad != 0.0 || config_.probe_yaw_rad != 0.0),
           "probe_pitch_deg", "and probe_yaw_deg must be finite, not both 0");
@@ -163,12 +191,12 @@ ControlOutput SelfTuningController::step(const ControlInput& in) {
   }
   // The copies for an evaluation are taken before this period is computed: each then starts
   // from the state x(k) the slots are about to act on.
+  record(in);
   if (phase_ == Phase::kWarming && in.k >= due_k_) start_evaluation(in);
   for (int s = 0; s < kSlots; ++s) outputs_[s] = slots_[s]->step(in);
 
   identifier_.observe(in.k, in.x, in.applied);
   watch_identification(in.k);
-  validate();
   switch (phase_) {
     case Phase::kWatching:
       watch(in.k);
@@ -213,14 +241,27 @@ void SelfTuningController::watch_identification(std::uint64_t k) {
   }
 }
 
-// Each new excited block, while a candidate waits: which B predicts it better.
-void SelfTuningController::validate() {
-  if (identifier_.blocks() == blocks_seen_) return;
-  blocks_seen_ = identifier_.blocks();
-  if (phase_ != Phase::kWarming && phase_ != Phase::kEvaluating) return;
-  validation_candidate_ += identifier_.block_error(b_candidate_);
-  validation_in_charge_ += identifier_.block_error(b_in_charge());
-  ++validation_blocks_;
+// From the period a design starts to its evaluation: the loop as the slots saw it. A gap in
+// the periods (real time) ends the recording: a replay needs every period.
+void SelfTuningController::record(const ControlInput& in) {
+  Recording& r = *recording_;
+  if (r.due) {
+    r.in_charge = slots_[in_charge_ < 0 ? 0 : in_charge_]->clone();
+    r.k0 = in.k;
+    r.x0 = in.x;
+    r.applied0 = in.applied;
+    r.periods = 0;
+    r.active = true;
+    r.due = false;
+  }
+  if (!r.active) return;
+  if (in.k != r.k0 + r.periods || r.periods == kRecordPeriods) {
+    r.active = false;
+    return;
+  }
+  r.angles_rad[r.periods] = Eigen::Vector2d(in.x[kPitch], in.x[kYaw]);
+  r.reference[r.periods] = in.reference;
+  ++r.periods;
 }
 
 void SelfTuningController::watch(std::uint64_t k) {
@@ -241,6 +282,7 @@ void SelfTuningController::watch(std::uint64_t k) {
                 100.0 * identifier_.explained(), 100.0 * change);
   say(k, TunerEvent::Kind::kDesignStarted, text);
   design_ = std::async(std::launch::async, [designer = designer_, b] { return designer(b); });
+  recording_->due = true;
   phase_ = Phase::kDesigning;
   due_k_ = k + config_.design_latency_periods;
 }
@@ -261,8 +303,6 @@ void SelfTuningController::finish_design(std::uint64_t k) {
   const int s = idle();
   slots_[s] = std::move(candidate);
   b_[s] = b_candidate_;
-  validation_blocks_ = 0;
-  validation_candidate_ = validation_in_charge_ = 0.0;
   say(k, TunerEvent::Kind::kInstalled,
       "the new design runs as the shadow in slot " + std::to_string(s));
   phase_ = Phase::kWarming;
@@ -283,9 +323,24 @@ void SelfTuningController::start_evaluation(const ControlInput& in) {
   const auto periods =
       static_cast<std::uint64_t>(std::llround(3.0 * config_.probe_hold_s / period_s));
   const double limit = config_.voltage_limit_v;
-  evaluation_ = std::async(std::launch::async, [=] {
+  Recording& rec = *recording_;
+  rec.active = false;
+  const std::shared_ptr<const Controller> recorded = rec.in_charge;
+  const std::vector<Eigen::Vector2d> angles(rec.angles_rad.begin(),
+                                            rec.angles_rad.begin() + rec.periods);
+  const std::vector<Reference> reference(rec.reference.begin(),
+                                         rec.reference.begin() + rec.periods);
+  const auto design_model = std::make_shared<LinearModel>(config_.identifier.a, b_in_charge());
+  evaluation_ = std::async(std::launch::async, [=, x0 = rec.x0, applied0 = rec.applied0,
+                                                k0 = rec.k0] {
     const PlantSimulator sim(model, 2);
     Evaluation e;
+    if (recorded) {
+      e.nrmse_identified =
+          replay_nrmse(*recorded, sim, x0, applied0, k0, period_s, angles, reference, limit);
+      e.nrmse_design = replay_nrmse(*recorded, PlantSimulator(design_model, 2), x0, applied0, k0,
+                                    period_s, angles, reference, limit);
+    }
     const Run ra = run_on_model(*a, sim, replay, in.x, in.applied, in.k, period_s, periods, limit);
     const Run rc = run_on_model(*c, sim, replay, in.x, in.applied, in.k, period_s, periods, limit);
     e.pi_in_charge = ra.pi;
@@ -303,18 +358,17 @@ void SelfTuningController::finish_evaluation(std::uint64_t k) {
   retry_after_k_ = k + config_.retry_periods;
   char text[320];
   const bool better = e.pi_candidate <= (1.0 - config_.promotion_margin) * e.pi_in_charge;
-  const double rms_c = std::sqrt(validation_candidate_ / std::max(1L, validation_blocks_));
-  const double rms_i = std::sqrt(validation_in_charge_ / std::max(1L, validation_blocks_));
-  if (validation_blocks_ < config_.min_validation_blocks) {
+  if (!(e.nrmse_identified <= config_.max_closed_loop_nrmse)) {
     std::snprintf(text, sizeof text,
-                  "not promoted: %ld excited blocks since the design, %ld needed to check that "
-                  "the identified B predicts better",
-                  validation_blocks_, config_.min_validation_blocks);
-  } else if (rms_c >= rms_i) {
+                  "not promoted: the identified model predicts the closed loop since the design "
+                  "with NRMSE %.3f (must be <= %.2f): it does not describe the rig well enough "
+                  "to trust its probe",
+                  e.nrmse_identified, config_.max_closed_loop_nrmse);
+  } else if (e.nrmse_identified >= e.nrmse_design) {
     std::snprintf(text, sizeof text,
-                  "not promoted: the identified B predicted the %ld blocks since the design no "
-                  "better than the B in charge (RMS error %.3g against %.3g rad/s)",
-                  validation_blocks_, rms_c, rms_i);
+                  "not promoted: the identified model predicts the closed loop since the design "
+                  "no better than the design's own (NRMSE %.3f against %.3f)",
+                  e.nrmse_identified, e.nrmse_design);
   } else if (!e.candidate_bounded) {
     std::snprintf(text, sizeof text,
                   "not promoted: on the identified model the new design ran away in the probe");
@@ -330,9 +384,9 @@ void SelfTuningController::finish_evaluation(std::uint64_t k) {
   } else {
     std::snprintf(text, sizeof text,
                   "promoted: predicted PI %.4f against %.4f of the design in charge in the "
-                  "probe, the identified B predicted %ld new blocks with RMS error %.3g against "
-                  "%.3g rad/s; slot %d takes charge from the next period",
-                  e.pi_candidate, e.pi_in_charge, validation_blocks_, rms_c, rms_i, idle());
+                  "probe; the identified model predicts the loop since the design with NRMSE "
+                  "%.3f (the design's own %.3f); slot %d takes charge from the next period",
+                  e.pi_candidate, e.pi_in_charge, e.nrmse_identified, e.nrmse_design, idle());
     hand_over_ = idle();
     swap_next_ = idle();
     say(k, TunerEvent::Kind::kPromoted, text, e.pi_candidate, e.pi_in_charge);

@@ -19,12 +19,16 @@
 //               model (A, B̂) from the measured state through the probe: from the command in
 //               force, a pitch step of probe_pitch, then a yaw step of probe_yaw, then back,
 //               each held probe_hold_s; the result arrives design_latency_periods later
-//   validate    meanwhile, every new excited block of data (data B̂ was not fitted to when
-//               the design started) is predicted with B̂ and with the in-charge design's B:
-//               B̂ must predict at least min_validation_blocks of them better, or the
-//               identified model is not trusted (on the nonlinear rig the best linear B
-//               wanders with the operating point, and a design on it can be worse)
-//   promote     when B̂ predicted better and the candidate's predicted PI ≤
+//   validate    from the period the design started, the closed loop is recorded (the state
+//               the slots saw, the command signal) and a copy of the design in charge is
+//               kept; at evaluation that copy is run from the recorded start on the
+//               identified model and on its own design model, through the recorded command
+//               signal, against what the rig really did. The identified model must predict
+//               the recorded closed loop with NRMSE ≤ max_closed_loop_nrmse, and better than
+//               the design's own model: the probe's prediction rests on it. (On the nonlinear
+//               model the thrust is quadratic in V: no one B describes it, and a design on
+//               the B of the moment did worse, up to ×2.4 for the MPC.)
+//   promote     when the model is valid and the candidate's predicted PI ≤
 //               (1 − promotion_margin) × the in-charge design's, and its run stayed bounded:
 //               the slots swap roles from the next period. Otherwise the candidate stays the
 //               shadow and the next try waits retry_periods.
@@ -39,6 +43,7 @@
 // itself does not allocate, except at the few periods where a copy is taken or a design is
 // installed.
 #include <array>
+#include <cmath>
 #include <functional>
 #include <future>
 #include <memory>
@@ -62,14 +67,14 @@ struct SelfTuningConfig {
   double converged_relative_std = 0.05;  // σ of every element ≤ this × max|B̂_v|
   long min_updates = 20;                 // identification blocks before the first design
   std::uint64_t design_latency_periods = 50;
-  std::uint64_t warm_periods = 100;
+  std::uint64_t warm_periods = 500;
   double probe_pitch_rad = 0.349066;  // 20°
   double probe_yaw_rad = 0.785398;    // 45°
   double probe_hold_s = 5.0;
   double promotion_margin = 0.01;
   std::uint64_t retry_periods = 1000;
   std::uint64_t pause_periods = 2500;  // without an update: said to be paused
-  long min_validation_blocks = 10;     // new excited blocks B̂ must predict before promotion
+  double max_closed_loop_nrmse = 0.2;  // the identified model's, over the recorded loop
   bool wait_for_background = true;     // lockstep: yes; real time: no
   double voltage_limit_v = 24.0;
 };
@@ -127,6 +132,19 @@ class SelfTuningController final : public Controller {
   struct Evaluation {
     double pi_in_charge = 0.0, pi_candidate = 0.0;
     bool candidate_bounded = false;
+    double nrmse_identified = INFINITY, nrmse_design = INFINITY;  // of the recorded loop
+  };
+  // The closed loop since a design started: what validates the identified model.
+  static constexpr std::size_t kRecordPeriods = 4096;
+  struct Recording {
+    std::shared_ptr<Controller> in_charge;  // a copy taken at k0, before it computed k0
+    std::uint64_t k0 = 0;
+    StateVector x0 = StateVector::Zero();
+    InputVector applied0 = InputVector::Zero();
+    std::array<Eigen::Vector2d, kRecordPeriods> angles_rad{};  // (θp, θy) seen at k0 + i
+    std::array<Reference, kRecordPeriods> reference{};
+    std::size_t periods = 0;
+    bool active = false, due = false;
   };
 
   int idle() const { return in_charge_ == 1 ? 0 : 1; }
@@ -134,7 +152,7 @@ class SelfTuningController final : public Controller {
   bool due(std::future<T>& f, std::uint64_t k) const;
   void watch(std::uint64_t k);
   void watch_identification(std::uint64_t k);
-  void validate();
+  void record(const ControlInput& in);
   void start_evaluation(const ControlInput& in);
   void finish_design(std::uint64_t k);
   void finish_evaluation(std::uint64_t k);
@@ -157,8 +175,7 @@ class SelfTuningController final : public Controller {
   std::future<std::unique_ptr<Controller>> design_;
   std::future<Evaluation> evaluation_;
   bool frozen_said_ = false, paused_ = false;
-  long blocks_seen_ = 0, validation_blocks_ = 0;
-  double validation_candidate_ = 0.0, validation_in_charge_ = 0.0;  // Σ squared errors
+  std::unique_ptr<Recording> recording_ = std::make_unique<Recording>();
   long updates_seen_ = 0;
   std::uint64_t last_update_k_ = 0;
   std::vector<TunerEvent> events_;

@@ -22,8 +22,15 @@ namespace aero {
 namespace {
 
 const std::string kConfig = AERO_CONFIG_DIR;
-const std::vector<std::string> kControllers = {
-    "cascade", "lqr", "mpc", "mrac", "mrac_mit", "mrac_normalized", "mrac_fixed"};
+const std::vector<std::string> kControllers = {"cascade",
+                                               "lqr",
+                                               "mpc",
+                                               "mrac",
+                                               "mrac_mit",
+                                               "mrac_normalized",
+                                               "mrac_fixed",
+                                               "lqr_self_tuning",
+                                               "mpc_self_tuning"};
 
 std::unique_ptr<Controller> make(const std::string& name, const std::string& dir = kConfig) {
   return make_controller(load_controller_config(dir + "/controllers/" + name + ".pbtxt"), dir);

@@ -177,6 +177,8 @@ double bound_of(const std::string& plant_file) {
   return compute_bound(sim, s, BoundOptions{}).performance_index;
 }
 
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
 int count(const std::vector<TunerEvent>& events, TunerEvent::Kind kind) {
   int n = 0;
   for (const auto& e : events) n += e.kind == kind;
@@ -282,6 +284,39 @@ TEST(SelfTuning, AnUnstableDesignIsNeverPromoted) {
   EXPECT_LT(r.performance_index, 10.0);
 }
 
+// On the nonlinear model the thrust is quadratic in V: no one B describes it. The identified
+// model must predict the recorded closed loop before its design may take charge; without that
+// check the self-tuning MPC promoted designs that made nonlinear Test 2 2.4 times worse.
+TEST(SelfTuning, AModelThatDoesNotPredictTheClosedLoopPromotesNothingHarmful) {
+  const std::string dir = ::testing::TempDir() + "/st_nrmse";
+  std::filesystem::remove_all(dir);
+  std::filesystem::copy(kConfig, dir, std::filesystem::copy_options::recursive);
+  std::string text;
+  {
+    std::ifstream in(dir + "/controllers/mpc_self_tuning.pbtxt");
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto at = text.find("max_closed_loop_nrmse: 0.2");
+  ASSERT_NE(at, std::string::npos);
+  write(dir + "/controllers/unchecked.pbtxt", text.replace(at, 26, "max_closed_loop_nrmse: 1e9"));
+  const auto run = [&](const std::string& controller) {
+    const auto plant = config::load_plant(dir + "/plant/nonlinear_damaged.pbtxt");
+    const Scenario s = config::load_scenario(dir + "/scenarios/test1.pbtxt");
+    auto c =
+        make_controller(load_controller_config(dir + "/controllers/" + controller + ".pbtxt"), dir);
+    IdealSensors sensors;
+    PassthroughEstimator estimator;
+    return run_closed_loop(s, PlantSimulator(plant.model, integration_substeps(s.period_s)),
+                           sensors, estimator, *c)
+        .performance_index;
+  };
+  const double fixed = run("mpc"), checked = run("mpc_self_tuning"), unchecked = run("unchecked");
+  std::printf("nonlinear Test 2, ideal sensors: mpc %.4f, self-tuning %.4f, unchecked %.4f\n",
+              fixed, checked, unchecked);
+  EXPECT_LT(checked, 1.01 * fixed);
+  EXPECT_GT(unchecked, 1.5 * fixed);
+}
+
 // Identification without excitation says so, and says when it learns again.
 TEST(SelfTuning, SaysWhenExcitationIsLostAndWhenItIsBack) {
   const CaseRun st = run_case("lqr_self_tuning", "plant/linear.pbtxt");
@@ -291,8 +326,6 @@ TEST(SelfTuning, SaysWhenExcitationIsLostAndWhenItIsBack) {
   EXPECT_EQ(st.events[1].kind, TunerEvent::Kind::kResumed);  // the pitch step at 5 s
   EXPECT_GE(st.events[1].k, 2500u);
 }
-
-void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
 // Bad tuning files are named by file and field.
 TEST(SelfTuning, BadTuningFilesNameTheFileAndField) {
