@@ -8,6 +8,7 @@
 #include "aero/loop/command_authority.h"
 #include "aero/loop/start_barrier.h"
 #include "aero/service/cli.h"
+#include "aero/service/hop_clock.h"
 #include "aero/service/notify.h"
 
 namespace aero::controller {
@@ -83,6 +84,16 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
   }
 }
 
+void ControllerNode::stamp(msg::Command& c) const {
+  const StateTimes& t = state_times_[c.k() % state_times_.size()];
+  if (t.k == c.k()) {
+    c.sensors_taken_ns(t.sensors_taken_ns);
+    c.state_written_ns(t.written_ns);
+    c.state_taken_ns(t.taken_ns);
+  }
+  c.written_ns(service::hop_clock_ns());
+}
+
 msg::Command ControllerNode::command_of(const std::string& id, std::uint64_t k,
                                         const ControlOutput& out, std::int64_t compute_ns) const {
   msg::Command c;
@@ -101,6 +112,7 @@ void ControllerNode::write_slots(std::uint64_t k, std::int64_t compute_ns) {
   for (int s = 0; s < SelfTuningController::kSlots; ++s) {
     msg::Command c = command_of(ids[s], k, tuner_->slot_output(s), compute_ns);
     if (tuner_->hand_over() && s == tuner_->in_charge()) c.hand_over_to(ids[*tuner_->hand_over()]);
+    stamp(c);
     (s == 0 ? command_ : second_->command).write(c);
     if (s == 0) last_command_ = c;
   }
@@ -139,6 +151,7 @@ void ControllerNode::compute(const loop::StepInput& in) {
     if (inject_nan_from_k_ >= 0 && in.state.k >= static_cast<std::uint64_t>(inject_nan_from_k_)) {
       c.v0_v(std::nan(""));  // fault injection for the tests (--inject-nan-from)
     }
+    stamp(c);
     command_.write(c);
     last_command_ = c;
   }
@@ -174,8 +187,11 @@ bool ControllerNode::heard() {
 void ControllerNode::take_states() {
   const bool lockstep = timing_.mode == dds::TimingMode::kLockstep;
   const bool heard_now = heard();
+  const std::int64_t taken_ns = service::hop_clock_ns();
   const bool got_state = state_.take_all([&](const msg::State& s, const fdds::SampleInfo& info) {
     if (!heard_now || !estimator_.admit(info)) return;
+    state_times_[s.k() % state_times_.size()] = {s.k(), s.sensors_taken_ns(), s.written_ns(),
+                                                 taken_ns};
     if (lockstep)
       lockstep_.add(dds::step_input(s));
     else

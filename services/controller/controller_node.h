@@ -7,6 +7,7 @@
 // the loop, "<id>-a" and "<id>-b", one per slot: both are computed in one step from the
 // first id's state stream, each slot's command goes out under its id, and a promotion is the
 // hand-over the slot in charge asks for in its command (the plant's select path).
+#include <array>
 #include <chrono>
 #include <memory>
 
@@ -50,6 +51,14 @@ class ControllerNode {
   void follow_in_charge();
 
   struct SecondSlot;
+  // The diagnostic times of the states taken lately (service/hop_clock.h), by k mod the size:
+  // each command carries those of the state it answers, for the plant's per-hop budget.
+  struct StateTimes {
+    std::uint64_t k = ~0ull;
+    std::int64_t sensors_taken_ns = 0, written_ns = 0, taken_ns = 0;
+  };
+  void stamp(msg::Command& c) const;
+  std::array<StateTimes, 64> state_times_{};
 
   std::string id_;  // the first (or only) id on the wire
   std::unique_ptr<Controller> controller_;

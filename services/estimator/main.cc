@@ -6,6 +6,7 @@
 #include "aero/dds/convert.h"
 #include "aero/dds/one_writer.h"
 #include "aero/estimation/estimator.h"
+#include "aero/service/hop_clock.h"
 #include "aero/service/cli.h"
 #include "aero/service/notify.h"
 #include "aero/service/peer_reporter.h"
@@ -73,6 +74,7 @@ class EstimatorNode {
       state_.write(last_state_);
       return;
     }
+    const std::int64_t taken_ns = service::hop_clock_ns();
     const SensorReading reading = aero::dds::from_msg(m);
     const Estimate e = estimator_->update(reading);
     if (e.mode != last_mode_) {
@@ -84,6 +86,8 @@ class EstimatorNode {
       return;
     }
     last_state_ = aero::dds::to_msg(e, reading.applied);
+    last_state_.sensors_taken_ns(taken_ns);
+    last_state_.written_ns(service::hop_clock_ns());
     state_.write(last_state_);
     ++published_;
   }

@@ -10,6 +10,7 @@
 #include "aero/dds/convert.h"
 #include "aero/loop/command_authority.h"
 #include "aero/service/cli.h"
+#include "aero/service/hop_clock.h"
 #include "aero/service/notify.h"
 
 namespace aero::plant {
@@ -192,6 +193,11 @@ void PlantNode::take_commands(std::uint64_t k) {
     }
     const loop::Offer offer =
         arbiter_.offer(id, c.k(), dds::voltages(c), c.hand_over_to().to_string());
+    if (offer == loop::Offer::kAccepted && c.k() == k && id == arbiter_.active() && hops_k_ != k) {
+      hops_.add({sensors_written_ns_, c.sensors_taken_ns(), c.state_written_ns(),
+                 c.state_taken_ns(), c.written_ns(), service::hop_clock_ns()});
+      hops_k_ = k;
+    }
     if (offer != loop::Offer::kUnknown && offer != loop::Offer::kFuture) return;
     // Said once per writer id; every one is counted (Arbiter::unknown_commands, future_commands).
     if (std::find(rejected_.begin(), rejected_.end(), id) != rejected_.end()) return;
@@ -244,7 +250,9 @@ void PlantNode::apply_scripted_selects(std::int64_t t_ns) {
 
 bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point until,
                          bool wait_for_all, Clock::duration resend_every) {
-  const msg::Sensors sample = dds::to_msg(backend_->read(k, t_ns), backend_->truth());
+  msg::Sensors sample = dds::to_msg(backend_->read(k, t_ns), backend_->truth());
+  sensors_written_ns_ = service::hop_clock_ns();
+  sample.written_ns(sensors_written_ns_);
   sensors_.write(sample);
   sensors_written_ = Clock::now();
   const bool resend = resend_every > Clock::duration::zero();
@@ -351,13 +359,14 @@ void PlantNode::write_latency_report() const {
       "loop latency sensors->command: p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over "
       "{} periods; {} overruns",
       pct(0.5), pct(0.99), v.back() * 1e-3, v.size(), overruns_);
+  if (hops_.periods() > 0) spdlog::info("per hop (p50 / p99): {}", hops_.line());
   if (config_.latency_out.empty()) return;
   std::ofstream out(config_.latency_out);
   // `periods`: those the one in charge answered within their window, of `run_periods`.
   out << "{\"periods\":" << v.size() << ",\"run_periods\":" << config_.steps
       << ",\"p50_us\":" << pct(0.5) << ",\"p99_us\":" << pct(0.99)
       << ",\"max_us\":" << v.back() * 1e-3 << ",\"overruns\":" << overruns_
-      << ",\"missed_steps\":" << missed_steps_ << "}\n";
+      << ",\"missed_steps\":" << missed_steps_ << ",\"hops_us\":" << hops_.json() << "}\n";
 }
 
 int PlantNode::run() {

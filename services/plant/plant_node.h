@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "aero/loop/hop_budget.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/loop/arbiter.h"
@@ -88,6 +89,9 @@ class PlantNode {
   std::vector<std::int64_t> latency_ns_;  // sensors written → command of the one in charge
   std::uint64_t overruns_ = 0;
   Clock::time_point sensors_written_{};
+  std::int64_t sensors_written_ns_ = 0;  // the same instant, on the hop clock
+  loop::HopBudget hops_;                      // the period's budget, hop by hop (hop_budget.h)
+  std::uint64_t hops_k_ = ~0ull;         // the period whose hops are in
 };
 
 }  // namespace aero::plant

@@ -16,7 +16,9 @@ usage: tools/aero bench [--out DIR] [--quick]
 
 Writes DIR/bench.json:
   loop      real-time loop latency (sensors written -> command of the one in charge at the
-            plant) p50/p99/max at 500 Hz and 1 kHz with 1 and 4 controllers, over the periods
+            plant) p50/p99/max at 500 Hz and 1 kHz with 1 and 4 controllers, and hops_us: the
+            same period hop by hop (sensors_transit, estimator, state_transit, controller,
+            command_transit; docs/DESIGN.md, "The budget of a period"), over the periods
             answered within 80% of the period (periods_answered_in_window of periods), lost
             samples, failovers (deadline 50 periods, so the VM's stalls do not end the
             measurement), CPU per process, and the ratio to a bare DDS hop
@@ -57,6 +59,7 @@ loop_case() {  # name rate args...
     --argjson cpu "$(cpu_json "$out/$name")" \
     '{rate_hz: '"$rate"', controllers: ($s[0].controllers | length),
       latency_us: {p50: $lat.p50_us, p99: $lat.p99_us, max: $lat.max_us}, overruns: $lat.overruns,
+      hops_us: ($lat.hops_us // null),
       periods_answered_in_window: $lat.periods, periods: $lat.run_periods,
       missing_periods: $s[0].lost_samples, lost_in_transit: $s[0].lost_in_transit,
       failovers: $s[0].failovers,
