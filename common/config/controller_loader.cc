@@ -222,6 +222,21 @@ SelfTuningConfig self_tuning_config(const TextProtoFile& file, const config::Sel
   return c;
 }
 
+// The design of `base` again on another B: what the self-tuning controller's slots run. Also
+// fills what the tuner takes from the design (its model, its voltage limit).
+template <class Design, class Config>
+Designer redesign(const Config& base, const char* variant, SelfTuningConfig* c) {
+  c->variant = variant;
+  c->identifier.a = base.a;
+  c->identifier.b_prior = base.b;
+  c->voltage_limit_v = base.voltage_limit_v;
+  return [base](const InputMatrix& b) -> std::unique_ptr<Controller> {
+    Config d = base;
+    d.b = b;
+    return std::make_unique<Design>(d);
+  };
+}
+
 // Both slots of the self-tuning controller start from the config's lqr or mpc design; every
 // re-design is that design with the identified B.
 std::unique_ptr<Controller> make_self_tuning(const TextProtoFile& file,
@@ -235,27 +250,10 @@ std::unique_ptr<Controller> make_self_tuning(const TextProtoFile& file,
   Designer designer;
   if (proto.has_lqr()) {
     const LqrConfig base = lqr_config(file, proto.lqr(), config_dir);
-    c.variant = "lqr";
-    c.identifier.a = base.a;
-    c.identifier.b_prior = base.b;
+    designer = redesign<LqrController>(base, "lqr", &c);
     c.identifier.period_s = base.control_period_s;
-    c.voltage_limit_v = base.voltage_limit_v;
-    designer = [base](const InputMatrix& b) -> std::unique_ptr<Controller> {
-      LqrConfig d = base;
-      d.b = b;
-      return std::make_unique<LqrController>(d);
-    };
   } else {
-    const MpcConfig base = mpc_config(file, proto.mpc(), config_dir);
-    c.variant = "mpc";
-    c.identifier.a = base.a;
-    c.identifier.b_prior = base.b;
-    c.voltage_limit_v = base.voltage_limit_v;
-    designer = [base](const InputMatrix& b) -> std::unique_ptr<Controller> {
-      MpcConfig d = base;
-      d.b = b;
-      return std::make_unique<MpcController>(d);
-    };
+    designer = redesign<MpcController>(mpc_config(file, proto.mpc(), config_dir), "mpc", &c);
   }
   try {
     return std::make_unique<SelfTuningController>(c, designer, c.identifier.b_prior);

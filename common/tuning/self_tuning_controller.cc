@@ -24,60 +24,81 @@ struct Run {
   bool bounded = true;
 };
 
-// One copy in charge of the identified model over the replayed command signal, from x0 (ideal
-// state, the plant's ±limit gate): the evaluation of a slot.
-Run run_on_model(Controller& c, const PlantSimulator& sim, const std::vector<ReplayStep>& replay,
-                 StateVector x, InputVector applied, std::uint64_t k0, double period_s,
-                 std::uint64_t periods, double limit_v) {
+// A copy of a slot in charge of a simulated plant, period by period: the ideal state in, the
+// plant's ±limit gate on the way out. What the probe and the replay of the recorded loop run.
+class ModelLoop {
+ public:
+  ModelLoop(Controller& c, const PlantSimulator& sim, const StateVector& x,
+            const InputVector& applied, std::uint64_t k0, double period_s, double limit_v)
+      : c_(c),
+        sim_(sim),
+        x_(x),
+        applied_(applied),
+        k_(k0),
+        period_s_(period_s),
+        limit_v_(limit_v) {}
+
+  const StateVector& x() const { return x_; }
+  // One period under the command signal r.
+  void step(const Reference& r) {
+    ControlInput in;
+    in.k = k_++;
+    in.period_s = period_s_;
+    in.x = x_;
+    in.reference = r;
+    in.applied = applied_;
+    applied_ = c_.step(in).u.cwiseMax(-limit_v_).cwiseMin(limit_v_);
+    x_ = sim_.advance(x_, applied_, period_s_);
+  }
+
+ private:
+  Controller& c_;
+  const PlantSimulator& sim_;
+  StateVector x_;
+  InputVector applied_;
+  std::uint64_t k_;
+  double period_s_, limit_v_;
+};
+
+// One copy in charge of the identified model through the probe: its performance index
+// (Eq. 159), infinite when it runs away.
+Run run_on_model(Controller& c, const PlantSimulator& sim, const std::vector<ReplayStep>& probe,
+                 const StateVector& x0, const InputVector& applied, std::uint64_t k0,
+                 double period_s, std::uint64_t periods, double limit_v) {
   constexpr double kPitchBound_rad = 1.2;  // past the AERO's travel: the loop ran away
+  ModelLoop loop(c, sim, x0, applied, k0, period_s, limit_v);
   Run run;
   std::size_t next = 0;
-  Reference r = replay.empty() ? Reference{} : replay.front().reference;
+  Reference r = probe.empty() ? Reference{} : probe.front().reference;
   for (std::uint64_t j = 0; j < periods; ++j) {
     const auto t_ns = static_cast<std::int64_t>(std::llround(j * period_s * 1e9));
-    while (next < replay.size() && replay[next].offset_ns <= t_ns) r = replay[next++].reference;
-    ControlInput in;
-    in.k = k0 + j;
-    in.period_s = period_s;
-    in.x = x;
-    in.reference = r;
-    in.applied = applied;
-    applied = c.step(in).u.cwiseMax(-limit_v).cwiseMin(limit_v);
-    x = sim.advance(x, applied, period_s);
+    while (next < probe.size() && probe[next].offset_ns <= t_ns) r = probe[next++].reference;
+    loop.step(r);
+    const StateVector& x = loop.x();
     const double ep = r.pitch_rad - x[kPitch], ey = r.yaw_rad - x[kYaw];
     run.pi += (ep * ep + ey * ey) * period_s;
-    if (!x.allFinite() || std::abs(x[kPitch]) > kPitchBound_rad) {
-      run.bounded = false;
-      run.pi = INFINITY;
-      break;
-    }
+    if (!x.allFinite() || std::abs(x[kPitch]) > kPitchBound_rad) return {INFINITY, false};
   }
   return run;
 }
 
 // The recorded closed loop again, from its start, with a copy of the design that was in charge
 // on `sim`: NRMSE of the angles against the recorded ones, ‖y − ŷ‖ / ‖y − ȳ‖ over both axes.
-double replay_nrmse(const Controller& in_charge, const PlantSimulator& sim, StateVector x,
-                    InputVector applied, std::uint64_t k0, double period_s,
+double replay_nrmse(const Controller& in_charge, const PlantSimulator& sim, const StateVector& x0,
+                    const InputVector& applied, std::uint64_t k0, double period_s,
                     const std::vector<Eigen::Vector2d>& angles,
                     const std::vector<Reference>& reference, double limit_v) {
   if (angles.size() < 2) return INFINITY;
   const std::unique_ptr<Controller> c = in_charge.clone();
+  ModelLoop loop(*c, sim, x0, applied, k0, period_s, limit_v);
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   for (const auto& y : angles) mean += y / static_cast<double>(angles.size());
   double error = 0.0, spread = 0.0;
   for (std::size_t i = 0; i < angles.size(); ++i) {
-    error += (angles[i] - Eigen::Vector2d(x[kPitch], x[kYaw])).squaredNorm();
+    error += (angles[i] - Eigen::Vector2d(loop.x()[kPitch], loop.x()[kYaw])).squaredNorm();
     spread += (angles[i] - mean).squaredNorm();
-    ControlInput in;
-    in.k = k0 + i;
-    in.period_s = period_s;
-    in.x = x;
-    in.reference = reference[i];
-    in.applied = applied;
-    applied = c->step(in).u.cwiseMax(-limit_v).cwiseMin(limit_v);
-    x = sim.advance(x, applied, period_s);
-    if (!x.allFinite()) return INFINITY;
+    loop.step(reference[i]);
+    if (!loop.x().allFinite()) return INFINITY;
   }
   return spread > 0.0 ? std::sqrt(error / spread) : INFINITY;
 }

@@ -205,56 +205,50 @@ int main(int argc, char** argv) {
     js << "  \"scenario\": {\"name\": \"" << test1.name << "\", \"plant\": \"nonlinear\", "
        << "\"periods\": " << test1.steps() << ", \"period_s\": " << num(test1.period_s, 4)
        << "},\n";
-    std::ostringstream steps_js, mpc_js;
-    const std::vector<std::string> names = {"cascade", "lqr", "mpc", "mrac"};
-    for (std::size_t n = 0; n < names.size(); ++n) {
-      const std::string& name = names[n];
-      std::cerr << "aero_bench_core: " << name << " over Test 1 ... " << std::flush;
+    // One controller over Test 1 on `on`, every step() timed; `more` sees the timings.
+    const auto timed_run = [&](const std::string& name, const PlantSimulator& on,
+                               const std::string& case_name, const auto& more) {
+      std::cerr << "aero_bench_core: " << name << " over " << case_name << " ... " << std::flush;
       auto controller = make_controller(
           load_controller_config(config_dir + "/controllers/" + name + ".pbtxt"), config_dir);
       TimedController timed(*controller, test1.steps());
       IdealSensors sensors;
       PassthroughEstimator estimator;
-      const ClosedLoopResult r = run_closed_loop(test1, sim, sensors, estimator, timed);
+      const ClosedLoopResult r = run_closed_loop(test1, on, sensors, estimator, timed);
       const Stats s = stats(timed.step_us_);
       std::cerr << "step p50 " << num(s.p50) << " us, p99 " << num(s.p99) << " us, max "
                 << num(s.max) << " us (PI " << num(r.performance_index) << ")\n";
-      steps_js << "    \"" << name << "\": " << json(s) << (n + 1 < names.size() ? "," : "")
-               << "\n";
-      if (!timed.qp_iterations_.empty()) {
+      more(timed);
+      return s;
+    };
+    std::ostringstream steps_js, mpc_js;
+    const std::vector<std::string> names = {"cascade", "lqr", "mpc", "mrac"};
+    for (std::size_t n = 0; n < names.size(); ++n) {
+      const Stats s = timed_run(names[n], sim, "Test 1", [&](const TimedController& timed) {
+        if (timed.qp_iterations_.empty()) return;
         const Stats q = stats(timed.qp_iterations_);
         mpc_js << "  \"mpc_sample_step_us\": " << json(stats(timed.sample_us_)) << ",\n"
                << "  \"mpc_qp_iterations\": " << json(q, 1) << ",\n";
         std::cerr << "aero_bench_core: mpc QP iterations p50 " << num(q.p50, 0) << ", p99 "
                   << num(q.p99, 0) << ", max " << num(q.max, 0) << " over " << q.samples
                   << " MPC samples\n";
-      }
+      });
+      steps_js << "    \"" << names[n] << "\": " << json(s) << (n + 1 < names.size() ? "," : "")
+               << "\n";
     }
     js << "  \"controller_step_us\": {\n" << steps_js.str() << "  },\n" << mpc_js.str();
 
     // The self-tuning controllers where they re-tune: linear Test 2 (both slots, the RLS, and
     // the periods that copy a slot or install a design), beside the fixed designs.
-    {
-      const auto damaged = config::load_plant(config_dir + "/plant/linear_damaged.pbtxt");
-      const PlantSimulator dsim(damaged.model, integration_substeps(test1.period_s));
-      const std::vector<std::string> tuned = {"lqr", "lqr_self_tuning", "mpc", "mpc_self_tuning"};
-      js << "  \"controller_step_us_linear_test2\": {\n";
-      for (std::size_t n = 0; n < tuned.size(); ++n) {
-        std::cerr << "aero_bench_core: " << tuned[n] << " over linear Test 2 ... " << std::flush;
-        auto controller = make_controller(
-            load_controller_config(config_dir + "/controllers/" + tuned[n] + ".pbtxt"), config_dir);
-        TimedController timed(*controller, test1.steps());
-        IdealSensors sensors;
-        PassthroughEstimator estimator;
-        const ClosedLoopResult r = run_closed_loop(test1, dsim, sensors, estimator, timed);
-        const Stats st = stats(timed.step_us_);
-        std::cerr << "step p50 " << num(st.p50) << " us, p99 " << num(st.p99) << " us, max "
-                  << num(st.max) << " us (PI " << num(r.performance_index) << ")\n";
-        js << "    \"" << tuned[n] << "\": " << json(st) << (n + 1 < tuned.size() ? "," : "")
-           << "\n";
-      }
-      js << "  },\n";
+    const auto damaged = config::load_plant(config_dir + "/plant/linear_damaged.pbtxt");
+    const PlantSimulator dsim(damaged.model, integration_substeps(test1.period_s));
+    const std::vector<std::string> tuned = {"lqr", "lqr_self_tuning", "mpc", "mpc_self_tuning"};
+    js << "  \"controller_step_us_linear_test2\": {\n";
+    for (std::size_t n = 0; n < tuned.size(); ++n) {
+      const Stats s = timed_run(tuned[n], dsim, "linear Test 2", [](const TimedController&) {});
+      js << "    \"" << tuned[n] << "\": " << json(s) << (n + 1 < tuned.size() ? "," : "") << "\n";
     }
+    js << "  },\n";
 
     // Estimators on the AERO sensor stream.
     const auto sensors =
