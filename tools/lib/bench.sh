@@ -16,7 +16,8 @@ usage: tools/aero bench [--out DIR] [--quick]
 
 Writes DIR/bench.json:
   loop      real-time loop latency (sensors written -> command of the one in charge at the
-            plant) p50/p99/max at 500 Hz and 1 kHz with 1 and 4 controllers, and hops_us: the
+            plant) p50/p99/max at 500 Hz with 1 and 4 controllers and at 1 kHz with 1, 2, 4
+            and 8 (what each shadow costs the one in charge), and hops_us: the
             same period hop by hop (sensors_transit, estimator, state_transit, controller,
             command_transit; docs/DESIGN.md, "The budget of a period"), over the periods
             answered within 80% of the period (periods_answered_in_window of periods), lost
@@ -121,6 +122,9 @@ if ((quick == 0)); then
   loop_case loop_500hz_4 500 "${four[@]}"
   loop_case loop_1khz_1 1000
   loop_case loop_1khz_4 1000 "${four[@]}"
+  # What each shadow costs the one in charge (issue 16, item 4): 1 kHz with 2 and 8 too.
+  loop_case loop_1khz_2 1000 --active cascade --shadow lqr
+  loop_case loop_1khz_8 1000 --active cascade --shadow lqr,mpc,mrac,mrac_mit,mrac_normalized,mrac_fixed,lqr_thesis
 fi
 lockstep_case lockstep_1
 ((quick)) || lockstep_case lockstep_4 "${four[@]}"
