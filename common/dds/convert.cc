@@ -187,6 +187,24 @@ const char* to_string(msg::PlantMode mode) {
 }
 
 InputVector voltages(const msg::Command& m) { return {m.v0_v(), m.v1_v()}; }
+
+msg::Sensors for_digest(msg::Sensors m) {
+  m.written_ns(0);
+  return m;
+}
+msg::State for_digest(msg::State m) {
+  m.sensors_taken_ns(0);
+  m.written_ns(0);
+  return m;
+}
+msg::Command for_digest(msg::Command m) {
+  m.compute_ns(0);
+  m.sensors_taken_ns(0);
+  m.state_written_ns(0);
+  m.state_taken_ns(0);
+  m.written_ns(0);
+  return m;
+}
 InputVector voltages(const msg::Applied& m) { return {m.v0_v(), m.v1_v()}; }
 
 }  // namespace aero::dds

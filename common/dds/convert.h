@@ -31,6 +31,11 @@ msg::Setpoint to_msg(const SetpointStep& step, std::uint32_t index, std::uint32_
 SetpointStep from_msg(const msg::Setpoint& m);
 
 InputVector voltages(const msg::Command& m);
+// The sample as the run's digest sees it: the wall-clock diagnostics (compute_ns, the hop
+// times *_ns of the latency budget) zeroed. They are logged, never part of what a run computed.
+msg::Sensors for_digest(msg::Sensors m);
+msg::State for_digest(msg::State m);
+msg::Command for_digest(msg::Command m);
 InputVector voltages(const msg::Applied& m);
 
 }  // namespace aero::dds

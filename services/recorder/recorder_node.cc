@@ -148,7 +148,7 @@ void RecorderNode::take_all() {
       first_sample_ = Clock::now();
     }
     if (!scorer_.add_sensors(m.k())) return;
-    record<dds::SensorsTopic>("plant", m.k(), m.t_ns(), m, m);
+    record<dds::SensorsTopic>("plant", m.k(), m.t_ns(), m, dds::for_digest(m));
     if (m.has_truth()) {
       any_truth_ = true;
       scorer_.add_truth(m.k(), m.t_ns(), m.true_pitch_rad(), m.true_yaw_rad());
@@ -162,7 +162,7 @@ void RecorderNode::take_all() {
     if (!estimator_state_.admit(info)) return;
     sent(dds::StateTopic::kName, "estimator", info);
     if (!scorer_.add_state(m.k())) return;
-    record<dds::StateTopic>("estimator", m.k(), m.t_ns(), m, m);
+    record<dds::StateTopic>("estimator", m.k(), m.t_ns(), m, dds::for_digest(m));
     measured_[m.k()].estimate = dds::state_vector(m);
     measured_[m.k()].has_estimate = true;
   });
@@ -179,10 +179,7 @@ void RecorderNode::take_all() {
     // key) say nothing of what the run's stream lost on the way.
     if (m.k() < config_.scenario.steps()) sent(dds::CommandTopic::kName, id, info);
     if (!scorer_.add_command(id, m.k(), dds::voltages(m))) return;
-    // compute_ns is a wall-clock measurement: it is logged, never part of the digest.
-    msg::Command normalized = m;
-    normalized.compute_ns(0);
-    record<dds::CommandTopic>(id, m.k(), 0, m, normalized);
+    record<dds::CommandTopic>(id, m.k(), 0, m, dds::for_digest(m));
   });
   applied_.take_all([&](const msg::Applied& m, const fdds::SampleInfo& info) {
     if (!plant_applied_.admit(info)) return;
