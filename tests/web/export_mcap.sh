@@ -40,9 +40,22 @@ if [[ -n "$max_pitch" ]]; then
 fi
 
 # A damaged file is refused by the npm reader itself: one byte flipped in the middle of the
-# file, inside a chunk (the schemas, the IDL, fill the first few tens of kB).
+# largest chunk. Found by walking the records (opcode, 8-byte length, content; 0x06 a Chunk):
+# the middle of the file can fall on a message index between chunks, which has no CRC of its
+# own (only the data section's, which read_mcap.mjs checks apart).
+in_chunk=$(node -e '
+  const b = require("fs").readFileSync(process.argv[1]);
+  let at = 8, best = null;
+  while (at + 9 <= b.length) {
+    const op = b[at], len = Number(b.readBigUInt64LE(at + 1));
+    if (op === 0x06 && (best === null || len > best.len)) best = { at, len };
+    if (op === 0x0f) break;  // DataEnd: the summary follows
+    at += 9 + len;
+  }
+  if (best === null) process.exit(1);
+  console.log(best.at + 9 + Math.floor(best.len / 2));' "$TMP/run.mcap") || fail "no chunk in the MCAP file"
 cp "$TMP/run.mcap" "$TMP/bad.mcap"
-printf '\xff' | dd of="$TMP/bad.mcap" bs=1 seek=$(( $(stat -c %s "$TMP/run.mcap") / 2 )) conv=notrunc status=none
+printf '\xff' | dd of="$TMP/bad.mcap" bs=1 seek="$in_chunk" conv=notrunc status=none
 if node "$ROOT/web/tests/read_mcap.mjs" "$TMP/bad.mcap" >/dev/null 2>"$TMP/bad.err"; then
   fail "a damaged MCAP file read as good"
 fi
