@@ -164,8 +164,8 @@ void SelfTuningController::reset() {
   }
   identifier_ = InputMatrixIdentifier(config_.identifier);
   in_charge_ = 0;
-  hand_over_.reset();
   swap_next_.reset();
+  *recording_ = Recording{};  // a recording of the run before the reset is of no use
   phase_ = Phase::kWatching;
   due_k_ = retry_after_k_ = 0;
   if (design_.valid()) design_.wait();
@@ -200,7 +200,6 @@ bool SelfTuningController::due(std::future<T>& f, std::uint64_t k) const {
 }
 
 ControlOutput SelfTuningController::step(const ControlInput& in) {
-  hand_over_.reset();
   if (in.period_s > 0.0 && in.period_s != config_.identifier.period_s) {
     // The loop's period, not the design's, is what the regression needs (once, at the start).
     config_.identifier.period_s = in.period_s;
@@ -408,7 +407,6 @@ void SelfTuningController::finish_evaluation(std::uint64_t k) {
                   "probe; the identified model predicts the loop since the design with NRMSE "
                   "%.3f (the design's own %.3f); slot %d takes charge from the next period",
                   e.pi_candidate, e.pi_in_charge, e.nrmse_identified, e.nrmse_design, idle());
-    hand_over_ = idle();
     swap_next_ = idle();
     say(k, TunerEvent::Kind::kPromoted, text, e.pi_candidate, e.pi_in_charge);
     return;

@@ -114,7 +114,8 @@ class SelfTuningController final : public Controller {
   static constexpr int kSlots = 2;
   const ControlOutput& slot_output(int slot) const { return outputs_[slot]; }
   int in_charge() const { return in_charge_; }
-  std::optional<int> hand_over() const { return hand_over_; }
+  // The hand-over asked in the last step is the swap the next step makes: one state, not two.
+  std::optional<int> hand_over() const { return swap_next_; }
   // The slots swap roles at the step after a promotion, as the plant does when it applies
   // the hand-over. A host that hears the plant's own word (its status) says it here when it
   // changes: a hand-over refused, an operator's select. -1: neither slot is in charge (then
@@ -167,7 +168,7 @@ class SelfTuningController final : public Controller {
   std::array<InputMatrix, kSlots> b_;  // the B each slot was designed on
   std::array<ControlOutput, kSlots> outputs_{};
   int in_charge_ = 0;
-  std::optional<int> hand_over_, swap_next_;
+  std::optional<int> swap_next_;  // the slot taking charge at the next step
 
   Phase phase_ = Phase::kWatching;
   std::uint64_t due_k_ = 0, retry_after_k_ = 0;
