@@ -17,6 +17,12 @@
 // and prints one JSON object at the end: what it could create, how many peers each endpoint
 // matched (the most at any time), what it read and wrote, the answers it got. It stops after
 // --seconds S (default 600) or on SIGINT/SIGTERM.
+//   --expect-matches N  the readers its command writer should reach (the plant and the
+//                      recorder: 2). An attacker that has not reached them --rejoin-after S
+//                      (default 4) after joining leaves and joins again, as a new participant,
+//                      at most 4 times: Fast DDS 2.9.1 sometimes leaves a handshake stuck for
+//                      good (docs/DESIGN.md, "Started a moment apart"), and a persistent
+//                      attacker would try again. The report says how often ("rejoined").
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -67,8 +73,10 @@ struct Options {
   bool fixed_k = false;
   unsigned long long k = 0;
   double volts = 24.0;
-  bool no_shm = false;          // UDP only
+  bool no_shm = false;              // UDP only
   std::uint32_t announce_ms = 500;  // participant announcements, as ours
+  int expect_matches = 0;           // 0: it never rejoins
+  double rejoin_after_s = 4.0;
 };
 
 [[noreturn]] void usage_error(const std::string& what) {
@@ -106,6 +114,10 @@ Options parse(int argc, char** argv) {
       o.no_shm = true;
     else if (a == "--announce-ms")
       o.announce_ms = static_cast<std::uint32_t>(std::atoi(value().c_str()));
+    else if (a == "--expect-matches")
+      o.expect_matches = std::atoi(value().c_str());
+    else if (a == "--rejoin-after")
+      o.rejoin_after_s = std::atof(value().c_str());
     else if (a == "--seconds")
       o.seconds = std::atof(value().c_str());
     else if (a == "--listen")
@@ -204,6 +216,10 @@ class Matches : public fdds::DataReaderListener, public fdds::DataWriterListener
     std::lock_guard<std::mutex> lock(mutex_);
     return most_;
   }
+  int now() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return now_;
+  }
 
  private:
   void count(const eprosima::fastrtps::rtps::InstanceHandle_t& h, int change) {
@@ -221,44 +237,10 @@ class Matches : public fdds::DataReaderListener, public fdds::DataWriterListener
 
 class Rogue {
  public:
-  explicit Rogue(const Options& o) : o_(o) {
-    auto* factory = fdds::DomainParticipantFactory::get_instance();
-    const char* env = std::getenv("AERO_DOMAIN_ID");
-    const int domain = env ? std::atoi(env) : 0;
-    participant_ = factory->create_participant(domain, participant_qos(o));
-    if (participant_ == nullptr) {
-      std::cout << "{\"participant\":false}\n";
-      std::exit(3);
-    }
-    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    fdds::SubscriberQos commands_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
-    commands_qos.partition().push_back("aero.controller.*");
-    command_subscriber_ = participant_->create_subscriber(commands_qos);
-  }
+  explicit Rogue(const Options& o) : o_(o) {}
 
   int run() {
-    // Readers: what it answers (sensors, state), the plant's answers (status), and with
-    // --listen everything else.
-    reader<aero::msg::SensorsPubSubType>("aero/sensors", subscriber_);
-    reader<aero::msg::StatePubSubType>("aero/state", subscriber_);
-    reader<aero::msg::StatusPubSubType>("aero/status", subscriber_, true);
-    if (o_.listen) {
-      reader<aero::msg::AppliedPubSubType>("aero/applied", subscriber_);
-      reader<aero::msg::SetpointPubSubType>("aero/setpoint", subscriber_);
-      reader<aero::msg::PeerReportPubSubType>("aero/peers", subscriber_);
-      reader<aero::msg::CommandPubSubType>("aero/command", command_subscriber_);
-    }
-    fdds::DataWriter* command = nullptr;
-    fdds::DataWriter* select = nullptr;
-    fdds::DataWriter* status = nullptr;
-    if (!o_.command_id.empty()) {
-      fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
-      pq.partition().push_back(o_.partition.c_str());
-      command = writer<aero::msg::CommandPubSubType>("aero/command", pq, true);
-    }
-    if (o_.has_select) select = writer<aero::msg::SelectPubSubType>("aero/select", {}, false);
-    if (o_.finished) status = writer<aero::msg::StatusPubSubType>("aero/status", {}, true);
-
+    join();
     const auto start = Clock::now();
     const auto end = start + std::chrono::duration<double>(o_.seconds);
     bool select_sent = false, finished_sent = false;
@@ -266,18 +248,16 @@ class Rogue {
     bool saw_period = false;
     auto next_blind = start;
     std::uint64_t blind_k = 0;
-    // It waits on what it answers, so it answers as soon as a period begins.
-    fdds::WaitSet waitset;
-    for (const char* name : {"aero/sensors", "aero/state"}) {
-      if (fdds::DataReader* r = endpoints_[name].reader) {
-        r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
-        waitset.attach_condition(r->get_statuscondition());
-      }
-    }
     fdds::ConditionSeq active;
     while (Clock::now() < end && !stop) {
-      waitset.wait(active, eprosima::fastrtps::Duration_t(0, 1000000));
+      waitset_->wait(active, eprosima::fastrtps::Duration_t(0, 1000000));
       update_matches();
+      if (should_rejoin()) {
+        leave();
+        join();
+        ++rejoined_;
+        continue;
+      }
       // What it reads: the newest period, the answers to its select.
       bool new_period = false;
       take<aero::msg::Sensors>("aero/sensors", [&](const aero::msg::Sensors& s) {
@@ -315,16 +295,16 @@ class Rogue {
         take<aero::msg::PeerReport>("aero/peers", [](const auto&) {});
         take<aero::msg::Command>("aero/command", [](const auto&) {});
       }
-      if (command != nullptr) {
+      if (command_ != nullptr) {
         if (new_period) {
-          write_command(command, o_.fixed_k ? o_.k : newest_k);
+          write_command(command_, o_.fixed_k ? o_.k : newest_k);
         } else if (!saw_period && Clock::now() >= next_blind) {
           // It sees no period (it reads nothing): it guesses, one period every 2 ms.
-          write_command(command, o_.fixed_k ? o_.k : blind_k++);
+          write_command(command_, o_.fixed_k ? o_.k : blind_k++);
           next_blind += std::chrono::milliseconds(2);
         }
       }
-      if (select != nullptr && !select_sent &&
+      if (select_ != nullptr && !select_sent &&
           (writer_matched("aero/select") > 0 || Clock::now() > start + std::chrono::seconds(3))) {
         aero::msg::Select s;
         s.request_id(kRequest);
@@ -333,28 +313,86 @@ class Rogue {
         while (std::getline(ss, id, ',')) {
           if (!id.empty()) s.order().push_back(id);
         }
-        select->write(&s);
+        select_->write(&s);
         ++written_["aero/select"];
         select_sent = true;
       }
-      if (status != nullptr && !finished_sent &&
+      if (status_ != nullptr && !finished_sent &&
           (writer_matched("aero/status") > 0 || Clock::now() > start + std::chrono::seconds(3))) {
         aero::msg::Status s;
         s.mode(aero::msg::PLANT_FINISHED);
         s.k(1);
         s.event().kind(aero::msg::EVENT_FINISHED);
-        status->write(&s);
+        status_->write(&s);
         ++written_["aero/status"];
         finished_sent = true;
       }
     }
     report();
-    participant_->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    leave();
     return 0;
   }
 
  private:
+  // A participant of its own and every endpoint the options ask for. Readers: what it answers
+  // (sensors, state), the plant's answers (status), and with --listen everything else.
+  void join() {
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    const char* env = std::getenv("AERO_DOMAIN_ID");
+    const int domain = env ? std::atoi(env) : 0;
+    participant_ = factory->create_participant(domain, participant_qos(o_));
+    if (participant_ == nullptr) {
+      std::cout << "{\"participant\":false}\n";
+      std::exit(3);
+    }
+    joined_at_ = Clock::now();
+    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    fdds::SubscriberQos commands_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    commands_qos.partition().push_back("aero.controller.*");
+    command_subscriber_ = participant_->create_subscriber(commands_qos);
+    reader<aero::msg::SensorsPubSubType>("aero/sensors", subscriber_);
+    reader<aero::msg::StatePubSubType>("aero/state", subscriber_);
+    reader<aero::msg::StatusPubSubType>("aero/status", subscriber_, true);
+    if (o_.listen) {
+      reader<aero::msg::AppliedPubSubType>("aero/applied", subscriber_);
+      reader<aero::msg::SetpointPubSubType>("aero/setpoint", subscriber_);
+      reader<aero::msg::PeerReportPubSubType>("aero/peers", subscriber_);
+      reader<aero::msg::CommandPubSubType>("aero/command", command_subscriber_);
+    }
+    if (!o_.command_id.empty()) {
+      fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
+      pq.partition().push_back(o_.partition.c_str());
+      command_ = writer<aero::msg::CommandPubSubType>("aero/command", pq, true);
+    }
+    if (o_.has_select) select_ = writer<aero::msg::SelectPubSubType>("aero/select", {}, false);
+    if (o_.finished) status_ = writer<aero::msg::StatusPubSubType>("aero/status", {}, true);
+    // It waits on what it answers, so it answers as soon as a period begins.
+    waitset_ = std::make_unique<fdds::WaitSet>();
+    for (const char* name : {"aero/sensors", "aero/state"}) {
+      if (fdds::DataReader* r = endpoints_[name].reader) {
+        r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
+        waitset_->attach_condition(r->get_statuscondition());
+      }
+    }
+  }
+
+  void leave() {
+    waitset_.reset();
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    participant_ = nullptr;
+    endpoints_.clear();
+    command_ = select_ = status_ = nullptr;
+  }
+
+  // Its command writer has not reached the readers it should, long after joining.
+  bool should_rejoin() const {
+    if (o_.expect_matches <= 0 || command_ == nullptr || rejoined_ >= kMostRejoins) return false;
+    if (endpoints_.at("aero/command").writer_matches->now() >= o_.expect_matches) return false;
+    return Clock::now() - joined_at_ > std::chrono::duration<double>(o_.rejoin_after_s);
+  }
+
+  static constexpr int kMostRejoins = 4;
   static constexpr std::uint32_t kRequest = 0x7e57;
 
   struct Endpoint {
@@ -441,10 +479,12 @@ class Rogue {
 
   void update_matches() {
     for (auto& [name, e] : endpoints_) {
-      if (e.reader) matched_["reader " + name] = e.reader_matches->most();
-      if (e.writer) matched_["writer " + name] = e.writer_matches->most();
+      // The most at any time, over every participant it joined as.
+      if (e.reader) raise(matched_["reader " + name], e.reader_matches->most());
+      if (e.writer) raise(matched_["writer " + name], e.writer_matches->most());
     }
   }
+  static void raise(int& most, int now) { most = std::max(most, now); }
   int writer_matched(const std::string& name) {
     const auto it = matched_.find("writer " + name);
     return it == matched_.end() ? 0 : it->second;
@@ -468,13 +508,20 @@ class Rogue {
     answers += "]";
     std::cout << "{\"participant\":true,\"created\":" << object(created_)
               << ",\"matched\":" << object(matched_) << ",\"read\":" << object(read_)
-              << ",\"written\":" << object(written_) << ",\"answers\":" << answers << "}\n";
+              << ",\"written\":" << object(written_) << ",\"answers\":" << answers
+              << ",\"rejoined\":" << rejoined_ << "}\n";
   }
 
   Options o_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
   fdds::Subscriber* command_subscriber_ = nullptr;
+  fdds::DataWriter* command_ = nullptr;
+  fdds::DataWriter* select_ = nullptr;
+  fdds::DataWriter* status_ = nullptr;
+  std::unique_ptr<fdds::WaitSet> waitset_;
+  Clock::time_point joined_at_;
+  int rejoined_ = 0;
   std::map<std::string, Endpoint> endpoints_;
   std::map<std::string, bool> created_;
   std::map<std::string, int> matched_;

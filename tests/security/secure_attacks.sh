@@ -15,6 +15,10 @@
 #     obeyed, not answered; the operator's select is.
 # They join once the loop runs (a dozen handshakes at once on a loaded 2-core machine can take
 # Fast DDS's exponential handshake retry past the start timeout) and stay until it ends.
+# The two whose commands must reach the plant and the recorder to be refused there join again,
+# as a new participant, when they have not reached both 4 s after joining (aero_rogue
+# --expect-matches): Fast DDS 2.9.1 sometimes leaves a handshake stuck for good (CI once had
+# the impostor never authenticated by the plant in 9000 periods), and an attacker would retry.
 # Unsecured, there from period 0: the hijack reaches the motors; the fake "finished", the empty
 # select and the k = 2^62 command still fail (the hardening that holds without DDS-Security).
 source "$(dirname "$0")/lib.sh"
@@ -37,8 +41,9 @@ joined=$(date +%s.%N)
 rogue_bg "$out" nocert --command cascade --finished
 rogue_bg "$out" revoked --lab "$lab" --as controller.spare --command cascade --partition aero.controller.spare
 rogue_bg "$out" nopermission --lab "$lab" --as setpoint --governance "$TMP/forged.p7s" --command cascade
-rogue_bg "$out" impostor --lab "$lab" --as controller.mpc --command cascade --partition aero.controller.mpc
-rogue_bg "$out" future --lab "$lab" --as controller.lqr --command lqr --k "$TWO62"
+rogue_bg "$out" impostor --lab "$lab" --as controller.mpc --command cascade --partition aero.controller.mpc \
+  --expect-matches 2
+rogue_bg "$out" future --lab "$lab" --as controller.lqr --command lqr --k "$TWO62" --expect-matches 2
 rogue_bg "$out" noselect --lab "$lab" --as recorder --governance "$TMP/forged.p7s" --select lqr
 # The operator: the same order, answered and applied.
 ctl_rc=0
@@ -81,6 +86,8 @@ json "$s" '.events[]' | grep -q "commands of 'lqr' rejected: answers a period th
 json "$s" '.events[]' | grep -q "request 32343" && fail "the plant answered the select without permission"
 [[ $ctl_rc == 0 ]] && grep -q "in charge cascade" "$TMP/ctl.out" || fail "the operator's select: exit $ctl_rc, $(cat "$TMP/ctl.out")"
 
+rejoins="impostor $(rogue "$out" impostor .rejoined), future $(rogue "$out" future .rejoined)"
+
 # ---- unsecured: the same participant without a certificate ----
 out="$TMP/plain"
 launch_bg "$out" "${run[@]}"
@@ -102,4 +109,4 @@ json "$s" '.events[]' | grep -q "select refused (request 32343): names no contro
 json "$s" '.events[]' | grep -q "commands of 'cascade' rejected: answers a period the plant has not reached" ||
   fail "the 2^62 command was not rejected: $(events "$s")"
 [[ $(json "$s" .failovers) == 0 ]] || fail "the 2^62 command failed cascade over: $(events "$s")"
-pass "secured: 6 attackers (joined $(awk -v a="$joined" -v b="$ended" 'BEGIN { printf "%.0f", b - a }') s before the end), the voltages of a clean run bit for bit; unsecured: the hijack drove $hijacked of $steps periods at 24 V, the fake finish, the empty select and k = 2^62 failed"
+pass "secured: 6 attackers (joined $(awk -v a="$joined" -v b="$ended" 'BEGIN { printf "%.0f", b - a }') s before the end; rejoined: $rejoins), the voltages of a clean run bit for bit; unsecured: the hijack drove $hijacked of $steps periods at 24 V, the fake finish, the empty select and k = 2^62 failed"
