@@ -21,10 +21,12 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -211,6 +213,7 @@ class Reader {
     reader_->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
   }
   ~Reader() {
+    stop_listening();
     reader_->delete_contained_entities();
     subscriber_->delete_datareader(reader_);
   }
@@ -238,8 +241,33 @@ class Reader {
   fdds::Condition& condition() { return reader_->get_statuscondition(); }
   fdds::DataReader* raw() { return reader_; }
 
+  // Calls f() on Fast DDS's receive thread as data arrives, so a sample is answered where it
+  // lands: one wake-up a hop, not two (the receive thread's, then the waitset's thread's).
+  // f takes the samples itself and holds whatever lock its state needs; calls never overlap.
+  void on_data(std::function<void()> f) {
+    {
+      std::lock_guard<std::mutex> lock(listener_.mutex);
+      listener_.f = std::move(f);
+    }
+    reader_->set_listener(&listener_, fdds::StatusMask::data_available());
+  }
+  // After this returns, f is not running and never runs again.
+  void stop_listening() {
+    std::lock_guard<std::mutex> lock(listener_.mutex);
+    listener_.f = nullptr;
+  }
+
  private:
   using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+  struct Listener : fdds::DataReaderListener {
+    std::mutex mutex;
+    std::function<void()> f;
+    void on_data_available(fdds::DataReader*) override {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (f) f();
+    }
+  };
+  Listener listener_;  // outlives reader_: declared first, destroyed last
   fdds::DataReader* reader_;
   fdds::Subscriber* subscriber_;
   T sample_;  // reused: taking a sample allocates nothing per call

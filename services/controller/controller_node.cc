@@ -50,7 +50,8 @@ std::vector<std::string> ControllerNode::wire_ids(const std::string& id,
   return {id + "-a", id + "-b"};
 }
 
-ControllerNode::~ControllerNode() = default;
+// The receive thread must be done with us before any member goes.
+ControllerNode::~ControllerNode() { state_.stop_listening(); }
 
 ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> controller,
                                const dds::LoopTiming& timing)
@@ -70,11 +71,7 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
   peers_.watch(setpoint_);
   peers_.watch(command_);
   watch_.watched_by(peers_);
-  // States are taken on this thread, not answered on the receive thread: see docs/DESIGN.md
-  // ("Real time: the loop never waits for the recorder") for what that cost and why.
-  for (auto* c : {&state_.condition(), &setpoint_.condition(), &watch_.condition()}) {
-    waitset_.attach_condition(*c);
-  }
+  for (auto* c : {&setpoint_.condition(), &watch_.condition()}) waitset_.attach_condition(*c);
   waitset_.attach_condition(service::StopSignal::instance().condition());
   if (tuner_) {
     second_ = std::make_unique<SecondSlot>(participant_, timing, wire_ids(id, *tuner_).back());
@@ -82,6 +79,15 @@ ControllerNode::ControllerNode(std::string id, std::unique_ptr<Controller> contr
     // real time a design is used when it is ready.
     tuner_->set_wait_for_background(timing.mode == dds::TimingMode::kLockstep);
   }
+  // Each state is answered on the receive thread it lands on (Reader::on_data): no hand-off
+  // to run()'s thread, which takes the set-points, the plant's status and the start handshake.
+  // Lock order: the state reader's (Fast DDS holds it while it calls us), then ours; so run()
+  // never touches the state reader while it holds ours.
+  state_.on_data([this] {
+    std::lock_guard<std::mutex> lock(mutex_);
+    take_states();
+    if (schedule_complete_) step_ready();
+  });
 }
 
 void ControllerNode::stamp(msg::Command& c) const {
@@ -217,7 +223,6 @@ void ControllerNode::watch_state_silence(bool got_state) {
 void ControllerNode::say_why_silent() {
   if (!watch_.started()) return;
   const auto now = std::chrono::steady_clock::now();
-  if (commands_ > 0) return;
   // The first states come a few periods after the start: said only after 2 s without them.
   if (last_said_silent_ == std::chrono::steady_clock::time_point{}) last_said_silent_ = now;
   if (now - last_said_silent_ < std::chrono::seconds(2)) return;
@@ -255,21 +260,30 @@ int ControllerNode::run() {
                controller_->algorithm());
   while (!service::StopSignal::instance().requested()) {
     waitset_.wait(active, service::wait_period(watch_.started()));
-    take_setpoints();
-    take_states();
-    if (schedule_complete_) step_ready();
-    if (watch_.over()) break;
-    if (tuner_) follow_in_charge();
+    const bool over = watch_.over();
+    bool answering = false, heard_now = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      take_setpoints();
+      // States that came before the whole schedule wait in the pairing until now.
+      if (schedule_complete_) step_ready();
+      watch_state_silence(false);
+      if (tuner_) follow_in_charge();
+      answering = commands_ > 0;
+      heard_now = heard();
+    }
+    if (over) break;
     if (!watch_.started()) {
       peers_.update();
       if (second_) second_->peers.update();
     }
     // systemd: ready once the run goes and the plant and the recorder read our commands (a
     // restarted controller: from then on it answers, in shadow).
-    service::Notify::instance().loop(watch_.started() && heard(),
+    service::Notify::instance().loop(watch_.started() && heard_now,
                                      "the loop runs; the plant and the recorder read our commands");
-    say_why_silent();
+    if (!answering) say_why_silent();
   }
+  state_.stop_listening();  // from here on this thread is the only one
   command_.wait_acknowledged(5.0);
   if (second_) second_->command.wait_acknowledged(5.0);
   if (lockstep_.skipped_periods() > 0) {

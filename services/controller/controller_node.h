@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <memory>
+#include <mutex>
 
 #include "aero/control/controller.h"
 #include "aero/dds/one_writer.h"
@@ -74,6 +75,7 @@ class ControllerNode {
   std::unique_ptr<SecondSlot> second_;  // a self-tuning controller's slot b
   std::string active_;                  // who the plant last said is in charge
   eprosima::fastdds::dds::WaitSet waitset_;
+  std::mutex mutex_;  // all of the below: the receive thread's (states) and run()'s
 
   service::SetpointCollector setpoints_;
   SetpointSchedule schedule_;

@@ -1,13 +1,15 @@
 // aero_estimator: aero/sensors → aero/state. The algorithm is chosen by config.
 #include <spdlog/spdlog.h>
 
+#include <mutex>
+
 #include "aero/config/estimator_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/dds/convert.h"
 #include "aero/dds/one_writer.h"
 #include "aero/estimation/estimator.h"
-#include "aero/service/hop_clock.h"
 #include "aero/service/cli.h"
+#include "aero/service/hop_clock.h"
 #include "aero/service/notify.h"
 #include "aero/service/peer_reporter.h"
 #include "aero/service/run_watch.h"
@@ -30,23 +32,28 @@ class EstimatorNode {
     peers_.watch(sensors_);
     peers_.watch(state_);
     watch_.watched_by(peers_);
-    waitset_.attach_condition(sensors_.condition());
+    // Each sensors sample is answered on the receive thread it lands on (Reader::on_data).
+    sensors_.on_data([this] {
+      std::lock_guard<std::mutex> lock(mutex_);
+      take_sensors();
+    });
     waitset_.attach_condition(watch_.condition());
     waitset_.attach_condition(service::StopSignal::instance().condition());
   }
+
+  // The receive thread must be done with us before any member goes.
+  ~EstimatorNode() { sensors_.stop_listening(); }
 
   int run() {
     fdds::ConditionSeq active;
     while (!service::StopSignal::instance().requested()) {
       waitset_.wait(active, service::wait_period(watch_.started()));
-      sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo& info) {
-        if (plant_.admit(info)) on_sensors(m);  // the plant's only (dds/one_writer.h)
-      });
       if (watch_.over()) break;
       if (!watch_.started()) peers_.update();
       // systemd: ready once the run goes (the plant began it: every link of ours matched).
       service::Notify::instance().loop(watch_.started(), "the loop runs");
     }
+    sensors_.stop_listening();  // from here on this thread is the only one
     state_.wait_acknowledged(5.0);
     if (invalid_ > 0) spdlog::warn("{} sensor samples gave no valid state", invalid_);
     if (plant_.ignored_samples() > 0) {
@@ -66,6 +73,12 @@ class EstimatorNode {
   }
 
  private:
+  void take_sensors() {
+    sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo& info) {
+      if (plant_.admit(info)) on_sensors(m);  // the plant's only (dds/one_writer.h)
+    });
+  }
+
   void on_sensors(const msg::Sensors& m) {
     // The plant says the first sample again until it is answered (best effort: our state may
     // have gone out before a controller matched). The same sample gets the same answer; it is
@@ -100,6 +113,7 @@ class EstimatorNode {
   service::RunWatch watch_;
   service::PeerReporter peers_;
   fdds::WaitSet waitset_;
+  std::mutex mutex_;  // the estimate and its counters: the receive thread's and this one's
   std::uint64_t published_ = 0, invalid_ = 0;
   msg::State last_state_;
   EstimatorMode last_mode_ = EstimatorMode::kPassthrough;
