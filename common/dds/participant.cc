@@ -6,6 +6,7 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <ctime>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -126,9 +127,29 @@ void choose_participant_id(fdds::DomainParticipantQos& qos, int domain_id) {
                 domain_id);
 }
 
-fdds::DomainParticipantQos participant_qos(const std::string& name, int domain_id) {
+// The profile's transports without shared memory (Fast DDS's built-in ones are UDPv4 and
+// shared memory: UDPv4 alone stays).
+void udp_only(fdds::DomainParticipantQos& qos) {
+  using eprosima::fastdds::rtps::SharedMemTransportDescriptor;
+  using eprosima::fastdds::rtps::UDPv4TransportDescriptor;
+  auto& transports = qos.transport().user_transports;
+  transports.erase(
+      std::remove_if(transports.begin(), transports.end(),
+                     [](const auto& t) {
+                       return std::dynamic_pointer_cast<SharedMemTransportDescriptor>(t) != nullptr;
+                     }),
+      transports.end());
+  if (qos.transport().use_builtin_transports) {
+    qos.transport().use_builtin_transports = false;
+    transports.push_back(std::make_shared<UDPv4TransportDescriptor>());
+  }
+}
+
+fdds::DomainParticipantQos participant_qos(const std::string& name, Transport transport,
+                                           int domain_id) {
   fdds::DomainParticipantQos qos = profile_qos();
   qos.name(name);
+  if (transport == Transport::kUdpOnly) udp_only(qos);
   choose_participant_id(qos, domain_id);
   if (const auto& files = security()) {
     for (const auto& [key, value] : secure::dds_properties(*files)) {
@@ -238,11 +259,12 @@ int domain_id_from_env() {
   return static_cast<int>(id);
 }
 
-Participant::Participant(const std::string& name, int domain_id) : name_(name) {
+Participant::Participant(const std::string& name, Transport transport, int domain_id)
+    : name_(name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // The directory listens from the start: a writer is in it before it can match (Fast DDS
   // adds a discovered writer's data, and calls us, before pairing it with our readers).
-  participant_ = factory->create_participant(domain_id, participant_qos(name, domain_id),
+  participant_ = factory->create_participant(domain_id, participant_qos(name, transport, domain_id),
                                              &directory_, fdds::StatusMask::none());
   if (participant_ == nullptr) {
     if (const auto& files = security()) {

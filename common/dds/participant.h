@@ -87,10 +87,20 @@ inline loop::WriterId writer_of(const fdds::SampleInfo& info) {
   return writer_id(info.publication_handle);
 }
 
+// What a participant sends over on this host. The loop's processes use shared memory beside
+// UDP. aero_ctl, called again and again by scripts, uses UDP only: every live process keeps
+// the shared-memory port of each participant it ever talked to mapped, so each call held one
+// of the 24 participant ids (dds/shm_ports.h) until the run ended; 18 `aero ctl status`
+// calls used them all, and a controller restarted after that could get a dead one's port and
+// hear nobody. The viewers (aero_topic, the live view) keep shared memory: they read the
+// loop's streams, and over UDP each writer would pay a send for every sample to them.
+enum class Transport { kSharedMemory, kUdpOnly };
+
 class Participant {
  public:
   // Throws DdsError saying why when the participant cannot be created.
-  explicit Participant(const std::string& name, int domain_id = domain_id_from_env());
+  explicit Participant(const std::string& name, Transport transport = Transport::kSharedMemory,
+                       int domain_id = domain_id_from_env());
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

@@ -263,7 +263,7 @@ int main(int argc, char** argv) {
   aero::service::init_logging("ctl", "warn");
   return aero::service::run_main([&] {
     aero::service::secure_as(secure_dir, identity);
-    aero::dds::Participant participant("aero_ctl");
+    aero::dds::Participant participant("aero_ctl", aero::dds::Transport::kUdpOnly);
     aero::dds::Reader<aero::dds::StatusTopic> status(participant);
     if (verb == "select") return aero::select_order(participant, status, order, only, timeout_s);
     if (verb == "watch") return aero::watch_status(status, interval_s, timeout_s);

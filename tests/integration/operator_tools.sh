@@ -2,11 +2,17 @@
 # The operator's tools on a running loop tell what the loop says: aero_topic list, echo and hz,
 # aero_ctl status --json, a select that keeps the backups and a refused one, ctl watch to the end.
 source "$(dirname "$0")/../fault/lib.sh"
-hover "$TMP/hover60.pbtxt" 60.0
+hover "$TMP/hover120.pbtxt" 120.0
 run="$TMP/run"
-start_run "$run" --scenario "$TMP/hover60.pbtxt" --active cascade --shadow lqr
+start_run "$run" --scenario "$TMP/hover120.pbtxt" --active cascade --shadow lqr
 ctl() { in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl" "$@"; }
 topic() { in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_topic" "$@"; }
+
+# Called again and again, aero_ctl takes none of the shared-memory participant ids a
+# restarted process needs (dds/participant.h, Transport): 18 calls used to take all 24.
+for _ in $(seq 1 24); do ctl status --json > /dev/null 2>&1 || fail "status failed while called again and again"; done
+topic list --wait 1 > "$TMP/list_after" 2>&1 || fail "topic list after 24 ctl calls: $(cat "$TMP/list_after")"
+grep -q "every participant id" "$TMP/list_after" && fail "24 ctl calls used up the shared-memory ids: $(cat "$TMP/list_after")"
 
 topic list --wait 2 > "$TMP/list" || fail "topic list: $(cat "$TMP/list")"
 grep -qE '^aero/sensors +aero::msg::Sensors +1 writer \(aero_plant\)' "$TMP/list" || fail "list: $(cat "$TMP/list")"
@@ -37,9 +43,9 @@ rc=0; ctl select nosuch > "$TMP/refused" 2>&1 || rc=$?
 ctl status --json > "$TMP/status.json"
 [[ $(jq -r .in_charge "$TMP/status.json") == lqr ]] || fail "a refused select changed who is in charge"
 
-rc=0; ctl watch --interval 0.5 --timeout 30 > "$TMP/watch" 2>&1 || rc=$?
+rc=0; ctl watch --interval 0.5 --timeout 120 > "$TMP/watch" 2>&1 || rc=$?
 ((rc == 0)) || fail "watch: exit $rc: $(tail -n 3 "$TMP/watch")"
 grep -qE '^mode: +finished' "$TMP/watch" || fail "watch did not follow the run to its end: $(tail -n 8 "$TMP/watch")"
 wait_run
 ((RC == 0)) || fail "the run: exit $RC: $(tail -n 5 "$run.stdout")"
-pass "topic list/echo/hz ($rate Hz), status --json, select with backups kept, refusal, watch to the end"
+pass "topic list/echo/hz ($rate Hz), status --json, select with backups kept, refusal, 24 status calls leave the shared-memory ids free, watch to the end"
