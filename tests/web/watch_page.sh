@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The live view in a real browser, during a real run: tools/aero watch --operator on a
-# lockstep Test 1 (cascade in charge, lqr in shadow), Debian's headless Chromium driven by
+# lockstep 240 s hover (cascade in charge, lqr in shadow), Debian's headless Chromium driven by
 # playwright-core (web/tests/watch_page.mjs): the controllers are listed, their numbers move,
 # the select button puts lqr in charge as the plant answers, and the run stays ok. The page,
 # the watch and Chromium live in a network namespace of this test's own (the run in its own
@@ -13,7 +13,11 @@ artefacts="$AERO_BUILD_DIR/Testing/watch"
 mkdir -p "$artefacts"
 run="$TMP/run"
 mkdir -p "$run"
-start_run "$run" --scenario test1 --controller cascade --shadow lqr
+# Long enough that the page sees the run going on any machine: under CI's load Chromium took
+# about 26 s to show its first numbers, when lockstep Test 1 (80 s, 27 s of wall time there)
+# was at period 39389 of 40000, and the counts it watched stopped with the run.
+hover "$TMP/hover240.pbtxt" 240.0
+start_run "$run" --scenario "$TMP/hover240.pbtxt" --controller cascade --shadow lqr
 "$ROOT/tools/lib/watch.sh" --run "$run" --port 8470 --operator >"$TMP/watch.log" 2>&1 &
 CLEANUP_PIDS+=($!)
 for _ in $(seq 1 100); do grep -q "aero_watch: http://" "$TMP/watch.log" && break; sleep 0.1; done
