@@ -1,8 +1,6 @@
 // aero_estimator: aero/sensors → aero/state. The algorithm is chosen by config.
 #include <spdlog/spdlog.h>
 
-#include <mutex>
-
 #include "aero/config/estimator_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/dds/convert.h"
@@ -32,11 +30,9 @@ class EstimatorNode {
     peers_.watch(sensors_);
     peers_.watch(state_);
     watch_.watched_by(peers_);
-    // Each sensors sample is answered on the receive thread it lands on (Reader::on_data).
-    sensors_.on_data([this] {
-      std::lock_guard<std::mutex> lock(mutex_);
-      take_sensors();
-    });
+    // Each sensors sample is answered on the receive thread it lands on (Reader::on_data);
+    // the estimate is that thread's alone until run() stops listening.
+    sensors_.on_data([this] { take_sensors(); });
     waitset_.attach_condition(watch_.condition());
     waitset_.attach_condition(service::StopSignal::instance().condition());
   }
@@ -113,7 +109,6 @@ class EstimatorNode {
   service::RunWatch watch_;
   service::PeerReporter peers_;
   fdds::WaitSet waitset_;
-  std::mutex mutex_;  // the estimate and its counters: the receive thread's and this one's
   std::uint64_t published_ = 0, invalid_ = 0;
   msg::State last_state_;
   EstimatorMode last_mode_ = EstimatorMode::kPassthrough;

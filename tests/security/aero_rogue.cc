@@ -27,6 +27,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -480,11 +481,16 @@ class Rogue {
   void update_matches() {
     for (auto& [name, e] : endpoints_) {
       // The most at any time, over every participant it joined as.
-      if (e.reader) raise(matched_["reader " + name], e.reader_matches->most());
-      if (e.writer) raise(matched_["writer " + name], e.writer_matches->most());
+      if (e.reader) {
+        int& most = matched_["reader " + name];
+        most = std::max(most, e.reader_matches->most());
+      }
+      if (e.writer) {
+        int& most = matched_["writer " + name];
+        most = std::max(most, e.writer_matches->most());
+      }
     }
   }
-  static void raise(int& most, int now) { most = std::max(most, now); }
   int writer_matched(const std::string& name) {
     const auto it = matched_.find("writer " + name);
     return it == matched_.end() ? 0 : it->second;

@@ -13,9 +13,9 @@ artefacts="$AERO_BUILD_DIR/Testing/watch"
 mkdir -p "$artefacts"
 run="$TMP/run"
 mkdir -p "$run"
-# Long enough that the page sees the run going on any machine: under CI's load Chromium took
-# about 26 s to show its first numbers, when lockstep Test 1 (80 s, 27 s of wall time there)
-# was at period 39389 of 40000, and the counts it watched stopped with the run.
+# Long enough that the page sees the run going on any machine: under CI's load the page's
+# first numbers came at period 39389 of lockstep Test 1's 40000, and the counts it watched
+# stopped with the run.
 hover "$TMP/hover240.pbtxt" 240.0
 start_run "$run" --scenario "$TMP/hover240.pbtxt" --controller cascade --shadow lqr
 "$ROOT/tools/lib/watch.sh" --run "$run" --port 8470 --operator >"$TMP/watch.log" 2>&1 &
