@@ -22,6 +22,8 @@ target_link_libraries(bound_test PRIVATE aero_bound)
 target_link_libraries(self_tuning_test PRIVATE aero_bound)
 # The security files' checks (OpenSSL), linked by the DDS layer only.
 target_link_libraries(security_files_test PRIVATE aero_secure)
+# Which DDS-Security handshake is stuck (a pure class of the same layer).
+target_link_libraries(handshake_watch_test PRIVATE aero_secure)
 # Which participant id a process may take (the DDS layer's shared-memory ports).
 target_link_libraries(shm_ports_test PRIVATE aero_dds)
 

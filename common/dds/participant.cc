@@ -7,6 +7,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <ctime>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -175,20 +177,48 @@ loop::WriterId writer_id(const eprosima::fastrtps::rtps::InstanceHandle_t& handl
   return id;
 }
 
+namespace {
+secure::HandshakeWatch::Prefix prefix_of(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
+  secure::HandshakeWatch::Prefix prefix{};
+  std::copy(p.value, p.value + 12, prefix.begin());
+  return prefix;
+}
+}  // namespace
+
 void Participant::Directory::on_participant_discovery(
     fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
   using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
-  Prefix prefix{};
-  std::copy(info.info.m_guid.guidPrefix.value, info.info.m_guid.guidPrefix.value + 12,
-            prefix.begin());
+  const Prefix prefix = prefix_of(info.info.m_guid.guidPrefix);
+  const std::string name = info.info.m_participantName.to_string();
   std::lock_guard<std::mutex> lock(mutex_);
-  spdlog::debug("discovery: participant '{}' status {}", info.info.m_participantName.to_string(),
-                static_cast<int>(info.status));
+  spdlog::debug("discovery: participant '{}' status {}", name, static_cast<int>(info.status));
   if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
     participants_.erase(prefix);
+    if (handshakes_) handshakes_->removed(prefix);
   } else {
-    participants_[prefix] = info.info.m_participantName.to_string();
+    participants_[prefix] = name;
+    if (handshakes_) handshakes_->discovered(prefix, name, std::chrono::steady_clock::now());
   }
+}
+
+void Participant::Directory::watch_handshakes(double stuck_after_s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  handshakes_.emplace(stuck_after_s);
+  // Fault injection for the tests (tools/lib/launch.sh, AERO_FAULT_HANDSHAKE): every handshake
+  // looks stuck to this process, so it starts again however its handshakes went.
+  const char* fault = std::getenv("AERO_FAULT_NO_VERDICTS");
+  disregard_verdicts_ = fault != nullptr && std::string(fault) == "1";
+}
+
+void Participant::Directory::set_own(const eprosima::fastrtps::rtps::GuidPrefix_t& own) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (handshakes_) handshakes_->set_own(prefix_of(own));
+}
+
+std::optional<secure::HandshakeWatch::Stuck> Participant::Directory::stuck_handshake() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!handshakes_) return std::nullopt;
+  return handshakes_->stuck(std::chrono::steady_clock::now());
 }
 
 void Participant::Directory::onParticipantAuthentication(
@@ -196,6 +226,11 @@ void Participant::Directory::onParticipantAuthentication(
   using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
   std::ostringstream guid;
   guid << info.guid;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (handshakes_ && !disregard_verdicts_)
+      handshakes_->concluded(prefix_of(info.guid.guidPrefix));
+  }
   if (info.status == Status::UNAUTHORIZED_PARTICIPANT) {
     spdlog::warn("DDS-Security: participant {} was not authenticated: it cannot match anything",
                  guid.str());
@@ -248,6 +283,18 @@ RemoteWriter Participant::Directory::named(const loop::WriterId& id, RemoteWrite
 
 void check_profile() { profile_qos(); }
 
+double handshake_timeout_s_from_env() {
+  const char* env = std::getenv("AERO_SECURE_HANDSHAKE_S");
+  if (env == nullptr || *env == '\0') return 5.0;
+  char* end = nullptr;
+  const double s = std::strtod(env, &end);
+  if (*end != '\0' || !std::isfinite(s) || s <= 0) {
+    throw DdsError(std::string("AERO_SECURE_HANDSHAKE_S must be a number of seconds > 0, got '") +
+                   env + "'");
+  }
+  return s;
+}
+
 int domain_id_from_env() {
   const char* env = std::getenv("AERO_DOMAIN_ID");
   if (env == nullptr || *env == '\0') return 0;
@@ -262,6 +309,7 @@ int domain_id_from_env() {
 Participant::Participant(const std::string& name, Transport transport, int domain_id)
     : name_(name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
+  if (security()) directory_.watch_handshakes(handshake_timeout_s_from_env());
   // The directory listens from the start: a writer is in it before it can match (Fast DDS
   // adds a discovered writer's data, and calls us, before pairing it with our readers).
   participant_ = factory->create_participant(domain_id, participant_qos(name, transport, domain_id),
@@ -278,6 +326,7 @@ Participant::Participant(const std::string& name, Transport transport, int domai
                    " (is the shared-memory directory /dev/shm writable and are UDP ports "
                    "7400+ on 127.0.0.1 free?)");
   }
+  directory_.set_own(participant_->guid().guidPrefix);
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {

@@ -37,6 +37,7 @@
 
 #include "aero/dds/topics.h"
 #include "aero/loop/sole_writer.h"
+#include "aero/secure/handshake_watch.h"
 #include "aero/secure/security_files.h"
 
 namespace aero::dds {
@@ -50,6 +51,11 @@ class DdsError : public std::runtime_error {
 
 // Domain id from AERO_DOMAIN_ID, checked to be within [0, 232].
 int domain_id_from_env();
+
+// DDS-Security: how long a handshake may go without a verdict before it counts as stuck,
+// AERO_SECURE_HANDSHAKE_S (default 5 s; secure/handshake_watch.h). Throws DdsError on a value
+// that is not a number of seconds > 0.
+double handshake_timeout_s_from_env();
 
 // The participant profile named by AERO_DDS_PROFILE ("" or "loopback": the built-in
 // loopback-only one), loaded once; throws DdsError naming the file and what is wrong with it.
@@ -121,6 +127,11 @@ class Participant {
   bool writer_present(const loop::WriterId& id) const;
   // Every remote writer discovery has told of so far, present or gone (`aero topic list`).
   std::vector<RemoteWriter> remote_writers() const { return directory_.all(); }
+  // DDS-Security: a peer discovered whose handshake has had no verdict for longer than
+  // AERO_SECURE_HANDSHAKE_S (default 5 s; secure/handshake_watch.h). None when not secured.
+  std::optional<secure::HandshakeWatch::Stuck> stuck_handshake() const {
+    return directory_.stuck_handshake();
+  }
 
  private:
   // Discovery's callbacks come on Fast DDS's threads: the directory has its own lock.
@@ -138,6 +149,10 @@ class Participant {
         eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
     std::optional<RemoteWriter> find(const loop::WriterId& id) const;
     std::vector<RemoteWriter> all() const;
+    // Before the participant exists (its discovery calls us from then on).
+    void watch_handshakes(double stuck_after_s);
+    void set_own(const eprosima::fastrtps::rtps::GuidPrefix_t& own);
+    std::optional<secure::HandshakeWatch::Stuck> stuck_handshake() const;
 
    private:
     using Prefix = std::array<std::uint8_t, 12>;
@@ -145,6 +160,8 @@ class Participant {
     mutable std::mutex mutex_;
     std::map<Prefix, std::string> participants_;  // by GUID prefix: the name it announced
     std::map<loop::WriterId, RemoteWriter> writers_;
+    std::optional<secure::HandshakeWatch> handshakes_;  // secured only
+    bool disregard_verdicts_ = false;                   // fault injection
   };
 
   std::string name_;

@@ -1,16 +1,22 @@
 #include "cli.h"
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <sstream>
 #include <thread>
 
@@ -231,6 +237,64 @@ dds::LoopTiming loop_timing(const Args& args) {
   return t;
 }
 
+namespace {
+
+constexpr int kMaxHandshakeRestarts = 3;
+constexpr const char* kRestartsVar = "AERO_HANDSHAKE_RESTARTS";  // set by start_again
+
+int handshake_restarts() {
+  const char* env = std::getenv(kRestartsVar);
+  return env == nullptr ? 0 : std::atoi(env);
+}
+
+// This process again, as it was started (/proc/self: the program and its arguments), in the
+// same pid, so the launcher, systemd and a container runtime still know it. The descriptors it
+// held go with the old image.
+[[noreturn]] void start_again() {
+  std::ifstream in("/proc/self/cmdline", std::ios::binary);
+  const std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::string> args;
+  for (std::size_t at = 0; at < cmdline.size();) {
+    const std::size_t end = cmdline.find('\0', at);
+    args.push_back(cmdline.substr(at, end - at));
+    at = end == std::string::npos ? cmdline.size() : end + 1;
+  }
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  for (const auto& fd : std::filesystem::directory_iterator("/proc/self/fd")) {
+    const int n = std::atoi(fd.path().filename().c_str());
+    if (n > 2) fcntl(n, F_SETFD, FD_CLOEXEC);
+  }
+  setenv(kRestartsVar, std::to_string(handshake_restarts() + 1).c_str(), 1);
+  spdlog::default_logger()->flush();
+  execv("/proc/self/exe", argv.data());
+  spdlog::error("cannot start again: {}", std::strerror(errno));
+  std::_Exit(1);
+}
+
+}  // namespace
+
+void restart_if_handshake_stuck(const dds::Participant& p) {
+  const auto stuck = p.stuck_handshake();
+  if (!stuck) return;
+  const int done = handshake_restarts();
+  if (done < kMaxHandshakeRestarts) {
+    throw HandshakeStuck(fmt::format(
+        "DDS-Security: the handshake with '{}' has had no verdict for {:.1f} s (Fast DDS 2.9.1 "
+        "can leave one stuck): starting again as a new participant (restart {} of {})",
+        stuck->peer, stuck->waited_s, done + 1, kMaxHandshakeRestarts));
+  }
+  static bool said = false;
+  if (!said) {
+    spdlog::error(
+        "DDS-Security: the handshake with '{}' has had no verdict for {:.1f} s, and {} "
+        "restarts did not help: waiting on",
+        stuck->peer, stuck->waited_s, done);
+    said = true;
+  }
+}
+
 int run_main(const std::function<int()>& body) {
   const int rc = [&] {
     try {
@@ -240,11 +304,17 @@ int run_main(const std::function<int()>& body) {
       try {
         dds::domain_id_from_env();
         dds::check_profile();
+        dds::handshake_timeout_s_from_env();
       } catch (const dds::DdsError& e) {
         spdlog::error("{}", e.what());
         return 2;
       }
       return body();
+    } catch (const HandshakeStuck& e) {
+      // Here the body's participants are gone: their peers see them leave.
+      if (StopSignal::instance().requested()) return 1;
+      spdlog::warn("{}", e.what());
+      start_again();
     } catch (const config::ConfigError& e) {
       spdlog::error("{}", e.what());
       return 2;

@@ -6,9 +6,11 @@
 #include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <functional>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 
 namespace aero::service {
@@ -62,7 +64,21 @@ dds::LoopTiming loop_timing(const Args& args);
 // main()'s body: a configuration error (file, line, field), a refused security file, an
 // AERO_DOMAIN_ID out of range or an AERO_DDS_PROFILE that does not load exits 2, any other
 // error 1; each is said once, by this process. Says STOPPING=1 to systemd (notify.h).
+// HandshakeStuck from the body starts the process again (below).
 int run_main(const std::function<int()>& body);
+
+// DDS-Security: a handshake of this process's participant had no verdict in time
+// (secure/handshake_watch.h). run_main, once the body has let go of every DDS entity, starts
+// the process again as it was started (same program, arguments and pid), so it is discovered
+// as a new participant and handshakes afresh; at most 3 times, and never once a stop is asked.
+class HandshakeStuck : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+// Throws HandshakeStuck if a handshake of `p` is stuck and restarts are left (once none are, says
+// so once and returns). Only a process that has not begun its part of the run calls it: the
+// plant before period 0, the others while they report their matches (peer_reporter.h).
+void restart_if_handshake_stuck(const dds::Participant& p);
 
 // DDS-Security for this process: with --secure DIR (default: $AERO_SECURE_DIR), every
 // participant it creates authenticates as `identity` of the lab in DIR (tools/aero secure

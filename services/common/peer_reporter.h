@@ -1,7 +1,8 @@
 #pragma once
 // This process's part of the start handshake (loop/start_barrier.h): it says on aero/peers
 // how many peers each of its endpoints has matched, again whenever a count changes, until
-// the run has begun. The recorder also says there how far it has recorded.
+// the run has begun. The recorder also says there how far it has recorded. Secured, a
+// handshake left stuck until then starts the process again (cli.h, HandshakeStuck).
 #include <functional>
 #include <string>
 #include <vector>
@@ -9,13 +10,14 @@
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
+#include "aero/service/cli.h"
 
 namespace aero::service {
 
 class PeerReporter {
  public:
   PeerReporter(dds::Participant& p, std::string process, msg::ProcessRole role)
-      : writer_(p), process_(std::move(process)), role_(role) {}
+      : participant_(p), writer_(p), process_(std::move(process)), role_(role) {}
 
   template <class Topic>
   void watch(dds::Writer<Topic>& w) {
@@ -28,6 +30,7 @@ class PeerReporter {
 
   // Publishes a report if a count changed since the last one.
   void update() {
+    restart_if_handshake_stuck(participant_);
     bool changed = false;
     for (auto& e : endpoints_) {
       const std::uint32_t now = e.matched();
@@ -66,6 +69,7 @@ class PeerReporter {
     writer_.write(r);
   }
 
+  const dds::Participant& participant_;
   dds::Writer<dds::PeersTopic> writer_;
   std::string process_;
   msg::ProcessRole role_;

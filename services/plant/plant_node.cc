@@ -127,6 +127,7 @@ bool PlantNode::wait_for_peers() {
   const auto deadline = after_s(config_.start_timeout_s);
   fdds::ConditionSeq active;
   while (!service::StopSignal::instance().requested()) {
+    service::restart_if_handshake_stuck(participant_);
     take_peers();
     barrier_.report_one({"plant", dds::SensorsTopic::kName, true}, sensors_.matched_readers());
     barrier_.report_one({"plant", dds::AppliedTopic::kName, true}, applied_.matched_readers());
@@ -144,8 +145,8 @@ bool PlantNode::wait_for_peers() {
   if (dds::security()) {
     spdlog::error(
         "  with DDS-Security: a peer refused for its certificate or permissions is said in its "
-        "log; a link that never matched without a refusal may be a handshake Fast DDS 2.9.1 left "
-        "stuck (participants that started at the same instant): start that process again");
+        "log; a handshake with no verdict starts its process again (at most 3 times, said in "
+        "its log)");
   }
   return false;
 }

@@ -3,7 +3,11 @@
 # loses nothing, says it was secured, and computes exactly what the unsecured run computes
 # (same digest). A participant without a certificate, there from the start, matches nothing of
 # it; the same participant in the unsecured run reads the loop (so its zeros are not for want
-# of trying).
+# of trying). A handshake with no verdict in time starts its process again as a new
+# participant (Fast DDS 2.9.1 can leave one stuck): a plant to which every handshake looks stuck
+# after 1 ms (AERO_FAULT_HANDSHAKE; the plant checks before its start barrier, which no
+# handshake can meet that soon) starts again 3 times, then waits on, and the run is still
+# ok with the same digest.
 source "$(dirname "$0")/lib.sh"
 lab="$TMP/lab"
 make_lab "$lab"
@@ -35,4 +39,15 @@ report=$(tail -n1 "$TMP/secured/listener.json")
 [[ $(jq '[.matched[]] | add' <<< "$report") == 0 ]] || fail "a participant without a certificate matched: $report"
 [[ $(jq '.read | length' <<< "$report") == 0 ]] || fail "a participant without a certificate read: $report"
 [[ $(jq '.created | length' <<< "$report") == 7 ]] || fail "the listener did not listen: $report"
-pass "secured run ok, 0 lost, digest $digest as unsecured ($(json "$s" .wall_s | cut -c1-5) s wall, unsecured $(json "$TMP/plain/summary.json" .wall_s | cut -c1-5) s); without a certificate nothing matched"
+AERO_FAULT_HANDSHAKE=plant:0.001 AERO_SECURE_DIR="$lab" launch_bg "$TMP/restarted" --scenario short --shadow lqr
+wait_run
+r="$TMP/restarted/summary.json"
+[[ $RC == 0 && $(json "$r" .ok) == true ]] ||
+  fail "the run whose plant started again is not ok (exit $RC): $(problems "$r" | tr '\n' ';')"
+[[ $(json "$r" .lost_samples) == 0 && $(json "$r" .digest) == "$digest" ]] ||
+  fail "the run whose plant started again lost $(json "$r" .lost_samples) or computed another digest: $(json "$r" .digest)"
+plant_log="$TMP/restarted/logs/plant.log"
+restarts=$(grep -c "starting again as a new participant" "$plant_log" || true)
+((restarts == 3)) || fail "the plant started again $restarts times, not 3, when every handshake looked stuck"
+grep -q "3 restarts did not help: waiting on" "$plant_log" || fail "the plant did not say it stopped starting again"
+pass "secured run ok, 0 lost, digest $digest as unsecured ($(json "$s" .wall_s | cut -c1-5) s wall, unsecured $(json "$TMP/plain/summary.json" .wall_s | cut -c1-5) s); without a certificate nothing matched; a plant that started again 3 times, digest the same"

@@ -306,6 +306,11 @@ start() {  # name command...
   local name="$1"; shift
   local pre=("${rt[@]}")
   [[ $name == recorder ]] && pre=()  # the recorder keeps up in batches; the loop comes first
+  # Fault injection for the tests: AERO_FAULT_HANDSHAKE=NAME:S makes process NAME take every
+  # DDS-Security handshake of its for stuck after S seconds (it disregards their verdicts), as
+  # if Fast DDS had left them all stuck: it starts again as a new participant.
+  [[ "${AERO_FAULT_HANDSHAKE:-}" == "$name:"* ]] &&
+    pre+=(env AERO_FAULT_NO_VERDICTS=1 "AERO_SECURE_HANDSHAKE_S=${AERO_FAULT_HANDSHAKE#*:}")
   "${pre[@]}" "$@" >"$out/logs/$name.log" 2>&1 &
   pids+=($!)
   pid_of[$name]=$!
