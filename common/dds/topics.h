@@ -18,6 +18,7 @@
 //   select: reliable, volatile: a request, answered once; a plant that starts later must not
 //     obey an old one.
 #include <cstdint>
+#include <tuple>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
@@ -68,6 +69,15 @@ AERO_TOPIC(StatusTopic, Status, "aero/status", kRun, 256);         // events and
 AERO_TOPIC(PeersTopic, PeerReport, "aero/peers", kRun, 1);         // per process
 AERO_TOPIC(SelectTopic, Select, "aero/select", kRequest, 8);
 #undef AERO_TOPIC
+
+// Every topic of the system, for a tool that takes one by name (aero_topic).
+using AllTopics = std::tuple<SensorsTopic, StateTopic, CommandTopic, AppliedTopic, SetpointTopic,
+                             StatusTopic, PeersTopic, SelectTopic>;
+// f(Topic{}) for each topic in turn until one returns true; whether one did.
+template <class F>
+bool any_topic(F&& f) {
+  return std::apply([&](auto... topic) { return (f(topic) || ...); }, AllTopics{});
+}
 
 eprosima::fastdds::dds::DataWriterQos writer_qos(TopicKind kind, int depth,
                                                  const LoopTiming& timing);

@@ -167,14 +167,14 @@ int list(dds::Participant& p, const Options& o) {
 // Calls verb<Topic> for the topic named.
 template <template <class> class Verb>
 int on_topic(const std::string& name, dds::Participant& p, const Options& o) {
-  if (name == dds::SensorsTopic::kName) return Verb<dds::SensorsTopic>::run(p, o);
-  if (name == dds::StateTopic::kName) return Verb<dds::StateTopic>::run(p, o);
-  if (name == dds::CommandTopic::kName) return Verb<dds::CommandTopic>::run(p, o);
-  if (name == dds::AppliedTopic::kName) return Verb<dds::AppliedTopic>::run(p, o);
-  if (name == dds::SetpointTopic::kName) return Verb<dds::SetpointTopic>::run(p, o);
-  if (name == dds::StatusTopic::kName) return Verb<dds::StatusTopic>::run(p, o);
-  if (name == dds::PeersTopic::kName) return Verb<dds::PeersTopic>::run(p, o);
-  if (name == dds::SelectTopic::kName) return Verb<dds::SelectTopic>::run(p, o);
+  int rc = 0;
+  const bool known = dds::any_topic([&](auto topic) {
+    using Topic = decltype(topic);
+    if (name != Topic::kName) return false;
+    rc = Verb<Topic>::run(p, o);
+    return true;
+  });
+  if (known) return rc;
   std::cerr << "aero_topic: unknown topic '" << name << "'\n" << kUsage;
   return 2;
 }
@@ -188,12 +188,7 @@ struct Hz {
 };
 
 bool known_topic(const std::string& name) {
-  for (const char* t : {dds::SensorsTopic::kName, dds::StateTopic::kName, dds::CommandTopic::kName,
-                        dds::AppliedTopic::kName, dds::SetpointTopic::kName,
-                        dds::StatusTopic::kName, dds::PeersTopic::kName, dds::SelectTopic::kName}) {
-    if (name == t) return true;
-  }
-  return false;
+  return dds::any_topic([&](auto topic) { return name == decltype(topic)::kName; });
 }
 
 // Parses argv; exits 2 with the usage on anything it does not know.
