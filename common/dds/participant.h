@@ -155,7 +155,7 @@ class Participant {
     std::optional<secure::HandshakeWatch::Stuck> stuck_handshake() const;
 
    private:
-    using Prefix = std::array<std::uint8_t, 12>;
+    using Prefix = secure::HandshakeWatch::Prefix;  // a participant's GUID prefix
     RemoteWriter named(const loop::WriterId& id, RemoteWriter w) const;  // holds mutex_
     mutable std::mutex mutex_;
     std::map<Prefix, std::string> participants_;  // by GUID prefix: the name it announced
