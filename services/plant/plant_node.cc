@@ -19,7 +19,7 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t kHeartbeatEvery = 500;  // periods between status heartbeats
-constexpr Clock::duration kLongestWait = std::chrono::milliseconds(200);  // see exchange()
+constexpr Clock::duration kLongestWait = std::chrono::milliseconds(200);  // see wait_period()
 
 eprosima::fastrtps::Duration_t to_duration(Clock::duration d) {
   return dds::to_duration(std::chrono::duration<double>(d).count());
@@ -70,7 +70,9 @@ PlantNode::PlantNode(PlantNodeConfig config, std::unique_ptr<PlantBackend> backe
                 loop::kCommandPartitionPattern),
       select_(participant_),
       peers_(participant_) {
-  waitset_.attach_condition(commands_.condition());
+  // The commands are taken where they land (on_commands), not on the waitset: a command
+  // waking the main thread as well would put back the hand-off the listener takes out.
+  waitset_.attach_condition(wake_main_);
   waitset_.attach_condition(select_.condition());
   waitset_.attach_condition(peers_.condition());
   waitset_.attach_condition(service::StopSignal::instance().condition());
@@ -152,7 +154,7 @@ bool PlantNode::wait_for_peers() {
 }
 
 // Lockstep flow control: the recorder must have every stream up to k - window.
-bool PlantNode::wait_for_recorder(std::uint64_t k) {
+bool PlantNode::wait_for_recorder(Lock& lock, std::uint64_t k) {
   take_peers();
   if (recorder_.may_begin(k)) return true;
   const auto deadline = after_s(config_.start_timeout_s);
@@ -165,7 +167,10 @@ bool PlantNode::wait_for_recorder(std::uint64_t k) {
                     k - recorder_.window(), config_.start_timeout_s);
       return false;
     }
+    lock.unlock();
     waitset_.wait(active, dds::to_duration(0.05));
+    lock.lock();
+    wake_main_.set_trigger_value(false);
     take_peers();
   }
   return true;
@@ -223,6 +228,11 @@ void PlantNode::take_selects() {
 
 void PlantNode::apply(std::uint64_t k, std::int64_t t_ns, const loop::Decision& d) {
   backend_->write(d.u_v);
+  report(k, t_ns, d);
+}
+
+// What period k applied, for the recorder (and the watch): its reader sorts by period.
+void PlantNode::report(std::uint64_t k, std::int64_t t_ns, const loop::Decision& d) {
   msg::Applied a;
   a.k(k);
   a.t_ns(t_ns);
@@ -249,65 +259,150 @@ void PlantNode::apply_scripted_selects(std::int64_t t_ns) {
   }
 }
 
-bool PlantNode::exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point until,
-                         bool wait_for_all, Clock::duration resend_every) {
-  msg::Sensors sample = dds::to_msg(backend_->read(k, t_ns), backend_->truth());
+void PlantNode::open_period(std::uint64_t k, std::int64_t t_ns, bool wait_for_all,
+                            bool close_on_answer, Clock::time_point until) {
+  k_ = k;
+  period_ = {true, k, t_ns, wait_for_all, close_on_answer, false, until};
+  sensors_sample_ = dds::to_msg(backend_->read(k, t_ns), backend_->truth());
   sensors_written_ns_ = service::hop_clock_ns();
-  sample.written_ns(sensors_written_ns_);
-  sensors_.write(sample);
+  sensors_sample_.written_ns(sensors_written_ns_);
+  sensors_.write(sensors_sample_);
   sensors_written_ = Clock::now();
+}
+
+void PlantNode::open_lockstep(std::uint64_t k) {
+  arbiter_.begin_period(k);
+  const std::int64_t t_ns = static_cast<std::int64_t>(k) * config_.timing.period_ns;
+  apply_scripted_selects(t_ns);
+  // The first period also covers the controllers' own start; later ones get step_timeout.
+  const double timeout_s = k == 0 ? config_.start_timeout_s : config_.step_timeout_s;
+  open_period(k, t_ns, true, true, after_s(timeout_s));
+}
+
+// Whether the open period has what it waits for. The first answer of the one in charge ends
+// the loop's latency, measured here, where it is taken.
+bool PlantNode::period_answered() {
+  if (!period_.measured && arbiter_.ready_active(period_.k)) {
+    latency_ns_.push_back(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - sensors_written_)
+            .count());
+    period_.measured = true;
+  }
+  if (period_.wait_for_all ? arbiter_.ready(period_.k) : period_.measured) return true;
+  // With no controller left there is nobody to wait for: the safe output holds.
+  return arbiter_.order().empty();
+}
+
+// Ends the open period: its decision reaches the motors; reporting it is the caller's.
+loop::Decision PlantNode::actuate_lockstep(bool passed) {
+  period_.open = false;
+  if (passed) ++missed_steps_;
+  loop::Decision d = arbiter_.decide(period_.k, passed);
+  backend_->write(d.u_v);
+  k_ = period_.k + 1;
+  return d;
+}
+
+void PlantNode::close_realtime() {
+  period_.open = false;
+  apply(period_.k, period_.t_ns, arbiter_.decide_latest(period_.k));
+}
+
+bool PlantNode::wait_period(Lock& lock, Clock::duration resend_every) {
   const bool resend = resend_every > Clock::duration::zero();
-  auto next_resend = resend ? sensors_written_ + resend_every : until;
+  auto next_resend = sensors_written_ + resend_every;
   fdds::ConditionSeq active;
-  bool measured = false;
   for (;;) {
+    if (listener_error_) std::rethrow_exception(listener_error_);
     // Every condition on the waitset is taken here: one left triggered (the recorder's
     // progress reports, say) would turn the wait below into a busy loop.
     service::Notify::instance().loop(true, "");
+    wake_main_.set_trigger_value(false);
     take_peers();
     take_selects();
-    take_commands(k);
-    if (!measured && arbiter_.ready_active(k)) {
-      latency_ns_.push_back(
-          std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - sensors_written_)
-              .count());
-      measured = true;
-    }
-    if (wait_for_all ? arbiter_.ready(k) : measured) return false;
-    // With no controller left there is nobody to wait for: the safe output holds.
-    if (arbiter_.order().empty()) return false;
+    if (!period_.open || period_answered()) return false;
     if (service::StopSignal::instance().requested()) return true;
     const auto now = Clock::now();
-    if (until <= now) return true;
+    if (period_.until <= now) return true;
     // Best effort (real time): a controller's reader may have lost the first sample; say it
     // again until it is answered.
     if (resend && now >= next_resend) {
-      sensors_.write(sample);
+      sensors_.write(sensors_sample_);
       next_resend = now + resend_every;
     }
     // At least every 200 ms a turn, so the watchdog hears from us while the first period
     // waits for the controllers' start (up to --start-timeout).
-    waitset_.wait(active, to_duration(std::min({until, next_resend, now + kLongestWait}) - now));
+    const auto wake =
+        std::min({period_.until, resend ? next_resend : period_.until, now + kLongestWait});
+    lock.unlock();
+    waitset_.wait(active, to_duration(wake - now));
+    lock.lock();
   }
 }
 
+// Fast DDS's receive thread, as commands land (Reader::on_data). A period answered is closed
+// here and, in lockstep, the next one opened when nothing needs waiting for, so a period
+// costs one wake-up of this process, not two. What must wait (the recorder, the end, a stop)
+// is handed to the main thread.
+void PlantNode::on_commands() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (listener_error_) return;
+  try {
+    on_commands_locked();
+  } catch (...) {
+    // The main thread rethrows it: the backend goes safe on its way out (run()).
+    listener_error_ = std::current_exception();
+    wake_main_.set_trigger_value(true);
+  }
+}
+
+void PlantNode::on_commands_locked() {
+  take_commands(k_);
+  if (!period_.open || !period_answered()) return;
+  if (!period_.close_on_answer) {
+    wake_main_.set_trigger_value(true);
+    return;
+  }
+  if (config_.timing.mode != dds::TimingMode::kLockstep) {
+    close_realtime();  // the main thread opens the next period on its clock
+    return;
+  }
+  const std::uint64_t k = period_.k;
+  const std::int64_t t_ns = period_.t_ns;
+  const loop::Decision d = actuate_lockstep(false);
+  take_peers();
+  const bool go_on =
+      k_ < config_.steps && recorder_.may_begin(k_) && !service::StopSignal::instance().requested();
+  // The next sensors go out before this period's report, which only the recorder and the
+  // watch read: the report is off the loop's path. A period with events reports first, so
+  // the events keep their order.
+  if (go_on && d.events.empty()) {
+    open_lockstep(k_);
+    report(k, t_ns, d);
+    return;
+  }
+  report(k, t_ns, d);
+  if (go_on)
+    open_lockstep(k_);
+  else
+    wake_main_.set_trigger_value(true);
+}
+
 bool PlantNode::run_lockstep() {
-  for (std::uint64_t k = 0; k < config_.steps; ++k) {
-    k_ = k;
-    arbiter_.begin_period(k);
-    if (!wait_for_recorder(k)) {
-      publish_status(msg::PLANT_FAILED,
-                     event_of(loop::EventKind::kStopped, k, loop::EventReason::kRecorderSilent));
-      return false;
+  Lock lock(mutex_);
+  commands_.on_data([this] { on_commands(); });
+  while (k_ < config_.steps) {
+    if (!period_.open) {
+      if (!wait_for_recorder(lock, k_)) {
+        publish_status(msg::PLANT_FAILED,
+                       event_of(loop::EventKind::kStopped, k_, loop::EventReason::kRecorderSilent));
+        return false;
+      }
+      open_lockstep(k_);
     }
-    const std::int64_t t_ns = static_cast<std::int64_t>(k) * config_.timing.period_ns;
-    apply_scripted_selects(t_ns);
-    // The first period also covers the controllers' own start; later ones get step_timeout.
-    const double timeout_s = k == 0 ? config_.start_timeout_s : config_.step_timeout_s;
-    const bool passed = exchange(k, t_ns, after_s(timeout_s), true);
+    const bool passed = wait_period(lock);
     if (service::StopSignal::instance().requested()) return false;
-    if (passed) ++missed_steps_;
-    apply(k, t_ns, arbiter_.decide(k, passed));
+    if (period_.open) report(period_.k, period_.t_ns, actuate_lockstep(passed));
   }
   return true;
 }
@@ -317,29 +412,34 @@ bool PlantNode::run_lockstep() {
 // the one in charge; a command older than deadline_periods fails it over.
 bool PlantNode::run_realtime() {
   const auto period = std::chrono::nanoseconds(config_.timing.period_ns);
+  Lock lock(mutex_);
+  commands_.on_data([this] { on_commands(); });
   // The first period is a handshake, as in lockstep: every controller is up and answering.
   arbiter_.begin_period(0);
-  const bool passed =
-      exchange(0, 0, after_s(config_.start_timeout_s), true, std::chrono::milliseconds(50));
+  open_period(0, 0, true, false, after_s(config_.start_timeout_s));
+  const bool passed = wait_period(lock, std::chrono::milliseconds(50));
   if (service::StopSignal::instance().requested()) return false;
   if (passed && !arbiter_.ready_active(0)) {
     spdlog::error("the controller in charge did not answer the first period");
     return false;
   }
   // A shadow that never answered is said and no longer waited for, as in lockstep.
+  period_.open = false;
   apply(0, 0, arbiter_.decide(0, passed));
   auto tick = Clock::now() + period;
   for (std::uint64_t k = 1; k < config_.steps; ++k) {
-    k_ = k;
+    lock.unlock();
     std::this_thread::sleep_until(tick);
+    lock.lock();
     arbiter_.begin_period(k);
     const std::int64_t t_ns = static_cast<std::int64_t>(k) * config_.timing.period_ns;
     apply_scripted_selects(t_ns);
     // A plant that woke late still gives the controllers their window: its lateness is
     // no controller's deadline miss.
-    exchange(k, t_ns, std::max(tick, Clock::now()) + period * 8 / 10, false);
+    open_period(k, t_ns, false, true, std::max(tick, Clock::now()) + period * 8 / 10);
+    wait_period(lock);
     if (service::StopSignal::instance().requested()) return false;
-    apply(k, t_ns, arbiter_.decide_latest(k));
+    if (period_.open) close_realtime();
     tick += period;
     if (Clock::now() > tick + period) {
       ++overruns_;
@@ -392,12 +492,15 @@ int PlantNode::run() {
   try {
     ok = config_.timing.mode == dds::TimingMode::kLockstep ? run_lockstep() : run_realtime();
   } catch (...) {
+    commands_.stop_listening();
     backend_->safe();
     // Every process ends with the run, and the recorder says how far it got.
     publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, k_));
     status_.wait_acknowledged(1.0);
     throw;
   }
+  // From here on only this thread: no command reaches the backend after it is made safe.
+  commands_.stop_listening();
   backend_->safe();
   if (ok) {
     k_ = config_.steps;

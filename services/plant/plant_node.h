@@ -5,16 +5,19 @@
 // every process has matched every peer), the arbiter (who is in charge), the recorder window
 // (lockstep flow control). This is the shell that feeds them samples.
 #include <chrono>
+#include <exception>
+#include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
-#include "aero/loop/hop_budget.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/loop/arbiter.h"
+#include "aero/loop/hop_budget.h"
 #include "aero/loop/recorder_window.h"
 #include "aero/loop/start_barrier.h"
 #include "aero/model/rig.h"
@@ -46,15 +49,36 @@ class PlantNode {
 
  private:
   using Clock = std::chrono::steady_clock;
+  // The period the plant waits on. Whoever writes its sensors opens it; whoever sees it
+  // answered closes it: Fast DDS's receive thread as the commands land (on_commands), so the
+  // period's end is no hand-off to the main thread, or the main thread when its time is up.
+  struct OpenPeriod {
+    bool open = false;
+    std::uint64_t k = 0;
+    std::int64_t t_ns = 0;
+    bool wait_for_all = false;     // every controller (lockstep, the real-time start)
+    bool close_on_answer = false;  // the receive thread may close it
+    bool measured = false;         // the latency of the one in charge is in
+    Clock::time_point until{};
+  };
+  using Lock = std::unique_lock<std::mutex>;
+
   bool wait_for_peers();
-  bool wait_for_recorder(std::uint64_t k);
+  bool wait_for_recorder(Lock& lock, std::uint64_t k);
   bool run_lockstep();
   bool run_realtime();
-  // Publishes sensors(k), then takes commands until `until` or the handshake is complete;
-  // repeats the sensors every `resend_every` when that is not zero.
-  // Returns true when the deadline passed first.
-  bool exchange(std::uint64_t k, std::int64_t t_ns, Clock::time_point until, bool wait_for_all,
-                Clock::duration resend_every = Clock::duration::zero());
+  // Publishes sensors(k) and opens period k.
+  void open_period(std::uint64_t k, std::int64_t t_ns, bool wait_for_all, bool close_on_answer,
+                   Clock::time_point until);
+  void open_lockstep(std::uint64_t k);
+  bool period_answered();
+  loop::Decision actuate_lockstep(bool passed);
+  void close_realtime();
+  // Waits while the period stays open, taking selects and peers; repeats the sensors every
+  // `resend_every` when that is not zero. Returns true when the period's time ran out first.
+  bool wait_period(Lock& lock, Clock::duration resend_every = Clock::duration::zero());
+  void on_commands();
+  void on_commands_locked();
   void apply_scripted_selects(std::int64_t t_ns);
   void write_latency_report() const;
   void take_peers();
@@ -65,6 +89,7 @@ class PlantNode {
   void publish_status(msg::PlantMode mode, const loop::LoopEvent& event);
   void publish(const loop::LoopEvent& event);
   void apply(std::uint64_t k, std::int64_t t_ns, const loop::Decision& d);
+  void report(std::uint64_t k, std::int64_t t_ns, const loop::Decision& d);
 
   PlantNodeConfig config_;
   std::unique_ptr<PlantBackend> backend_;
@@ -78,7 +103,14 @@ class PlantNode {
   dds::Reader<dds::CommandTopic> commands_;
   dds::Reader<dds::SelectTopic> select_;
   dds::Reader<dds::PeersTopic> peers_;
-  eprosima::fastdds::dds::WaitSet waitset_;
+  eprosima::fastdds::dds::GuardCondition wake_main_;  // the receive thread needs the main one
+  eprosima::fastdds::dds::WaitSet waitset_;           // after wake_main_: detached first
+  // The main thread's state and the receive thread's (on_commands): everything below, the
+  // arbiter, the backend and the writers are used under it.
+  std::mutex mutex_;
+  OpenPeriod period_;
+  msg::Sensors sensors_sample_;        // the open period's, kept for resending
+  std::exception_ptr listener_error_;  // thrown on the receive thread; rethrown by the main
   msg::PlantMode mode_ = msg::PLANT_STARTING;
   std::uint64_t k_ = 0;
   std::uint32_t missed_steps_ = 0;
@@ -90,7 +122,7 @@ class PlantNode {
   std::uint64_t overruns_ = 0;
   Clock::time_point sensors_written_{};
   std::int64_t sensors_written_ns_ = 0;  // the same instant, on the hop clock
-  loop::HopBudget hops_;                      // the period's budget, hop by hop (hop_budget.h)
+  loop::HopBudget hops_;                 // the period's budget, hop by hop (hop_budget.h)
   std::uint64_t hops_k_ = ~0ull;         // the period whose hops are in
 };
 
