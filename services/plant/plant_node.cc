@@ -340,6 +340,12 @@ bool PlantNode::wait_period(Lock& lock, Clock::duration resend_every) {
   }
 }
 
+// Before the main thread takes mutex_: the listener may run at once (a command from a stranger
+// can come any time), and it takes mutex_ under Fast DDS's own locks.
+void PlantNode::listen_for_commands() {
+  commands_.on_data([this] { on_commands(); });
+}
+
 // Fast DDS's receive thread, as commands land (Reader::on_data). A period answered is closed
 // here and, in lockstep, the next one opened when nothing needs waiting for, so a period
 // costs one wake-up of this process, not two. What must wait (the recorder, the end, a stop)
@@ -389,8 +395,8 @@ void PlantNode::on_commands_locked() {
 }
 
 bool PlantNode::run_lockstep() {
+  listen_for_commands();
   Lock lock(mutex_);
-  commands_.on_data([this] { on_commands(); });
   while (k_ < config_.steps) {
     if (!period_.open) {
       if (!wait_for_recorder(lock, k_)) {
@@ -412,8 +418,8 @@ bool PlantNode::run_lockstep() {
 // the one in charge; a command older than deadline_periods fails it over.
 bool PlantNode::run_realtime() {
   const auto period = std::chrono::nanoseconds(config_.timing.period_ns);
+  listen_for_commands();
   Lock lock(mutex_);
-  commands_.on_data([this] { on_commands(); });
   // The first period is a handshake, as in lockstep: every controller is up and answering.
   arbiter_.begin_period(0);
   open_period(0, 0, true, false, after_s(config_.start_timeout_s));

@@ -77,6 +77,7 @@ class PlantNode {
   // Waits while the period stays open, taking selects and peers; repeats the sensors every
   // `resend_every` when that is not zero. Returns true when the period's time ran out first.
   bool wait_period(Lock& lock, Clock::duration resend_every = Clock::duration::zero());
+  void listen_for_commands();
   void on_commands();
   void on_commands_locked();
   void apply_scripted_selects(std::int64_t t_ns);
@@ -106,7 +107,9 @@ class PlantNode {
   eprosima::fastdds::dds::GuardCondition wake_main_;  // the receive thread needs the main one
   eprosima::fastdds::dds::WaitSet waitset_;           // after wake_main_: detached first
   // The main thread's state and the receive thread's (on_commands): everything below, the
-  // arbiter, the backend and the writers are used under it.
+  // arbiter, the backend and the writers are used under it. The receive thread takes it
+  // under Fast DDS's lock of the commands reader, so the main thread never calls into that
+  // reader while holding it: only on_commands takes commands.
   std::mutex mutex_;
   OpenPeriod period_;
   msg::Sensors sensors_sample_;        // the open period's, kept for resending
