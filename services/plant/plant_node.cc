@@ -19,6 +19,7 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t kHeartbeatEvery = 500;  // periods between status heartbeats
+constexpr double kSayHeldAfter_s = 0.5;         // a recorder's hold the plant's log says
 constexpr Clock::duration kLongestWait = std::chrono::milliseconds(200);  // see wait_period()
 
 eprosima::fastrtps::Duration_t to_duration(Clock::duration d) {
@@ -157,6 +158,7 @@ bool PlantNode::wait_for_peers() {
 bool PlantNode::wait_for_recorder(Lock& lock, std::uint64_t k) {
   take_peers();
   if (recorder_.may_begin(k)) return true;
+  const auto began = Clock::now();
   const auto deadline = after_s(config_.start_timeout_s);
   fdds::ConditionSeq active;
   while (!recorder_.may_begin(k)) {
@@ -172,6 +174,12 @@ bool PlantNode::wait_for_recorder(Lock& lock, std::uint64_t k) {
     lock.lock();
     wake_main_.set_trigger_value(false);
     take_peers();
+  }
+  // A recorder that holds the run for long is worth a line: the run is slower than it can be.
+  const double held_s = std::chrono::duration<double>(Clock::now() - began).count();
+  if (held_s >= kSayHeldAfter_s) {
+    spdlog::info("the recorder held the run {:.1f} s at period {} (window {} periods)", held_s, k,
+                 recorder_.window());
   }
   return true;
 }
