@@ -24,7 +24,9 @@ Writes DIR/bench.json:
             samples, failovers (deadline 50 periods, so the VM's stalls do not end the
             measurement), CPU per process, and the ratio to a bare DDS hop
   bare_hop  a bare Fast DDS ping-pong of the sensors sample over the same transport
-  lockstep  Test 1 (80 s) in lockstep with 1 and 4 controllers: wall time, real-time factor
+  lockstep  Test 1 (80 s) in lockstep with 1 and 4 controllers: wall time, real-time factor,
+            the period (period_us) against its floor, three bare hops in a row
+            (floor_period_us; fraction_of_floor = floor / period, 1 at the floor)
   recorder  1 kHz, 4 controllers, 60 s in real time: what the recorder lost on the way, per
             stream, from the writers' sequence numbers (target 0; it loses nothing unless it
             falls kRealtimeRepairDepth = 1024 periods behind), apart from the periods a
@@ -73,6 +75,7 @@ lockstep_case() {  # name args...
   echo "aero bench: lockstep $name (Test 1, 80 s)" >&2
   "$launch" --scenario test1 --out "$out/$name" "$@" >/dev/null 2>&1 || true
   jq '{controllers: (.controllers | length), wall_s: .wall_s, realtime_factor: (.duration_s / .wall_s),
+       period_us: (.wall_s / (.steps | tonumber) * 1e6),
        lost_samples: .lost_samples, ok: .ok, startup_ms: '"$(startup_ms "$out/$name")"'}' \
     "$out/$name/summary.json" > "$out/$name.json"
 }
@@ -141,7 +144,9 @@ for f in "$out"/loop_*.json "$out"/lockstep_*.json "$out"/recorder_*.json; do
     'if ($n | startswith("loop")) then
        .loop[$n] = ($v[0] + {ratio_p50_to_bare_hop: ($v[0].latency_us.p50 / $bare[0].p50_us),
                              ratio_p99_to_bare_hop: ($v[0].latency_us.p99 / $bare[0].p99_us)})
-     elif ($n | startswith("lockstep")) then .lockstep[$n] = $v[0]
+     elif ($n | startswith("lockstep")) then
+       .lockstep[$n] = ($v[0] + {floor_period_us: (3 * $bare[0].p50_us),
+                                 fraction_of_floor: (3 * $bare[0].p50_us / $v[0].period_us)})
      else .recorder[$n] = $v[0] end' "$out/bench.json" > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
 done
 # What DDS-Security costs, secured against plain (tools/lib/bench_secure.sh).
