@@ -23,9 +23,12 @@ Writes DIR/bench.json:
             answered within 80% of the period (periods_answered_in_window of periods), lost
             samples, failovers (deadline 50 periods, so the VM's stalls do not end the
             measurement), CPU per process, and the ratio to a bare DDS hop
-  bare_hop  a bare Fast DDS ping-pong of the sensors sample over the same transport
+  bare_hop  a bare Fast DDS ping-pong of the sensors sample over the same transport, each end
+            taking it after a waitset hand-off (bare_hop_us: the yardstick of issue 16's
+            ratios) and where it lands, on the receive thread, as the loop's processes do
+            (bare_hop_listener_us: the floor of a hop as the loop takes it)
   lockstep  Test 1 (80 s) in lockstep with 1 and 4 controllers: wall time, real-time factor,
-            the period (period_us) against its floor, three bare hops in a row
+            the period (period_us) against its floor, three listener hops in a row
             (floor_period_us; fraction_of_floor = floor / period, 1 at the floor)
   recorder  1 kHz, 4 controllers, 60 s in real time: what the recorder lost on the way, per
             stream, from the writers' sequence numbers (target 0; it loses nothing unless it
@@ -117,9 +120,13 @@ machine_case() {
 
 machine_case
 echo "aero bench: bare DDS hop" >&2
-unshare -n bash -c "ip link set lo up
-  '$BUILD/tools/cli/aero_pingpong' --role pong --count 5000 &
-  '$BUILD/tools/cli/aero_pingpong' --role ping --count 5000 --out '$out/bare_hop.json'; wait" >/dev/null
+bare_hop() {  # answer out
+  unshare -n bash -c "ip link set lo up
+    '$BUILD/tools/cli/aero_pingpong' --role pong --count 5000 --answer $1 &
+    '$BUILD/tools/cli/aero_pingpong' --role ping --count 5000 --answer $1 --out '$2'; wait" >/dev/null
+}
+bare_hop waitset "$out/bare_hop.json"
+bare_hop listener "$out/bare_hop_listener.json"
 loop_case loop_500hz_1 500
 if ((quick == 0)); then
   loop_case loop_500hz_4 500 "${four[@]}"
@@ -135,18 +142,23 @@ lockstep_case lockstep_1
 echo "aero bench: core (in-process)" >&2
 "$BUILD/tools/cli/aero_bench_core" --out "$out/core.json" >/dev/null 2>&1 || echo '{}' > "$out/core.json"
 
-jq -n --slurpfile bare "$out/bare_hop.json" --slurpfile core "$out/core.json" \
+jq -n --slurpfile bare "$out/bare_hop.json" --slurpfile listener "$out/bare_hop_listener.json" \
+  --slurpfile core "$out/core.json" \
   --slurpfile m "$out/machine.json" \
-  '{machine: ({nproc: '"$(nproc)"'} + {wakeup_latency: $m[0]}), bare_hop_us: $bare[0], core: $core[0]}' > "$out/bench.json"
+  '{machine: ({nproc: '"$(nproc)"'} + {wakeup_latency: $m[0]}), bare_hop_us: $bare[0],
+    bare_hop_listener_us: $listener[0], core: $core[0]}' > "$out/bench.json"
 for f in "$out"/loop_*.json "$out"/lockstep_*.json "$out"/recorder_*.json; do
   n=$(basename "$f" .json)
   jq --arg n "$n" --slurpfile v "$f" --slurpfile bare "$out/bare_hop.json" \
+    --slurpfile listener "$out/bare_hop_listener.json" \
     'if ($n | startswith("loop")) then
        .loop[$n] = ($v[0] + {ratio_p50_to_bare_hop: ($v[0].latency_us.p50 / $bare[0].p50_us),
-                             ratio_p99_to_bare_hop: ($v[0].latency_us.p99 / $bare[0].p99_us)})
+                             ratio_p99_to_bare_hop: ($v[0].latency_us.p99 / $bare[0].p99_us),
+                             ratio_p50_to_listener_hop: ($v[0].latency_us.p50 / $listener[0].p50_us),
+                             ratio_p99_to_listener_hop: ($v[0].latency_us.p99 / $listener[0].p99_us)})
      elif ($n | startswith("lockstep")) then
-       .lockstep[$n] = ($v[0] + {floor_period_us: (3 * $bare[0].p50_us),
-                                 fraction_of_floor: (3 * $bare[0].p50_us / $v[0].period_us)})
+       .lockstep[$n] = ($v[0] + {floor_period_us: (3 * $listener[0].p50_us),
+                                 fraction_of_floor: (3 * $listener[0].p50_us / $v[0].period_us)})
      else .recorder[$n] = $v[0] end' "$out/bench.json" > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
 done
 # What DDS-Security costs, secured against plain (tools/lib/bench_secure.sh).
