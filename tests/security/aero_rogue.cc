@@ -330,8 +330,13 @@ class Rogue {
       }
     }
     report();
-    leave();
-    return 0;
+    // The attack is over and said. Fast DDS 2.9.1 can deadlock tearing a secured participant
+    // down while it removes a peer that left at the same moment (its discovery thread holds
+    // the security manager and waits for the event thread, which waits for the security
+    // manager: seen in CI, the report unprinted and the test held to its timeout). Nothing
+    // here depends on a clean leave: the others drop us when our lease ends.
+    std::cout.flush();
+    std::_Exit(0);
   }
 
  private:
