@@ -7,7 +7,9 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -295,6 +297,24 @@ void restart_if_handshake_stuck(const dds::Participant& p) {
   }
 }
 
+namespace {
+std::atomic<bool> body_returned{false};
+}  // namespace
+
+int bounded_teardown(int code, double limit_s) {
+  std::thread([code, limit_s] {
+    std::this_thread::sleep_for(std::chrono::duration<double>(limit_s));
+    if (body_returned) return;
+    spdlog::error(
+        "the DDS teardown did not end in {:.1f} s (Fast DDS 2.9.1 can deadlock there when a "
+        "secured peer leaves at the same moment); exiting with {} as the run ended",
+        limit_s, code);
+    spdlog::default_logger()->flush();
+    std::_Exit(code);
+  }).detach();
+  return code;
+}
+
 int run_main(const std::function<int()>& body) {
   const int rc = [&] {
     try {
@@ -309,7 +329,9 @@ int run_main(const std::function<int()>& body) {
         spdlog::error("{}", e.what());
         return 2;
       }
-      return body();
+      const int code = body();
+      body_returned = true;
+      return code;
     } catch (const HandshakeStuck& e) {
       // Here the body's participants are gone: their peers see them leave.
       if (StopSignal::instance().requested()) return 1;

@@ -67,6 +67,14 @@ dds::LoopTiming loop_timing(const Args& args);
 // HandshakeStuck from the body starts the process again (below).
 int run_main(const std::function<int()>& body);
 
+// For the body's last line, `return service::bounded_teardown(node.run());`: once the run's work
+// is done and said, the DDS entities going away must not hold the process. Fast DDS 2.9.1 can
+// deadlock there in a secured participant when a peer leaves at the same moment (its discovery
+// thread holds the security manager and waits for the event thread, which waits for it). If
+// run_main has not seen the body return within `limit_s`, the process says so and ends with
+// `code`, as it would have.
+int bounded_teardown(int code, double limit_s = 10.0);
+
 // DDS-Security: a handshake of this process's participant had no verdict in time
 // (secure/handshake_watch.h). run_main, once the body has let go of every DDS entity, starts
 // the process again as it was started (same program, arguments and pid), so it is discovered

@@ -51,6 +51,6 @@ int main(int argc, char** argv) {
     if (args.check_only()) return 0;
     controller::ControllerNode node(loaded.id, std::move(controller), service::loop_timing(args));
     node.inject_nan_from(args.integer("--inject-nan-from"));
-    return node.run();
+    return service::bounded_teardown(node.run());
   });
 }

@@ -144,6 +144,6 @@ int main(int argc, char** argv) {
     auto estimator = make_estimator(args.get("--estimator"), service::config_dir());
     if (args.check_only()) return 0;
     EstimatorNode node(std::move(estimator), service::loop_timing(args));
-    return node.run();
+    return service::bounded_teardown(node.run());
   });
 }

@@ -114,6 +114,6 @@ int main(int argc, char** argv) {
     }
     if (args.check_only()) return 0;
     plant::PlantNode node(cfg, std::move(backend));
-    return node.run();
+    return service::bounded_teardown(node.run());
   });
 }

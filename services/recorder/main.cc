@@ -57,6 +57,6 @@ int main(int argc, char** argv) {
                           : cfg.mode == aero::dds::TimingMode::kRealtime ? 1.0
                                                                          : 10.0;
     recorder::RecorderNode node(cfg);
-    return node.run();
+    return service::bounded_teardown(node.run());
   });
 }
