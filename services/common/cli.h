@@ -70,7 +70,8 @@ int run_main(const std::function<int()>& body);
 // For the body's last line, `return service::bounded_teardown(node.run());`: once the run's work
 // is done and said, the DDS entities going away must not hold the process. Fast DDS 2.9.1 can
 // deadlock there in a secured participant when a peer leaves at the same moment (its discovery
-// thread holds the security manager and waits for the event thread, which waits for it). If
+// thread holds the security manager and waits for the event thread, stuck on a lock: DESIGN.md,
+// "DDS-Security"). If
 // run_main has not seen the body return within `limit_s`, the process says so and ends with
 // `code`, as it would have.
 int bounded_teardown(int code, double limit_s = 10.0);
