@@ -332,9 +332,9 @@ class Rogue {
     report();
     // The attack is over and said. Fast DDS 2.9.1 can deadlock tearing a secured participant
     // down while it removes a peer that left at the same moment (its discovery thread holds
-    // the security manager and waits for the event thread, which waits for the security
-    // manager: seen in CI, the report unprinted and the test held to its timeout). Nothing
-    // here depends on a clean leave: the others drop us when our lease ends.
+    // the security manager and waits for the event thread, stuck on a lock: seen in CI, the report
+    // unprinted and the test held to its timeout). Nothing here depends on a clean leave: the
+    // others drop us when our lease ends.
     std::cout.flush();
     std::_Exit(0);
   }
