@@ -240,6 +240,7 @@ dds::LoopTiming loop_timing(const Args& args) {
 }
 
 namespace {
+std::atomic<bool> body_returned{false};  // run_main: the body is done, its teardown too
 
 constexpr int kMaxHandshakeRestarts = 3;
 constexpr const char* kRestartsVar = "AERO_HANDSHAKE_RESTARTS";  // set by start_again
@@ -296,10 +297,6 @@ void restart_if_handshake_stuck(const dds::Participant& p) {
     said = true;
   }
 }
-
-namespace {
-std::atomic<bool> body_returned{false};
-}  // namespace
 
 int bounded_teardown(int code, double limit_s) {
   std::thread([code, limit_s] {
