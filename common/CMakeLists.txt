@@ -74,7 +74,14 @@ aero_layer(loop SOURCES ${loop_SRCS} DEPENDS aero_model)
 aero_layer(scoring SOURCES ${scoring_SRCS} DEPENDS aero_scenario aero_proto)
 aero_layer(sim SOURCES ${sim_SRCS} DEPENDS aero_control aero_estimation aero_loop aero_scoring)
 # zlib: the run log's per-record CRC-32 and the MCAP export's (common/log/mcap_writer.h).
-aero_layer(log SOURCES ${log_SRCS} DEPENDS aero_proto aero_util ZLIB::ZLIB)
+# The IDL itself is every channel's schema (log/loop_channels.h: encoding omgidl, messages as
+# their CDR bytes), for the MCAP export and the live Foxglove server: the IDL stays the only
+# definition.
+file(READ ${PROJECT_SOURCE_DIR}/idl/aero.idl AERO_IDL_TEXT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/aero.idl)
+configure_file(log/aero_idl_text.cc.in ${CMAKE_CURRENT_BINARY_DIR}/aero_idl_text.cc @ONLY)
+aero_layer(log SOURCES ${log_SRCS} ${CMAKE_CURRENT_BINARY_DIR}/aero_idl_text.cc
+           DEPENDS aero_proto aero_util ZLIB::ZLIB)
 aero_layer(util SOURCES ${util_SRCS} DEPENDS aero_model)  # the rig's ranges for data checks
 aero_layer(config SOURCES ${config_SRCS}
            DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation)

@@ -20,9 +20,4 @@ target_link_libraries(tool_simulate PRIVATE aero_sim aero_util)
 target_link_libraries(tool_sysid PRIVATE aero_sysid)
 target_link_libraries(tool_table PRIVATE aero_bound aero_sim aero_studies aero_util)
 target_link_libraries(tool_predict PRIVATE aero_sysid)
-# The MCAP export carries the IDL itself as each channel's schema (encoding omgidl, messages
-# as their CDR bytes): Foxglove decodes them with it, and the IDL stays the only definition.
-file(READ ${PROJECT_SOURCE_DIR}/idl/aero.idl AERO_IDL_TEXT)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/aero.idl)
-configure_file(aero_idl_text.cc.in ${CMAKE_CURRENT_BINARY_DIR}/aero_idl_text.cc @ONLY)
-target_sources(tool_export PRIVATE mcap_export.cc ${CMAKE_CURRENT_BINARY_DIR}/aero_idl_text.cc)
+target_sources(tool_export PRIVATE mcap_export.cc)

@@ -3,23 +3,11 @@
 #include <cmath>
 #include <map>
 
+#include "aero/log/loop_channels.h"
 #include "aero/log/mcap_writer.h"
 #include "aero/log/run_log.h"
 
 namespace aero {
-
-extern const char* const kAeroIdlText;
-
-namespace {
-
-// The IDL type of each topic of the run log.
-const std::map<std::string, std::string> kTypes = {
-    {"aero/sensors", "aero::msg::Sensors"},   {"aero/state", "aero::msg::State"},
-    {"aero/command", "aero::msg::Command"},   {"aero/applied", "aero::msg::Applied"},
-    {"aero/setpoint", "aero::msg::Setpoint"}, {"aero/status", "aero::msg::Status"},
-};
-
-}  // namespace
 
 McapExport export_mcap(const std::string& log_path, const std::string& mcap_path) {
   log::McapWriter mcap(mcap_path, "", "aero_export");
@@ -34,27 +22,23 @@ McapExport export_mcap(const std::string& log_path, const std::string& mcap_path
   const std::int64_t period_ns = std::llround(first.header.period_s() * 1e9);
   McapExport result;
   const auto read = log::read_run_log(log_path, [&](const log::Sample& s) {
-    const auto type = kTypes.find(s.topic());
-    if (type == kTypes.end()) return;  // a topic this export does not know: not guessed at
-    const std::string topic =
-        s.topic() == "aero/command" ? s.topic() + "/" + s.writer() : s.topic();
+    const std::string type = log::idl_type_of(s.topic());
+    if (type.empty()) return;  // a topic this export does not know: not guessed at
+    const std::string topic = log::channel_of(s.topic(), s.writer());
     auto ch = channels.find(topic);
     if (ch == channels.end()) {
-      auto schema = schemas.find(type->second);
+      auto schema = schemas.find(type);
       if (schema == schemas.end()) {
-        schema =
-            schemas.emplace(type->second, mcap.add_schema(type->second, "omgidl", kAeroIdlText))
-                .first;
+        schema = schemas.emplace(type, mcap.add_schema(type, log::kSchemaEncoding, log::idl_text()))
+                     .first;
       }
-      ch = channels
-               .emplace(topic, Channel{mcap.add_channel(schema->second, topic, "cdr",
-                                                        {{"writer", s.writer()}})})
-               .first;
+      ch =
+          channels
+              .emplace(topic, Channel{mcap.add_channel(schema->second, topic, log::kMessageEncoding,
+                                                       {{"writer", s.writer()}})})
+              .first;
     }
-    const bool timed = s.topic() == "aero/sensors" || s.topic() == "aero/state" ||
-                       s.topic() == "aero/applied" || s.topic() == "aero/setpoint";
-    const std::int64_t t_ns = timed ? s.t_ns() : static_cast<std::int64_t>(s.k()) * period_ns;
-    const auto t = static_cast<std::uint64_t>(std::max<std::int64_t>(t_ns, 0));
+    const std::uint64_t t = log::plant_time_ns(s.topic(), s.t_ns(), s.k(), period_ns);
     mcap.write(ch->second.id, ++ch->second.sequence, t, t, s.cdr());
   });
   mcap.close();

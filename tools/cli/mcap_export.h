@@ -1,11 +1,9 @@
 #pragma once
 // A run log as an MCAP file (common/log/mcap_writer.h), for Foxglove and the field's tools.
 //
-// One channel per topic, and per controller for aero/command ("aero/command/lqr"): each
-// sample's CDR bytes as they were on the wire (message encoding "cdr"), with the schema of its
-// type from idl/aero.idl (schema encoding "omgidl", name "aero::msg::Sensors", ...). Log and
-// publish time: the plant time of the sample (t_ns; k × period for commands and status, which
-// carry none; the step's start for a setpoint), so the timeline is the run's, from 0.
+// Its channels, schemas and times are the loop's, as the live Foxglove server has them
+// (common/log/loop_channels.h): one channel per topic and per controller for aero/command,
+// the CDR bytes of each sample with idl/aero.idl as the omgidl schema, plant time as log time.
 #include <cstdint>
 #include <string>
 
