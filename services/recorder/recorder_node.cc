@@ -6,11 +6,10 @@
 #include <fstream>
 
 #include "aero/dds/convert.h"
-#include "aero/loop/command_authority.h"
 #include "aero/scoring/run_summary.h"
 #include "aero/service/cli.h"
-#include "aero/service/shadow_prediction.h"
 #include "aero/service/notify.h"
+#include "aero/service/shadow_prediction.h"
 
 namespace aero::recorder {
 namespace {
@@ -63,28 +62,20 @@ RecorderNode::RecorderNode(RecorderConfig config)
     : config_(std::move(config)),
       timing_{config_.mode, config_.scenario.period_ns()},
       participant_("aero_recorder"),
-      sensors_(participant_, timing_, dds::ReaderRole::kRecorder),
-      state_(participant_, timing_, dds::ReaderRole::kRecorder),
-      command_(participant_, timing_, dds::ReaderRole::kRecorder, loop::kCommandPartitionPattern),
-      applied_(participant_, timing_, dds::ReaderRole::kRecorder),
-      setpoint_(participant_),
-      status_(participant_),
-      plant_status_(participant_, "aero/status from the plant", dds::kPlantParticipant),
-      plant_sensors_(participant_, "aero/sensors from the plant", dds::kPlantParticipant),
-      plant_applied_(participant_, "aero/applied from the plant", dds::kPlantParticipant),
-      estimator_state_(participant_, "aero/state from the estimator", dds::kEstimatorParticipant),
+      observer_(participant_, timing_, dds::ReaderRole::kRecorder),
       peers_(participant_, "recorder", msg::ROLE_RECORDER),
       scorer_(config_.scenario.steps(), config_.controllers) {
-  peers_.watch(sensors_);
-  peers_.watch(state_);
-  peers_.watch(command_);
-  peers_.watch(applied_);
-  peers_.watch(setpoint_);
-  peers_.watch(status_);
+  peers_.watch(observer_.sensors());
+  peers_.watch(observer_.state());
+  peers_.watch(observer_.command());
+  peers_.watch(observer_.applied());
+  peers_.watch(observer_.setpoint());
+  peers_.watch(observer_.status());
+  set_handlers();
   // The loop's streams are not waited on: the recorder takes them in batches every poll
   // period (a wake-up per sample, seven a period, was most of its cost). The run's status
   // still wakes it, so it sees the end at once.
-  waitset_.attach_condition(status_.condition());
+  waitset_.attach_condition(observer_.status().condition());
   waitset_.attach_condition(service::StopSignal::instance().condition());
   log::RunHeader header;
   header.set_scenario(config_.scenario.name);
@@ -135,13 +126,13 @@ void RecorderNode::take_status(const msg::Status& m) {
   }
 }
 
-void RecorderNode::take_all() {
-  const auto sent = [&](const char* topic, const std::string& writer,
-                        const fdds::SampleInfo& info) {
+void RecorderNode::set_handlers() {
+  const auto sent = [this](const char* topic, const std::string& writer,
+                           const fdds::SampleInfo& info) {
     scorer_.sent(topic, writer, writer_guid(info), sequence_of(info));
   };
-  sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo& info) {
-    if (!plant_sensors_.admit(info)) return;
+  using Info = fdds::SampleInfo;
+  handlers_.sensors = [this, sent](const msg::Sensors& m, const std::string&, const Info& info) {
     sent(dds::SensorsTopic::kName, "plant", info);
     if (!got_first_) {
       got_first_ = true;
@@ -157,45 +148,40 @@ void RecorderNode::take_all() {
       ms.truth = *dds::truth_of(m);
       ms.has_truth = true;
     }
-  });
-  state_.take_all([&](const msg::State& m, const fdds::SampleInfo& info) {
-    if (!estimator_state_.admit(info)) return;
+  };
+  handlers_.state = [this, sent](const msg::State& m, const std::string&, const Info& info) {
     sent(dds::StateTopic::kName, "estimator", info);
     if (!scorer_.add_state(m.k())) return;
     record<dds::StateTopic>("estimator", m.k(), m.t_ns(), m, dds::for_digest(m));
     measured_[m.k()].estimate = dds::state_vector(m);
     measured_[m.k()].has_estimate = true;
-  });
-  command_.take_all([&](const msg::Command& m, const fdds::SampleInfo& info) {
-    const std::string id = m.controller_id().to_string();
-    // As the plant: a command counts only as its writer's own (loop/command_authority.h).
-    const auto writer = participant_.remote_writer(dds::writer_of(info));
-    const auto bound = writer ? loop::bound_controller(writer->partitions) : std::nullopt;
-    if (loop::authority(bound, id) != loop::Authority::kOwn) {
-      ++refused_commands_[id + " <- " + bound.value_or("")];
-      return;
-    }
+  };
+  // As the plant: a command counts only as its writer's own (loop/command_authority.h).
+  handlers_.refused_command = [this](const std::string& claimed, const std::string& bound) {
+    ++refused_commands_[claimed + " <- " + bound];
+  };
+  handlers_.command = [this, sent](const msg::Command& m, const std::string& id, const std::string&,
+                                   const Info& info) {
     // A writer's samples outside the run (k = 2^62 from a second writer with a controller's
     // key) say nothing of what the run's stream lost on the way.
     if (m.k() < config_.scenario.steps()) sent(dds::CommandTopic::kName, id, info);
     if (!scorer_.add_command(id, m.k(), dds::voltages(m))) return;
     record<dds::CommandTopic>(id, m.k(), 0, m, dds::for_digest(m));
-  });
-  applied_.take_all([&](const msg::Applied& m, const fdds::SampleInfo& info) {
-    if (!plant_applied_.admit(info)) return;
+  };
+  handlers_.applied = [this, sent](const msg::Applied& m, const std::string&, const Info& info) {
     sent(dds::AppliedTopic::kName, "plant", info);
     if (!scorer_.add_applied(m.k(), m.controller_id().to_string(), dds::voltages(m))) return;
     record<dds::AppliedTopic>("plant", m.k(), m.t_ns(), m, m);
     measured_[m.k()].applied = dds::voltages(m);
     measured_[m.k()].has_applied = true;
-  });
-  setpoint_.take_all([&](const msg::Setpoint& m, const fdds::SampleInfo&) {
+  };
+  handlers_.setpoint = [this](const msg::Setpoint& m, const std::string&, const Info&) {
     if (!setpoints_.add(m)) return;  // a repeat, for late readers: logged once
     record<dds::SetpointTopic>("setpoint", m.index(), m.t_from_ns(), m, m);
-  });
-  status_.take_all([&](const msg::Status& m, const fdds::SampleInfo& info) {
-    if (plant_status_.admit(info)) take_status(m);
-  });
+  };
+  handlers_.status = [this](const msg::Status& m, const std::string&, const Info&) {
+    take_status(m);
+  };
 }
 
 // Lockstep flow control: the plant runs at most kRecorderWindow periods ahead of what we have.
@@ -299,8 +285,7 @@ int RecorderNode::run() {
   facts.digest = digest_.hex();
   facts.secured = config_.secured;
   facts.refused_commands = refused_commands_;
-  for (const dds::OneWriter* w :
-       {&plant_status_, &plant_sensors_, &plant_applied_, &estimator_state_}) {
+  for (const dds::OneWriter* w : observer_.guards()) {
     if (w->ignored_samples() > 0) facts.ignored_samples[w->stream()] = w->ignored_samples();
   }
   facts.wall_s =

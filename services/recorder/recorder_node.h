@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "aero/config/summary.pb.h"
-#include "aero/dds/one_writer.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/log/run_log.h"
@@ -17,6 +16,7 @@
 #include "aero/scenario/setpoint_schedule.h"
 #include "aero/scoring/run_digest.h"
 #include "aero/scoring/run_scorer.h"
+#include "aero/service/loop_observer.h"
 #include "aero/service/peer_reporter.h"
 #include "aero/service/setpoint_collector.h"
 
@@ -49,7 +49,8 @@ class RecorderNode {
   template <class Topic>
   void record(const std::string& writer, std::uint64_t k, std::int64_t t_ns,
               const typename Topic::Type& sample, const typename Topic::Type& for_digest);
-  void take_all();
+  void take_all() { observer_.take_all(handlers_); }
+  void set_handlers();
   void take_status(const msg::Status& m);
   void report_progress();
   bool complete() const;
@@ -59,15 +60,10 @@ class RecorderNode {
   RecorderConfig config_;
   dds::LoopTiming timing_;
   dds::Participant participant_;
-  dds::Reader<dds::SensorsTopic> sensors_;
-  dds::Reader<dds::StateTopic> state_;
-  dds::Reader<dds::CommandTopic> command_;
-  dds::Reader<dds::AppliedTopic> applied_;
-  dds::Reader<dds::SetpointTopic> setpoint_;
-  dds::Reader<dds::StatusTopic> status_;
-  // One writer each, of the process the stream is from (dds/one_writer.h): another's samples
-  // would be logged as the plant's, and another's "finished" would end the recording.
-  dds::OneWriter plant_status_, plant_sensors_, plant_applied_, estimator_state_;
+  // Every topic, each stream from its own writer only (service/loop_observer.h): another's
+  // samples would be logged as the plant's, and another's "finished" would end the recording.
+  service::LoopObserver observer_;
+  service::LoopObserver::Handlers handlers_;
   service::PeerReporter peers_;
   eprosima::fastdds::dds::WaitSet waitset_;
   std::unique_ptr<log::RunLogWriter> log_;

@@ -1,0 +1,114 @@
+#pragma once
+// One observer of a running loop, for every process that follows it without being part of it:
+// the recorder (every sample, to the log) and the live view (the page and the Foxglove
+// server). It holds one reader per topic and the rules of who may write each stream, so both
+// take the same samples by the same rules:
+//   - sensors, applied and status from the plant only, state from the estimator only
+//     (dds/one_writer.h: another writer's samples are ignored, counted, said once);
+//   - a command only as its writer's own id (loop/command_authority.h): a writer bound to
+//     controller B that says "A" is refused, and said to the caller.
+// Each sample comes with its CDR bytes as they arrived (dds/raw_topic.h). The readers' QoS is
+// the caller's role: the recorder's (reliable, deep) or a viewer's (best effort, volatile,
+// never holding the loop up).
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "aero/dds/convert.h"
+#include "aero/dds/one_writer.h"
+#include "aero/dds/participant.h"
+#include "aero/dds/raw_topic.h"
+#include "aero/dds/topics.h"
+#include "aero/loop/command_authority.h"
+#include "aero/msg/aeroPubSubTypes.h"
+
+namespace aero::service {
+
+class LoopObserver {
+ public:
+  using Info = eprosima::fastdds::dds::SampleInfo;
+  template <class T>
+  using Handler = std::function<void(const T& sample, const std::string& cdr, const Info& info)>;
+  // What the caller does with each admitted sample; an unset handler lets its samples go.
+  struct Handlers {
+    Handler<msg::Sensors> sensors;
+    Handler<msg::State> state;
+    // `id`: the controller the command is from (its writer's id, which the sample also says).
+    std::function<void(const msg::Command&, const std::string& id, const std::string& cdr,
+                       const Info&)>
+        command;
+    // A command whose writer is not bound to the id it claims: `bound` is "" when unbound.
+    std::function<void(const std::string& claimed, const std::string& bound)> refused_command;
+    Handler<msg::Applied> applied;
+    Handler<msg::Setpoint> setpoint;
+    Handler<msg::Status> status;
+  };
+
+  template <class Topic>
+  using RawReader = dds::Reader<dds::RawTopic<Topic>>;
+
+  LoopObserver(dds::Participant& p, const dds::LoopTiming& timing, dds::ReaderRole role)
+      : participant_(p),
+        sensors_(p, timing, role),
+        state_(p, timing, role),
+        command_(p, timing, role, loop::kCommandPartitionPattern),
+        applied_(p, timing, role),
+        setpoint_(p),
+        status_(p),
+        plant_status_(p, "aero/status from the plant", dds::kPlantParticipant),
+        plant_sensors_(p, "aero/sensors from the plant", dds::kPlantParticipant),
+        plant_applied_(p, "aero/applied from the plant", dds::kPlantParticipant),
+        estimator_state_(p, "aero/state from the estimator", dds::kEstimatorParticipant) {}
+
+  // Takes everything waiting, topic by topic in this order: sensors, state, command, applied,
+  // setpoint, status (the run's end, on status, is seen after the samples before it).
+  void take_all(const Handlers& h) {
+    take(sensors_, plant_sensors_, h.sensors);
+    take(state_, estimator_state_, h.state);
+    command_.take_all([&](const dds::RawSample<msg::Command>& r, const Info& info) {
+      const std::string id = r.sample.controller_id().to_string();
+      const auto writer = participant_.remote_writer(dds::writer_of(info));
+      const auto bound = writer ? loop::bound_controller(writer->partitions) : std::nullopt;
+      if (loop::authority(bound, id) != loop::Authority::kOwn) {
+        if (h.refused_command) h.refused_command(id, bound.value_or(""));
+        return;
+      }
+      if (h.command) h.command(r.sample, id, r.cdr, info);
+    });
+    take(applied_, plant_applied_, h.applied);
+    setpoint_.take_all([&](const dds::RawSample<msg::Setpoint>& r, const Info& info) {
+      if (h.setpoint) h.setpoint(r.sample, r.cdr, info);
+    });
+    take(status_, plant_status_, h.status);
+  }
+
+  RawReader<dds::SensorsTopic>& sensors() { return sensors_; }
+  RawReader<dds::StateTopic>& state() { return state_; }
+  RawReader<dds::CommandTopic>& command() { return command_; }
+  RawReader<dds::AppliedTopic>& applied() { return applied_; }
+  RawReader<dds::SetpointTopic>& setpoint() { return setpoint_; }
+  RawReader<dds::StatusTopic>& status() { return status_; }
+  // The one-writer guards, for what they ignored (the recorder's summary).
+  std::vector<const dds::OneWriter*> guards() const {
+    return {&plant_status_, &plant_sensors_, &plant_applied_, &estimator_state_};
+  }
+
+ private:
+  template <class Reader, class T>
+  static void take(Reader& reader, dds::OneWriter& guard, const Handler<T>& handler) {
+    reader.take_all([&](const dds::RawSample<T>& r, const Info& info) {
+      if (guard.admit(info) && handler) handler(r.sample, r.cdr, info);
+    });
+  }
+
+  dds::Participant& participant_;
+  RawReader<dds::SensorsTopic> sensors_;
+  RawReader<dds::StateTopic> state_;
+  RawReader<dds::CommandTopic> command_;
+  RawReader<dds::AppliedTopic> applied_;
+  RawReader<dds::SetpointTopic> setpoint_;
+  RawReader<dds::StatusTopic> status_;
+  dds::OneWriter plant_status_, plant_sensors_, plant_applied_, estimator_state_;
+};
+
+}  // namespace aero::service
