@@ -88,6 +88,12 @@ aero_layer(config SOURCES ${config_SRCS}
 aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)
 aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
 
+# Foxglove's live protocol and the rig's 3D scene in Foxglove's schemas: pure, JSON by Debian's
+# nlohmann-json (header-only), no socket (services/watch serves them).
+find_package(nlohmann_json 3 REQUIRED)
+aero_sources(foxglove_SRCS foxglove)
+aero_layer(foxglove SOURCES ${foxglove_SRCS} DEPENDS nlohmann_json::nlohmann_json)
+
 # DDS-Security material: the lab's files and their checks (OpenSSL), no DDS.
 aero_sources(secure_SRCS secure)
 aero_layer(secure SOURCES ${secure_SRCS} DEPENDS OpenSSL::Crypto)
