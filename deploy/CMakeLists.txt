@@ -33,5 +33,7 @@ install(FILES ${SYSTEMD_SRC}/aero.target DESTINATION lib/systemd/system)
 install(FILES ${SYSTEMD_SRC}/aero.sysusers.conf DESTINATION lib/sysusers.d RENAME aero.conf)
 
 install(FILES ${PROJECT_SOURCE_DIR}/idl/aero.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/aero/idl)
+# The Foxglove layout of the live view (README, "Foxglove"): plots, the 3D rig, the scoreboard.
+install(FILES ${PROJECT_SOURCE_DIR}/deploy/foxglove/aero.json DESTINATION ${CMAKE_INSTALL_DATADIR}/aero/foxglove)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})

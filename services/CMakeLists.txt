@@ -39,7 +39,7 @@ aero_service(topic)
 # page's files from web/ (uPlot from npm, installed by tools/aero setup).
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
-aero_service(watch aero_config aero_sim Boost::boost Threads::Threads)
+aero_service(watch aero_config aero_sim aero_log aero_foxglove Boost::boost Threads::Threads)
 # The page is found beside the program (share/aero/web), never by a compiled-in path: in the
 # build tree a link to web/, installed a copy with uPlot from node_modules (tools/aero setup).
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share/aero)

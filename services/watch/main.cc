@@ -1,8 +1,10 @@
 // aero_watch: the live view of a running loop. Follows the run on the DDS domain (read-only)
 // and serves a page on 127.0.0.1: pitch and yaw against the command, the applied voltages and
-// every controller's command, the scoreboard; with --operator, select buttons that go through
-// aero_ctl select, the operator's path. README, "Watch a run live"; docs/DESIGN.md, "The live
-// view".
+// every controller's command, the scoreboard; with --foxglove, every topic and the rig in 3D to
+// Foxglove (foxglove.websocket.v1); with --operator, selects from the page's buttons or a
+// Foxglove client's aero/select, through aero_ctl select, the operator's path. README, "Watch a
+// run live"; docs/DESIGN.md, "The live view" and "Foxglove, live".
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
@@ -11,12 +13,15 @@
 #include <cerrno>
 #include <chrono>
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <thread>
 
 #include "aero/service/cli.h"
+#include "foxglove_feed.h"
+#include "foxglove_server.h"
 #include "operator_select.h"
 #include "watch_node.h"
 #include "web_server.h"
@@ -53,6 +58,11 @@ void join_netns(const std::string& file) {
   close(fd);
 }
 
+bool is_ip_address(const std::string& s) {
+  unsigned char buf[sizeof(in6_addr)];
+  return inet_pton(AF_INET, s.c_str(), buf) == 1 || inet_pton(AF_INET6, s.c_str(), buf) == 1;
+}
+
 std::string quoted(const std::string& s) {
   std::string out = "\"";
   for (const char c : s) {
@@ -84,9 +94,16 @@ int main(int argc, char** argv) {
   service::Args args(
       argc, argv, "aero_watch",
       "The live view of a running loop: serves a page on 127.0.0.1:PORT (WebSocket push, the\n"
-      "plots and the scoreboard). Read-only on the DDS domain; with --operator the page can\n"
-      "select who is in charge, through aero_ctl select (the plant's own answer is shown).",
-      {{"--port", "PORT", "8470", "TCP port on 127.0.0.1 (0: any free port, printed)"},
+      "plots and the scoreboard) and, with --foxglove, the loop to Foxglove on\n"
+      "ws://127.0.0.1:FOXGLOVE-PORT (every topic, the rig in 3D, the plant's events).\n"
+      "Read-only on the DDS domain; with --operator the page and Foxglove clients can select\n"
+      "who is in charge, through aero_ctl select (the plant's own answer is shown).",
+      {{"--port", "PORT", "8470", "the page's TCP port (0: any free port, printed)"},
+       {"--foxglove", "", "",
+        "also serve the loop to Foxglove (WebSocket foxglove.websocket.v1) on --foxglove-port"},
+       {"--foxglove-port", "PORT", "8765", "the Foxglove server's TCP port (0: any free port)"},
+       {"--listen", "ADDR", "127.0.0.1",
+        "the address both servers listen on (README: what another one exposes)"},
        {"--controllers", "ID,ID,...", "cascade", "the run's controllers"},
        {"--controller-configs", "NAME,NAME,...", "",
         "their config files, for the shadows' predicted index (none: no prediction)"},
@@ -95,7 +112,8 @@ int main(int argc, char** argv) {
        {"--period", "S", "0.002", "the run's control period"},
        {"--frames-per-s", "N", "25", "WebSocket frames a second"},
        {"--history", "S", "10", "plant seconds of plot a page is given when it connects"},
-       {"--operator", "", "", "allow selects from the page (with --secure: as --identity)"},
+       {"--operator", "", "",
+        "allow selects from the page and from Foxglove clients (with --secure: as --identity)"},
        {"--identity", "NAME", "operator", "the lab identity aero_ctl selects as"},
        {"--reader-identity", "NAME", "recorder",
         "with --secure: the lab identity this watch reads as (one that reads every topic)"},
@@ -132,18 +150,50 @@ int main(int argc, char** argv) {
       spdlog::error("the page's files are not in {} (uPlot comes with tools/aero setup)", web);
       return 2;
     }
-    // The port first, in the namespace we were started in (the operator's browser is there);
-    // then DDS, and every thread, in the run's. 127.0.0.1 only, whatever else the machine
-    // has: the page is the lab's, not the network's.
-    const int port = args.integer("--port");
-    if (port < 0 || port > 65535) {
-      spdlog::error("--port {} is not a TCP port", port);
+    // The ports first, in the namespace we were started in (the operator's browser is there);
+    // then DDS, and every thread, in the run's. 127.0.0.1 unless told: the page is the lab's,
+    // not the network's.
+    for (const char* option : {"--port", "--foxglove-port"}) {
+      if (args.integer(option) < 0 || args.integer(option) > 65535) {
+        spdlog::error("{} {} is not a TCP port", option, args.integer(option));
+        return 2;
+      }
+    }
+    const auto port_of = [&](const char* option) {
+      return static_cast<std::uint16_t>(args.integer(option));
+    };
+    const std::string address = args.get("--listen");
+    if (!is_ip_address(address)) {
+      spdlog::error("--listen {} is not an IPv4 or IPv6 address", address);
       return 2;
     }
-    watch::WebServer server("127.0.0.1", static_cast<std::uint16_t>(port), web, vendor);
+    watch::WebServer server(address, port_of("--port"), web, vendor);
+    std::unique_ptr<watch::FoxgloveServer> foxglove;
+    if (args.flag("--foxglove")) {
+      watch::FoxgloveServer::Options options;
+      options.client_publish = cfg.operator_mode;
+      options.refusal =
+          "publishing is refused: this aero_watch was started without --operator (read-only)";
+      options.metadata = {{"controllers", args.get("--controllers")},
+                          {"mode", args.get("--mode")},
+                          {"period_s", args.get("--period")},
+                          {"operator", cfg.operator_mode ? "true" : "false"}};
+      foxglove =
+          std::make_unique<watch::FoxgloveServer>(address, port_of("--foxglove-port"), options);
+    }
+    if (address != "127.0.0.1") {
+      spdlog::warn("listening on {}: whoever reaches it sees the run{}", address,
+                   cfg.operator_mode ? ", and can select who is in charge" : "");
+    }
     if (!args.get("--netns").empty()) join_netns(args.get("--netns"));
     watch::WatchNode node(cfg);
     watch::OperatorSelect selects(program_dir() + "/aero_ctl", secure_dir, args.get("--identity"));
+    std::unique_ptr<watch::FoxgloveFeed> feed;
+    if (foxglove) {
+      feed = std::make_unique<watch::FoxgloveFeed>(
+          *foxglove, static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9)));
+      node.attach(feed.get());
+    }
     watch::WebServer::Handlers handlers;
     handlers.on_open = [&] { return node.hello(); };
     handlers.on_message = [&](const std::string& text, std::function<void(std::string)> reply) {
@@ -162,8 +212,35 @@ int main(int argc, char** argv) {
       });
     };
     server.start(handlers);
-    std::printf("aero_watch: http://127.0.0.1:%u/ (%s)\n", server.port(),
+    std::printf("aero_watch: http://%s:%u/ (%s)\n", address.c_str(), server.port(),
                 cfg.operator_mode ? "operator: selects allowed" : "read-only");
+    if (foxglove) {
+      // Only with --operator does the server offer clientPublish; it refuses every publish
+      // otherwise, and says so to the client.
+      foxglove->start([&](const std::string& topic, const std::string& encoding,
+                          const std::string& payload, watch::FoxgloveServer::Reply reply) {
+        using foxglove::StatusLevel;
+        if (topic != watch::kSelectTopic || encoding != "json") {
+          reply(StatusLevel::kError, "only " + std::string(watch::kSelectTopic) +
+                                         " (json) can be published here, not " + topic);
+          return;
+        }
+        std::string why;
+        const auto order = watch::select_order_of(payload, why);
+        if (!order) {
+          reply(StatusLevel::kError, "select: " + why);
+          return;
+        }
+        spdlog::info("select {} from a Foxglove client", *order);
+        selects.select(*order, [reply](const watch::SelectAnswer& a) {
+          spdlog::info("select {}: exit {}: {}", a.order, a.exit_code, a.text);
+          reply(a.exit_code == 0 ? StatusLevel::kInfo : StatusLevel::kError,
+                "select " + a.order + ": " + a.text);
+        });
+      });
+      std::printf("aero_watch: foxglove ws://%s:%u (%s)\n", address.c_str(), foxglove->port(),
+                  cfg.operator_mode ? "operator: select on aero/select" : "read-only");
+    }
     std::fflush(stdout);
     const auto frame_period = std::chrono::duration<double>(1.0 / frames_per_s);
     auto next_frame = Clock::now();
@@ -174,7 +251,8 @@ int main(int argc, char** argv) {
       if (next_frame < Clock::now()) next_frame = Clock::now();
       server.broadcast(node.frame());
     }
-    server.stop();  // before the node its handlers read goes
+    if (foxglove) foxglove->stop();  // before the node and the feed its handlers use go
+    server.stop();
     service::log_cpu_usage();
     return 0;
   });

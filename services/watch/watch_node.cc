@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <set>
 
 #include "aero/dds/convert.h"
 #include "aero/loop/command_authority.h"
@@ -47,19 +48,17 @@ std::string array(const T& items, F&& each) {
 WatchNode::WatchNode(WatchConfig config)
     : config_(std::move(config)),
       participant_("aero_watch"),
-      sensors_(participant_, config_.timing, dds::ReaderRole::kViewer),
-      state_(participant_, config_.timing, dds::ReaderRole::kViewer),
-      command_(participant_, config_.timing, dds::ReaderRole::kViewer,
-               loop::kCommandPartitionPattern),
-      applied_(participant_, config_.timing, dds::ReaderRole::kViewer),
-      setpoint_(participant_),
-      status_(participant_),
-      plant_status_(participant_, "aero/status from the plant", dds::kPlantParticipant),
-      plant_sensors_(participant_, "aero/sensors from the plant", dds::kPlantParticipant),
-      plant_applied_(participant_, "aero/applied from the plant", dds::kPlantParticipant),
-      estimator_state_(participant_, "aero/state from the estimator", dds::kEstimatorParticipant),
+      observer_(participant_, config_.timing, dds::ReaderRole::kViewer),
       scores_(config_.controllers, config_.period_s) {
-  for (auto* c : {&sensors_.condition(), &status_.condition()}) waitset_.attach_condition(*c);
+  for (auto* c : {&observer_.sensors().condition(), &observer_.status().condition()}) {
+    waitset_.attach_condition(*c);
+  }
+  set_handlers();
+}
+
+void WatchNode::attach(FoxgloveFeed* feed) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  feed_ = feed;
 }
 
 // The shadows' predictors need the whole schedule: they start once it is in.
@@ -101,42 +100,82 @@ void WatchNode::take_status(const msg::Status& m) {
   if (e.kind == loop::EventKind::kFailover) ++failovers_[e.controller];
   if (missed) ++misses_[e.controller];
   Event ev{e.k, loop::describe(e)};
+  if (feed_ != nullptr) feed_->event(e, ev.text);
   events_.push_back(ev);
   fresh_events_.push_back(ev);
   if (events_.size() > 200) events_.erase(events_.begin());
+}
+
+void WatchNode::set_handlers() {
+  using Info = fdds::SampleInfo;
+  const auto feed = [this](const char* topic, const std::string& writer, std::uint64_t k,
+                           std::int64_t t_ns, const std::string& cdr) {
+    if (feed_ != nullptr) feed_->sample(topic, writer, k, t_ns, cdr);
+  };
+  handlers_.setpoint = [this, feed](const msg::Setpoint& m, const std::string& cdr, const Info&) {
+    // The setpoint process says its schedule again for late readers: each step goes out once.
+    if (setpoints_.add(m))
+      feed(dds::SetpointTopic::kName, "setpoint", m.index(), m.t_from_ns(), cdr);
+  };
+  handlers_.status = [this, feed](const msg::Status& m, const std::string& cdr, const Info&) {
+    take_status(m);
+    feed(dds::StatusTopic::kName, "plant", m.k(), 0, cdr);
+  };
+  handlers_.sensors = [this](const msg::Sensors& m, const std::string& cdr, const Info&) {
+    take_sensors(m, cdr);
+  };
+  handlers_.state = [this, feed](const msg::State& m, const std::string& cdr, const Info&) {
+    scores_.add_state(m.k(), dds::state_vector(m), InputVector(m.applied_v0_v(), m.applied_v1_v()));
+    feed(dds::StateTopic::kName, "estimator", m.k(), m.t_ns(), cdr);
+  };
+  // As the plant and the recorder: a command counts only as its writer's own id.
+  handlers_.command = [this, feed](const msg::Command& m, const std::string& id,
+                                   const std::string& cdr, const Info&) {
+    scores_.add_command(id, m.k(), dds::voltages(m));
+    feed(dds::CommandTopic::kName, id, m.k(), 0, cdr);
+  };
+  handlers_.applied = [this, feed](const msg::Applied& m, const std::string& cdr, const Info&) {
+    scores_.add_applied(m.k(), m.controller_id().to_string(), dds::voltages(m));
+    feed(dds::AppliedTopic::kName, "plant", m.k(), m.t_ns(), cdr);
+  };
+}
+
+void WatchNode::take_sensors(const msg::Sensors& m, const std::string& cdr) {
+  scores_.add_sensors(m.k(), m.t_ns(), dds::truth_of(m));
+  if (feed_ == nullptr) return;
+  feed_->sample(dds::SensorsTopic::kName, "plant", m.k(), m.t_ns(), cdr);
+  std::optional<foxglove::RigPose> ghost;
+  if (schedule_) {
+    const Reference r = schedule_->at(m.t_ns());
+    ghost = foxglove::RigPose{r.pitch_rad, r.yaw_rad};
+  }
+  feed_->rig(m.t_ns(), {m.pitch_rad(), m.yaw_rad()}, ghost);
+}
+
+// A few times a second: the command channels of controllers that left go, the scene again.
+void WatchNode::refresh_feed() {
+  const auto now = std::chrono::steady_clock::now();
+  if (feed_ == nullptr || now < next_refresh_) return;
+  next_refresh_ = now + std::chrono::milliseconds(250);
+  std::set<std::string> present;
+  for (const auto& w : participant_.remote_writers()) {
+    if (!w.present || w.topic != dds::CommandTopic::kName) continue;
+    if (const auto id = loop::bound_controller(w.partitions)) present.insert(*id);
+  }
+  feed_->refresh(present);
 }
 
 void WatchNode::poll() {
   fdds::ConditionSeq active;
   waitset_.wait(active, eprosima::fastrtps::Duration_t(0, 5'000'000));
   std::lock_guard<std::mutex> lock(mutex_);
-  setpoint_.take_all([&](const msg::Setpoint& m, const fdds::SampleInfo&) { setpoints_.add(m); });
-  if (setpoints_.complete() && !scores_.has_schedule()) start_prediction();
-  status_.take_all([&](const msg::Status& m, const fdds::SampleInfo& info) {
-    if (plant_status_.admit(info)) take_status(m);
-  });
-  sensors_.take_all([&](const msg::Sensors& m, const fdds::SampleInfo& info) {
-    if (!plant_sensors_.admit(info)) return;
-    scores_.add_sensors(m.k(), m.t_ns(), dds::truth_of(m));
-  });
-  state_.take_all([&](const msg::State& m, const fdds::SampleInfo& info) {
-    if (!estimator_state_.admit(info)) return;
-    scores_.add_state(m.k(), dds::state_vector(m), InputVector(m.applied_v0_v(), m.applied_v1_v()));
-  });
-  command_.take_all([&](const msg::Command& m, const fdds::SampleInfo& info) {
-    // As the plant and the recorder: a command counts only as its writer's own id.
-    const std::string id = m.controller_id().to_string();
-    const auto writer = participant_.remote_writer(dds::writer_of(info));
-    const auto bound = writer ? loop::bound_controller(writer->partitions) : std::nullopt;
-    if (loop::authority(bound, id) == loop::Authority::kOwn) {
-      scores_.add_command(id, m.k(), dds::voltages(m));
-    }
-  });
-  applied_.take_all([&](const msg::Applied& m, const fdds::SampleInfo& info) {
-    if (!plant_applied_.admit(info)) return;
-    scores_.add_applied(m.k(), m.controller_id().to_string(), dds::voltages(m));
-  });
+  observer_.take_all(handlers_);
+  if (setpoints_.complete() && !scores_.has_schedule()) {
+    schedule_ = SetpointSchedule(setpoints_.steps());
+    start_prediction();
+  }
   scores_.take_settled([&](const LivePeriod& p) { take_period(p); });
+  refresh_feed();
 }
 
 // Plot points every plot_step_s of plant time: the page draws a few seconds of them.

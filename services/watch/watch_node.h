@@ -1,8 +1,10 @@
 #pragma once
 // aero_watch's DDS side: a read-only participant that follows the run (state, sensors,
 // setpoint, every controller's command, applied, status) and turns it into frames for the
-// page: the scoreboard (common/sim/live_scores.h) and the newest plot points. It writes
-// nothing on the domain: selects go through aero_ctl (operator_select.h).
+// page: the scoreboard (common/sim/live_scores.h) and the newest plot points; and, when given a
+// Foxglove feed, every admitted sample to it (foxglove_feed.h). It reads through the loop
+// observer the recorder uses (service/loop_observer.h), in the viewer's QoS. It writes nothing
+// on the domain: selects go through aero_ctl (operator_select.h).
 #include <chrono>
 #include <deque>
 #include <map>
@@ -12,12 +14,13 @@
 #include <string>
 #include <vector>
 
-#include "aero/dds/one_writer.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
+#include "aero/service/loop_observer.h"
 #include "aero/service/setpoint_collector.h"
 #include "aero/sim/live_scores.h"
+#include "foxglove_feed.h"
 
 namespace aero::watch {
 
@@ -35,6 +38,10 @@ struct WatchConfig {
 class WatchNode {
  public:
   explicit WatchNode(WatchConfig config);
+
+  // Sends every admitted sample to `feed` from now on (before the first poll; it must outlive
+  // the node's polling).
+  void attach(FoxgloveFeed* feed);
 
   // Takes what came since the last call (never waits long: a few ms). Every public call is
   // safe from any thread: the DDS side calls poll() and frame(), the web server hello().
@@ -54,7 +61,10 @@ class WatchNode {
     std::uint64_t k;
     std::string text;
   };
+  void set_handlers();
   void take_status(const msg::Status& m);
+  void take_sensors(const msg::Sensors& m, const std::string& cdr);
+  void refresh_feed();
   void take_period(const LivePeriod& p);
   void start_prediction();
   std::string json(const std::deque<Point>& points, const std::vector<Event>& events,
@@ -63,15 +73,13 @@ class WatchNode {
   WatchConfig config_;
   std::mutex mutex_;  // everything below the participant's endpoints
   dds::Participant participant_;
-  dds::Reader<dds::SensorsTopic> sensors_;
-  dds::Reader<dds::StateTopic> state_;
-  dds::Reader<dds::CommandTopic> command_;
-  dds::Reader<dds::AppliedTopic> applied_;
-  dds::Reader<dds::SetpointTopic> setpoint_;
-  dds::Reader<dds::StatusTopic> status_;
   // The plant's and the estimator's own streams only, as the recorder takes them.
-  dds::OneWriter plant_status_, plant_sensors_, plant_applied_, estimator_state_;
+  service::LoopObserver observer_;
+  service::LoopObserver::Handlers handlers_;
   eprosima::fastdds::dds::WaitSet waitset_;
+  FoxgloveFeed* feed_ = nullptr;
+  std::chrono::steady_clock::time_point next_refresh_{};
+  std::optional<SetpointSchedule> schedule_;  // for the 3D ghost, once complete
   service::SetpointCollector setpoints_;
   LiveScores scores_;
   std::optional<msg::Status> status_now_;
