@@ -42,6 +42,9 @@ Writes DIR/bench.json:
             the system-identification analysis of a 120 s log
   security  DDS-Security's cost: loop latency (500 Hz, 1 controller) and lockstep speed
             (Test 1) secured against plain, as ratios (tools/aero bench_secure)
+  foxglove  the live Foxglove server's cost: loop latency (1 kHz, 4 controllers) without a
+            watch, with a client that never reads and with one that reads everything, and the
+            ratios (tools/aero bench_foxglove)
 --quick runs the loop at 500 Hz only and lockstep with 1 controller (for a smoke check).
 USAGE
       exit 0 ;;
@@ -165,6 +168,12 @@ done
 if ((quick == 0)); then
   "$ROOT/tools/lib/bench_secure.sh" --out "$out/security" >/dev/null
   jq --slurpfile s "$out/security/security.json" '.security = $s[0]' "$out/bench.json" \
+    > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
+fi
+# What the live Foxglove server costs the loop (tools/lib/bench_foxglove.sh).
+if ((quick == 0)); then
+  "$ROOT/tools/lib/bench_foxglove.sh" --out "$out/foxglove" >/dev/null
+  jq --slurpfile f "$out/foxglove/foxglove.json" '.foxglove = $f[0]' "$out/bench.json" \
     > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
 fi
 cat "$out/bench.json"
