@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # tools/aero watch: the live view of a running loop. Finds the run (the newest, or --run DIR),
 # and starts aero_watch with what the run is (OUT/watch.args, written by the launcher): its
-# page on this machine's 127.0.0.1, its DDS participant inside the run's network namespace
-# and domain.
+# page (and with --foxglove its Foxglove server) on this machine's 127.0.0.1, its DDS
+# participant inside the run's network namespace and domain.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BUILD="${AERO_BUILD_DIR:-$ROOT/build}"
@@ -10,7 +10,8 @@ run="$ROOT/out/current"
 if [[ "${1:-}" == "--run" ]]; then run="$2"; shift 2; fi
 if [[ "${1:-}" == "--help" || "${1:-}" == "-h" ]]; then
   cat <<'USAGE'
-usage: tools/aero watch [--run DIR] [--port PORT] [--operator] [aero_watch options]
+usage: tools/aero watch [--run DIR] [--port PORT] [--foxglove [--foxglove-port PORT]]
+                        [--operator] [--listen ADDR] [aero_watch options]
 
 Serves the live view of a running loop on http://127.0.0.1:PORT/ (default 8470): pitch and
 yaw against the command, the applied voltages and every controller's command (10 s of
@@ -19,8 +20,13 @@ each shadow's predicted index, command rms difference, deadline misses, failover
 
   --run DIR    the run directory (default: the newest run, out/current)
   --port PORT  TCP port on 127.0.0.1 (0: any free one, printed)
-  --operator   the page gets select buttons; each goes through aero ctl select (the plant's
-               answer is shown); in a secured run as the lab's operator identity
+  --foxglove   also serve the loop to Foxglove on ws://127.0.0.1:8765 (--foxglove-port):
+               every topic, the rig in 3D, the plant's events; layout deploy/foxglove/aero.json
+  --operator   the page gets select buttons, and Foxglove clients may publish on aero/select;
+               each select goes through aero ctl select (the plant's answer is shown); in a
+               secured run as the lab's operator identity
+  --listen ADDR  listen on ADDR instead of 127.0.0.1 (no authentication: README says what
+               that exposes)
 Read-only without --operator. Every option of build/bin/aero_watch --help is taken.
 USAGE
   exit 0
