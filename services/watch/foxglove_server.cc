@@ -77,10 +77,7 @@ class FoxgloveServer::Impl {
     report_drops();
     thread_ = std::thread([this] { ioc_.run(); });
   }
-  void stop() {
-    ioc_.stop();
-    if (thread_.joinable()) thread_.join();
-  }
+  void stop();
 
   void accept();
   void report_drops();
@@ -279,6 +276,19 @@ class FoxgloveServer::Impl::Client : public std::enable_shared_from_this<Client>
   std::uint64_t sent_ = 0, dropped_ = 0, reported_ = 0;
   std::map<std::uint32_t, std::uint32_t> subscriptions_, by_channel_;  // sub → channel, back
 };
+
+void FoxgloveServer::Impl::stop() {
+  if (!thread_.joinable()) return;
+  ioc_.stop();
+  thread_.join();
+  // What each client still connected got, as for one that left.
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& c : clients_) {
+    const ClientStats s = c->stats();
+    spdlog::info("foxglove client {} left: {} messages sent, {} dropped (the watch stopped)",
+                 s.peer, s.sent, s.dropped);
+  }
+}
 
 void FoxgloveServer::Impl::accept() {
   acceptor_.async_accept(net::make_strand(ioc_), [this](beast::error_code ec, tcp::socket s) {
