@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # tools/aero bench_foxglove (and the "foxglove" part of tools/aero bench): what the live
-# Foxglove server costs the loop. The real-time loop at 1 kHz with 4 controllers, 20 s, three
-# times in a row: without a watch; with tools/aero watch --foxglove and a client that
-# subscribed to every channel and never reads (its socket paused: the server's queue for it
-# fills and drops); with a client that reads everything. Latency p50/p99/max of each, the
-# ratios to the run without, what the watch dropped for the stalled client and its CPU.
+# Foxglove server costs the loop. The real-time loop at 1 kHz with 4 controllers, 20 s, four
+# times in a row: without a watch; with tools/aero watch --foxglove and no client (what the
+# watch's own readers cost); with a client that subscribed to every channel and never reads
+# (its socket paused: the server's queue for it fills and drops); with a client that reads
+# everything. Latency p50/p99/max of each, the ratios, what the watch sent and dropped for its
+# client and its CPU.
 # Ratios within one run of the script: the machine is shared.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -18,10 +19,11 @@ while [[ $# -gt 0 ]]; do
 usage: tools/aero bench_foxglove [--out DIR]
 
 Writes DIR/foxglove.json: the real-time loop (1 kHz, cascade in charge and lqr, mpc, mrac in
-shadow, 20 s, deadline 50 periods) without a watch, with tools/aero watch --foxglove and one
-client that never reads, and with one client that reads every channel: latency p50/p99/max
-(sensors written -> command of the one in charge at the plant), periods answered in the window,
-lost samples, the watch's CPU and what it dropped for its client; and p99 with / without.
+shadow, 20 s, deadline 50 periods) without a watch, with tools/aero watch --foxglove and no
+client, with one client that never reads, and with one client that reads every channel:
+latency p50/p99/max (sensors written -> command of the one in charge at the plant), periods
+answered in the window, lost samples, the watch's CPU and what it sent and dropped for its
+client; and the ratios of p50 and p99 with a client over the watch alone and over no watch.
 USAGE
       exit 0 ;;
     *) echo "aero bench_foxglove: unknown option '$1'" >&2; exit 2 ;;
@@ -37,7 +39,7 @@ pids=()
 stop_helpers() { local p; for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; pids=(); }
 trap stop_helpers EXIT
 
-one_case() {  # name client(none|stall|read)
+one_case() {  # name client(none|idle|stall|read): no watch, a watch alone, with that client
   local name="$1" client="$2" dir="$out/$1"
   rm -rf "$dir"; mkdir -p "$dir"
   echo "aero bench_foxglove: $name (1 kHz, 4 controllers, 20 s)" >&2
@@ -54,18 +56,22 @@ one_case() {  # name client(none|stall|read)
       [[ -n "$url" ]] && break; sleep 0.05
     done
     [[ -n "$url" ]] || { echo "aero bench_foxglove: the watch did not start: $(cat "$dir/watch.log")" >&2; exit 1; }
-    node "$ROOT/web/tests/foxglove_stall.mjs" "$url" "$client" >"$dir/client.log" 2>&1 &
-    pids+=($!)
+    if [[ "$client" != idle ]]; then
+      node "$ROOT/web/tests/foxglove_stall.mjs" "$url" "$client" >"$dir/client.log" 2>&1 &
+      pids+=($!)
+    fi
   fi
   wait "$run" || true
   stop_helpers
   sleep 0.5  # the watch's own last lines (its CPU, its clients)
-  local dropped sent
-  dropped=$(sed -n 's/.*foxglove client .* left: \([0-9]*\) messages sent, \([0-9]*\) dropped.*/\2/p' "$dir/watch.log" 2>/dev/null | tail -n1)
-  sent=$(sed -n 's/.*foxglove client .* left: \([0-9]*\) messages sent, \([0-9]*\) dropped.*/\1/p' "$dir/watch.log" 2>/dev/null | tail -n1)
-  local watch_cpu
-  watch_cpu=$(grep -o 'cpu: user [0-9.]* s, system [0-9.]* s' "$dir/watch.log" 2>/dev/null | tail -n1 |
-    awk -v w="$(jq .wall_s "$dir/summary.json")" '{ printf "%.3f", ($3 + $6) / (w > 0 ? w : 1) }')
+  local dropped="" sent="" watch_cpu=""
+  if [[ -f "$dir/watch.log" ]]; then
+    dropped=$(sed -n 's/.*foxglove client .* left: \([0-9]*\) messages sent, \([0-9]*\) dropped.*/\2/p' "$dir/watch.log" | tail -n1)
+    sent=$(sed -n 's/.*foxglove client .* left: \([0-9]*\) messages sent, \([0-9]*\) dropped.*/\1/p' "$dir/watch.log" | tail -n1)
+    # Its CPU over the run's wall time (it started just after period 0).
+    watch_cpu=$(grep -o 'cpu: user [0-9.]* s, system [0-9.]* s' "$dir/watch.log" | tail -n1 |
+      awk -v w="$(jq .wall_s "$dir/summary.json")" '{ printf "%.3f", ($3 + $6) / (w > 0 ? w : 1) }') || true
+  fi
   jq -n --argjson lat "$(cat "$dir/latency.json" 2>/dev/null || echo null)" --slurpfile s "$dir/summary.json" \
     --argjson cpu "$(cpu_json "$dir")" --arg client "$client" \
     --argjson dropped "${dropped:-null}" --argjson sent "${sent:-null}" --argjson watch_cpu "${watch_cpu:-null}" \
@@ -79,13 +85,17 @@ one_case() {  # name client(none|stall|read)
 }
 
 one_case without none
+one_case watch_alone idle
 one_case stalled_client stall
 one_case reading_client read
-jq -n --slurpfile a "$out/without.json" --slurpfile b "$out/stalled_client.json" --slurpfile c "$out/reading_client.json" '
+jq -n --slurpfile a "$out/without.json" --slurpfile w "$out/watch_alone.json" \
+  --slurpfile b "$out/stalled_client.json" --slurpfile c "$out/reading_client.json" '
   def ratio(x; y): if (x == null or y == null or y == 0) then null else x / y end;
-  {without: $a[0], stalled_client: $b[0], reading_client: $c[0],
+  {without: $a[0], watch_alone: $w[0], stalled_client: $b[0], reading_client: $c[0],
+   p99_stalled_over_watch_alone: ratio($b[0].latency_us.p99; $w[0].latency_us.p99),
+   p50_stalled_over_watch_alone: ratio($b[0].latency_us.p50; $w[0].latency_us.p50),
    p99_stalled_over_without: ratio($b[0].latency_us.p99; $a[0].latency_us.p99),
-   p50_stalled_over_without: ratio($b[0].latency_us.p50; $a[0].latency_us.p50),
+   p99_watch_alone_over_without: ratio($w[0].latency_us.p99; $a[0].latency_us.p99),
    p99_reading_over_without: ratio($c[0].latency_us.p99; $a[0].latency_us.p99),
    p50_reading_over_without: ratio($c[0].latency_us.p50; $a[0].latency_us.p50)}' > "$out/foxglove.json"
 cat "$out/foxglove.json"
