@@ -6,7 +6,8 @@
 # of the periods the recorder got, in period order, at their plant time; unsubscribe stops the
 # flow; a client that never reads is dropped for, counted and said, while the run stays ok and
 # the other client gets its 95 %; publish refused by a read-only watch, and a select answered
-# through a second watch with --operator. The watches and the clients live in a network
+# through a second watch with --operator (a refused one too); the controller in charge killed
+# takes its channel away and its failover comes as a status, restarted it brings a new one. The watches and the clients live in a network
 # namespace of this test's own, the run in its own inside it, as always.
 if [[ "${AERO_TEST_NETNS:-}" != 1 ]]; then exec env AERO_TEST_NETNS=1 unshare -n bash "$0" "$@"; fi
 ip link set lo up
@@ -61,11 +62,34 @@ for f in "$TMP/ro.json" "$TMP/op.json"; do
   done
 done
 
+# A controller that leaves takes its channel with it, one that joins brings one (a new id); the
+# plant's failover comes as a status.
+node "$ROOT/web/tests/foxglove_channels.mjs" ws://127.0.0.1:8765 >"$TMP/channels.log" 2>&1 &
+CLEANUP_PIDS+=($!)
+for _ in $(seq 1 100); do grep -q "advertise aero/command/lqr" "$TMP/channels.log" && break; sleep 0.1; done
+grep -q "^advertise aero/command/lqr" "$TMP/channels.log" || fail "no lqr channel: $(cat "$TMP/channels.log")"
+old_id=$(awk '$1 == "advertise" && $2 == "aero/command/lqr" { print $3 }' "$TMP/channels.log" | tail -n1)
+kill -9 "$(pid_of "$run" 'aero_controller --controller lqr')"
+for _ in $(seq 1 300); do grep -q "^unadvertise aero/command/lqr $old_id" "$TMP/channels.log" && break; sleep 0.1; done
+grep -q "^unadvertise aero/command/lqr $old_id" "$TMP/channels.log" || fail "lqr's channel stayed after it was killed: $(cat "$TMP/channels.log")"
+# lqr was in charge (the select above): its death is a failover, said as a warning.
+for _ in $(seq 1 100); do grep -q "^status 1 .*failover: lqr" "$TMP/channels.log" && break; sleep 0.1; done
+grep -q "^status 1 .*failover: lqr .*now in charge: cascade" "$TMP/channels.log" || fail "no failover status for lqr: $(grep status "$TMP/channels.log")"
+in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_controller" \
+  --controller lqr --id lqr > "$TMP/restarted.log" 2>&1 &
+CLEANUP_PIDS+=($!)
+for _ in $(seq 1 300); do
+  new_id=$(awk -v old="$old_id" '$1 == "advertise" && $2 == "aero/command/lqr" && $3 != old { print $3 }' "$TMP/channels.log" | tail -n1)
+  [[ -n "$new_id" ]] && break; sleep 0.1
+done
+[[ -n "$new_id" ]] || fail "the restarted lqr got no channel: $(tail -n 5 "$TMP/channels.log"); lqr: $(tail -n 3 "$TMP/restarted.log")"
+echo "channels: lqr's $old_id went when it was killed, $new_id came when it rejoined"
+
 kill -INT "$RUN_PID" 2>/dev/null || true  # the hover's end is not what is tested
 wait_run
 summary="$run/summary.json"
 # What the recorder got: every period of every stream up to where the run was stopped, so the
-# windows' 95 % is of what the recorder has.
+# windows' 95 % is of what the recorder has (lqr's commands aside: it was killed).
 [[ $(jq '[.streams[] | select((.lost_in_transit | tonumber) > 0)] | length' "$summary") == 0 ]] ||
   fail "the recorder lost samples on the way: $(jq -c '[.streams[] | select((.lost_in_transit | tonumber) > 0)]' "$summary")"
 for topic in sensors state applied; do

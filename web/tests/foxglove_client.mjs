@@ -9,8 +9,9 @@
 //   - every message path of the layout (LAYOUT) is a field of a message seen;
 //   - unsubscribing from aero/sensors stops it (others go on);
 //   - PUBLISH "refused": the server offers no clientPublish and refuses a publish, with a
-//     status; PUBLISH <id>: a select of <id> on aero/select is answered (the plant's answer as a
-//     status) and the plant's aero/status then says <id> is in charge.
+//     status; PUBLISH <id>: a select of no such controller is refused by the plant (its answer
+//     and its event as error statuses), a select of <id> on aero/select is answered (the
+//     plant's answer as a status) and the plant's aero/status then says <id> is in charge.
 // usage: node foxglove_client.mjs URL PERIOD_S SECONDS LAYOUT PUBLISH
 // Prints one JSON line of what it measured; exits 1 on the first check that fails.
 import wsProtocol from "@foxglove/ws-protocol";
@@ -172,6 +173,10 @@ for (const { channel, stats } of bySub.values()) {
   if (channel.topic !== "aero/status" && stats.count < 0.95 * periods) fail(`${channel.topic}: ${stats.count} of ${periods} periods (< 95 %)`);
 }
 if (times.count - timesBefore === 0 || times.backwards > 0) fail(`server time: ${times.count - timesBefore} messages, ${times.backwards} going back`);
+// The server's time is the plant's: within a plant second of the newest sensors sample.
+const newestSensors = [...sensorsPitchAt.keys()].reduce((a, b) => (b > a ? b : a), 0n);
+const timeLag = Number(newestSensors - times.last) / 1e9;
+if (Math.abs(timeLag) > 1) fail(`server time ${times.last} ns, newest sensors at ${newestSensors} ns`);
 if (rig.checked < 10 || rig.max_pitch_err > 1e-9 || rig.max_yaw_err > 1e-9) fail(`3D pose against the sensors: ${JSON.stringify(rig)}`);
 if (rig.scenes === 0) fail("no scene on aero/rig/scene");
 for (const topic of ["aero/rig/transforms", "aero/rig/scene", "aero/rig/angles"]) {
@@ -218,14 +223,29 @@ const unsubscribe = { sensors_after: sensors.total - sensorsAfter, state_after: 
 if (unsubscribe.sensors_after !== 0) fail(`aero/sensors went on after unsubscribe: ${unsubscribe.sensors_after} messages`);
 if (unsubscribe.state_after === 0) fail("aero/state stopped too: the unsubscribe was not of one channel");
 
-// Publish: refused without --operator; with it, a select answered by the plant.
-const statusesBefore = statuses.length;
+// Publish: refused without --operator; with it, a select answered by the plant: first one the
+// plant refuses (no such controller: its refusal comes back, and as an event), then a real one.
 const selectChannel = client.advertise({ topic: "aero/select", encoding: "json", schemaName: "aero.Select" });
+const select = async (order) => {
+  const before = statuses.length;
+  client.sendMessage(selectChannel, new TextEncoder().encode(JSON.stringify({ order: [order] })));
+  const found = () => statuses.slice(before).find((s) => s.id === "aero/publish");
+  await until(`an answer to the publish of ${order}`, found, 40000);
+  return found();
+};
+const result = {};
+if (publish !== "refused") {
+  const eventsBefore = statuses.length;
+  const refused = await select("nosuch");
+  if (refused.level !== 2 || !refused.message.startsWith("select nosuch:")) fail(`a select of no such controller: ${JSON.stringify(refused)}`);
+  await until("the plant's refusal as an error status", () => statuses.slice(eventsBefore).some((s) => s.id === undefined && s.level === 2 && /select refused/.test(s.message)), 10000);
+  result.refused = refused.message;
+}
 const order = publish === "refused" ? "cascade" : publish;
-client.sendMessage(selectChannel, new TextEncoder().encode(JSON.stringify({ order: [order] })));
-const answer = () => statuses.slice(statusesBefore).find((s) => s.id === "aero/publish");
-await until("an answer to the publish", answer, 40000);
-const result = { answer: answer().message, level: answer().level };
+const got = await select(order);
+const answer = () => got;
+result.answer = got.message;
+result.level = got.level;
 if (publish === "refused") {
   if (serverInfo.capabilities.includes("clientPublish")) fail("a read-only server offers clientPublish");
   if (answer().level !== 2 || !/refused/.test(answer().message)) fail(`the publish was not refused: ${JSON.stringify(answer())}`);
@@ -238,7 +258,7 @@ if (publish === "refused") {
 const events = statuses.filter((s) => s.id === undefined).map((s) => s.message);
 console.log(JSON.stringify({ server: serverInfo.name, capabilities: serverInfo.capabilities,
   channels: [...channels.values()].map((c) => `${c.channel.topic} ${c.channel.encoding}/${c.channel.schemaEncoding} ${c.channel.schemaName}`),
-  seconds, streams, time_messages: times.count - timesBefore, rig, layout_paths: pathsChecked, unsubscribe,
+  seconds, streams, time_messages: times.count - timesBefore, time_lag_s: timeLag, rig, layout_paths: pathsChecked, unsubscribe,
   publish: result, events: events.slice(0, 8) }));
 client.close();
 process.exit(0);
