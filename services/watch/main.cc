@@ -76,6 +76,32 @@ std::string quoted(const std::string& s) {
   return out + "\"";
 }
 
+// A Foxglove client's publish (only offered with --operator): a select on aero/select, through
+// aero_ctl as the page's; the plant's answer goes back to that client as a status.
+watch::FoxgloveServer::OnPublish select_on_publish(watch::OperatorSelect& selects) {
+  return [&selects](const std::string& topic, const std::string& encoding,
+                    const std::string& payload, watch::FoxgloveServer::Reply reply) {
+    using foxglove::StatusLevel;
+    if (topic != watch::kSelectTopic || encoding != "json") {
+      reply(StatusLevel::kError, "only " + std::string(watch::kSelectTopic) +
+                                     " (json) can be published here, not " + topic);
+      return;
+    }
+    std::string why;
+    const auto order = watch::select_order_of(payload, why);
+    if (!order) {
+      reply(StatusLevel::kError, "select: " + why);
+      return;
+    }
+    spdlog::info("select {} from a Foxglove client", *order);
+    selects.select(*order, [reply](const watch::SelectAnswer& a) {
+      spdlog::info("select {}: exit {}: {}", a.order, a.exit_code, a.text);
+      reply(a.exit_code == 0 ? StatusLevel::kInfo : StatusLevel::kError,
+            "select " + a.order + ": " + a.text);
+    });
+  };
+}
+
 }  // namespace
 
 // As the configs are found (service::config_dir): told, else beside the program. No path is
@@ -217,27 +243,7 @@ int main(int argc, char** argv) {
     if (foxglove) {
       // Only with --operator does the server offer clientPublish; it refuses every publish
       // otherwise, and says so to the client.
-      foxglove->start([&](const std::string& topic, const std::string& encoding,
-                          const std::string& payload, watch::FoxgloveServer::Reply reply) {
-        using foxglove::StatusLevel;
-        if (topic != watch::kSelectTopic || encoding != "json") {
-          reply(StatusLevel::kError, "only " + std::string(watch::kSelectTopic) +
-                                         " (json) can be published here, not " + topic);
-          return;
-        }
-        std::string why;
-        const auto order = watch::select_order_of(payload, why);
-        if (!order) {
-          reply(StatusLevel::kError, "select: " + why);
-          return;
-        }
-        spdlog::info("select {} from a Foxglove client", *order);
-        selects.select(*order, [reply](const watch::SelectAnswer& a) {
-          spdlog::info("select {}: exit {}: {}", a.order, a.exit_code, a.text);
-          reply(a.exit_code == 0 ? StatusLevel::kInfo : StatusLevel::kError,
-                "select " + a.order + ": " + a.text);
-        });
-      });
+      foxglove->start(select_on_publish(selects));
       std::printf("aero_watch: foxglove ws://%s:%u (%s)\n", address.c_str(), foxglove->port(),
                   cfg.operator_mode ? "operator: select on aero/select" : "read-only");
     }
