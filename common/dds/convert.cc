@@ -21,6 +21,9 @@ static_assert(same_value(loop::EventKind::kSelectApplied, msg::EVENT_SELECT_APPL
 static_assert(same_value(loop::EventKind::kSelectDeferred, msg::EVENT_SELECT_DEFERRED));
 static_assert(same_value(loop::EventKind::kSelectRefused, msg::EVENT_SELECT_REFUSED));
 static_assert(same_value(loop::EventKind::kCommandRejected, msg::EVENT_COMMAND_REJECTED));
+static_assert(same_value(loop::EventKind::kHold, msg::EVENT_HOLD));
+static_assert(same_value(loop::EventKind::kAutoReturn, msg::EVENT_AUTO_RETURN));
+static_assert(same_value(loop::EventKind::kSecondWriter, msg::EVENT_SECOND_WRITER));
 static_assert(same_value(loop::EventReason::kNone, msg::REASON_NONE));
 static_assert(same_value(loop::EventReason::kMissedPeriod, msg::REASON_MISSED_PERIOD));
 static_assert(same_value(loop::EventReason::kMissedDeadline, msg::REASON_MISSED_DEADLINE));
@@ -36,6 +39,12 @@ static_assert(same_value(loop::EventReason::kPeersMissing, msg::REASON_PEERS_MIS
 static_assert(same_value(loop::EventReason::kRecorderSilent, msg::REASON_RECORDER_SILENT));
 static_assert(same_value(loop::EventReason::kNotItsId, msg::REASON_NOT_ITS_ID));
 static_assert(same_value(loop::EventReason::kHandOver, msg::REASON_HAND_OVER));
+static_assert(same_value(loop::EventReason::kPlantLate, msg::REASON_PLANT_LATE));
+static_assert(same_value(loop::EventReason::kSensorsLate, msg::REASON_SENSORS_LATE));
+static_assert(same_value(loop::EventReason::kEstimatorStalled, msg::REASON_ESTIMATOR_STALLED));
+static_assert(same_value(loop::EventReason::kStateLate, msg::REASON_STATE_LATE));
+static_assert(same_value(loop::EventReason::kControllersLate, msg::REASON_CONTROLLERS_LATE));
+static_assert(same_value(loop::EventReason::kHoldLimit, msg::REASON_HOLD_LIMIT));
 static_assert(same_value(ControlStatus::kOk, msg::CONTROL_OK));
 static_assert(same_value(ControlStatus::kSaturated, msg::CONTROL_SATURATED));
 static_assert(same_value(ControlStatus::kInvalidInput, msg::CONTROL_INVALID_INPUT));
@@ -156,10 +165,10 @@ loop::LoopEvent from_msg(const msg::LoopEvent& m) {
   // A kind or reason past the known ones (a newer or hostile writer) reads as a heartbeat.
   const auto kind = static_cast<int>(m.kind());
   const auto reason = static_cast<int>(m.reason());
-  if (kind <= static_cast<int>(loop::EventKind::kCommandRejected)) {
+  if (kind <= static_cast<int>(loop::EventKind::kSecondWriter)) {
     e.kind = static_cast<loop::EventKind>(kind);
   }
-  if (reason <= static_cast<int>(loop::EventReason::kHandOver)) {
+  if (reason <= static_cast<int>(loop::EventReason::kHoldLimit)) {
     e.reason = static_cast<loop::EventReason>(reason);
   }
   e.k = m.k();

@@ -24,6 +24,12 @@ const char* to_string(EventKind kind) {
       return "select refused";
     case EventKind::kCommandRejected:
       return "commands rejected";
+    case EventKind::kHold:
+      return "hold";
+    case EventKind::kAutoReturn:
+      return "auto-return";
+    case EventKind::kSecondWriter:
+      return "second writer";
   }
   return "?";
 }
@@ -60,6 +66,18 @@ const char* to_string(EventReason reason) {
       return "sent by a writer bound to another controller";
     case EventReason::kHandOver:
       return "handed over by the controller in charge";
+    case EventReason::kPlantLate:
+      return "the plant itself ran late";
+    case EventReason::kSensorsLate:
+      return "the sensors reached the estimator late";
+    case EventReason::kEstimatorStalled:
+      return "the estimator stalled";
+    case EventReason::kStateLate:
+      return "the state reached every controller late";
+    case EventReason::kControllersLate:
+      return "every controller answered late";
+    case EventReason::kHoldLimit:
+      return "did not answer within the hold limit while another did";
   }
   return "?";
 }
@@ -98,6 +116,27 @@ std::string describe(const LoopEvent& e) {
       return at + "commands of '" + e.controller + "' rejected: " + to_string(e.reason);
     case EventKind::kStopped:
       return at + "plant stopped: " + to_string(e.reason);
+    case EventKind::kHold: {
+      const std::string held = "held " + e.controller + "'s last applied command for " +
+                               std::to_string(e.newest_k + 1 - e.k) +
+                               " periods (to k=" + std::to_string(e.newest_k) + "): ";
+      const std::string cause =
+          e.reason == EventReason::kNone ? "cause not known" : to_string(e.reason);
+      if (e.next.empty()) {
+        return at + held + "no controller of the order answered within the hold limit (" + cause +
+               "): safe output 0 V";
+      }
+      return at + held + "a common cause, " + cause + "; nobody failed over";
+    }
+    case EventKind::kAutoReturn:
+      return at + "auto-return: " + e.controller +
+             " answered in step after the safe output: in charge" +
+             (e.reason == EventReason::kNone
+                  ? ""
+                  : " (the stall: " + std::string(to_string(e.reason)) + ")");
+    case EventKind::kSecondWriter:
+      return at + "commands for '" + e.controller + "' from a second writer (" + e.next +
+             ") ignored: only the first writer bound to its id is taken";
     default:
       return at + to_string(e.kind);
   }

@@ -18,6 +18,9 @@ enum class EventKind : std::uint8_t {
   kSelectDeferred,
   kSelectRefused,
   kCommandRejected,
+  kHold,          // real time: the last applied command held, nobody to blame (common_cause.h)
+  kAutoReturn,    // real time: after the safe output, `controller` has the motors again
+  kSecondWriter,  // commands under `controller`'s id from a second writer, ignored
 };
 
 enum class EventReason : std::uint8_t {
@@ -36,6 +39,14 @@ enum class EventReason : std::uint8_t {
   kRecorderSilent,
   kNotItsId,  // a command claiming an id its writer is not bound to; `next`: the bound id
   kHandOver,  // select: `next`, in charge, handed the motors to `controller`
+  // Why nobody answered in time (kHold, kAutoReturn; loop/common_cause.h):
+  kPlantLate,         // the plant itself ran late (its wake-up, or taking the commands)
+  kSensorsLate,       // the sensors reached the estimator late
+  kEstimatorStalled,  // the estimator was not running (sensors waited a period or more)
+  kStateLate,         // the state reached every controller late
+  kControllersLate,   // every controller answered late (each its own turn)
+  // failover: the one in charge did not answer within the hold limit while another did
+  kHoldLimit,
 };
 
 struct LoopEvent {
@@ -45,9 +56,12 @@ struct LoopEvent {
   std::string controller;        // whom it is about
   std::string next;              // failover: who is in charge now ("": the safe output);
                                  // kNotItsId: the id the writer is bound to ("": none);
-                                 // kHandOver: who handed the motors over
+                                 // kHandOver: who handed the motors over;
+                                 // kHold: who is in charge after it ("": the safe output);
+                                 // kSecondWriter: the ignored writer (its GUID, hex)
   std::uint32_t request_id = 0;  // select: the request answered (0: scripted)
-  std::uint64_t newest_k = 0;    // the newest period `controller` answered, where it matters
+  std::uint64_t newest_k = 0;    // the newest period `controller` answered, where it matters;
+                                 // kHold: the last period held (`k`: the first)
 
   bool operator==(const LoopEvent& o) const {
     return kind == o.kind && reason == o.reason && k == o.k && controller == o.controller &&
