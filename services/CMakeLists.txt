@@ -17,7 +17,7 @@ file(CREATE_LINK ${PROJECT_SOURCE_DIR}/deploy/config ${PROJECT_BINARY_DIR}/etc/a
 file(GLOB HIL_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plant/hil/*.cc)
 add_library(aero_hil_backend STATIC ${HIL_SRCS})
 target_include_directories(aero_hil_backend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plant/hil)
-target_link_libraries(aero_hil_backend PUBLIC aero_config spdlog::spdlog ${CMAKE_DL_LIBS})
+target_link_libraries(aero_hil_backend PUBLIC aero_config aero_loop spdlog::spdlog ${CMAKE_DL_LIBS})
 
 # aero_service(NAME LIBS...): the program aero_NAME from services/NAME/*.cc.
 function(aero_service name)

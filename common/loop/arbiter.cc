@@ -28,7 +28,19 @@ Arbiter::Arbiter(ArbiterConfig config) : config_(std::move(config)) {
     throw std::invalid_argument("arbiter: order " + std::string(to_string(*why)) +
                                 (culprit.empty() ? "" : " ('" + culprit + "')"));
   }
-  order_ = config_.order;
+  set_order(config_.order);
+}
+
+// Who is in charge is set (the start, a select, a hand-over, an auto-return): the safe output
+// returns to this order, and in real time the new one's deadline runs from its next check.
+void Arbiter::set_order(std::vector<std::string> order) {
+  order_ = std::move(order);
+  set_order_ = order_;
+  charge_since_ns_ = 0;
+}
+
+bool Arbiter::usable(const InputVector& u) const {
+  return u.allFinite() && u.cwiseAbs().maxCoeff() <= config_.out_of_range_v;
 }
 
 std::uint32_t Arbiter::count(const std::map<std::string, std::uint32_t>& m, const std::string& id) {
@@ -45,7 +57,7 @@ const std::string& Arbiter::active() const { return order_.empty() ? kNone : ord
 void Arbiter::begin_period(std::uint64_t k) { current_k_ = std::max(current_k_, k); }
 
 Offer Arbiter::offer(const std::string& id, std::uint64_t k, const InputVector& u_v,
-                     const std::string& hand_over_to) {
+                     const std::string& hand_over_to, const HopTimes& times) {
   if (!is_known(id)) {
     ++unknown_commands_;
     return Offer::kUnknown;
@@ -58,7 +70,10 @@ Offer Arbiter::offer(const std::string& id, std::uint64_t k, const InputVector& 
   const auto it = latest_.find(id);
   if (it != latest_.end() && k <= it->second.k) return Offer::kStale;  // a repeat, or older
   const bool next = it != latest_.end() && k == it->second.k + 1;
-  latest_[id] = {k, u_v, next ? it->second.streak + 1 : 1, hand_over_to};
+  const std::uint64_t streak = next ? it->second.streak + 1 : 1;
+  const std::uint64_t usable_streak = usable(u_v) ? (next ? it->second.usable_streak + 1 : 1) : 0;
+  latest_[id] = {
+      k, u_v, streak, usable_streak, hand_over_to, times.state_taken, times.command_written};
   return Offer::kAccepted;
 }
 
@@ -113,7 +128,7 @@ LoopEvent Arbiter::select(const std::vector<std::string>& order, std::uint32_t r
   }
   e.controller = order.front();
   if (order.front() == active() || in_step(order.front())) {
-    order_ = order;
+    set_order(order);
     pending_.reset();
     e.kind = EventKind::kSelectApplied;
     return e;
@@ -135,7 +150,7 @@ void Arbiter::resolve_pending(std::uint64_t k, bool realtime, std::vector<LoopEv
       warm(e.controller) &&
       (realtime ? newest(e.controller) + config_.window_periods >= k : answered(e.controller, k));
   if (fresh) {
-    order_ = pending_->order;
+    set_order(pending_->order);
     e.kind = EventKind::kSelectApplied;
   } else if (k >= pending_->since_k + config_.select_patience_periods) {
     e.kind = EventKind::kSelectRefused;
@@ -157,6 +172,7 @@ void Arbiter::fail_active(std::uint64_t k, EventReason why, std::vector<LoopEven
   e.newest_k = newest(e.controller);
   order_.erase(order_.begin());
   e.next = active();
+  charge_since_ns_ = 0;  // the next one's own deadline runs from its first check in charge
   ++failovers_;
   events.push_back(e);
 }
@@ -185,7 +201,7 @@ void Arbiter::hand_over(Latest& applied, std::vector<LoopEvent>& events) {
     for (const auto& id : order_) {
       if (id != to && id != from) order.push_back(id);
     }
-    order_ = order;  // an operator's deferred select still stands, and wins when it resolves
+    set_order(order);  // an operator's deferred select still stands, and wins when it resolves
     e.kind = EventKind::kSelectApplied;
     e.reason = EventReason::kHandOver;
   }
@@ -203,6 +219,7 @@ bool Arbiter::accept(std::uint64_t k, const InputVector& u, Decision& d) {
   }
   const GatedInput g = gate_command(u, config_.limit_v);
   d.u_v = g.u;
+  last_applied_v_ = g.u;  // real time holds it when no fresh command comes
   d.saturated = g.saturated;
   d.from = active();
   return true;
@@ -242,25 +259,6 @@ Decision Arbiter::decide(std::uint64_t k, bool deadline_passed) {
     }
     if (accept(k, latest_[id].u_v, d)) {
       hand_over(latest_[id], d.events);
-      return d;
-    }
-  }
-  return d;
-}
-
-Decision Arbiter::decide_latest(std::uint64_t k) {
-  Decision d;
-  resolve_pending(k, true, d.events);
-  while (!order_.empty()) {
-    const std::string id = active();
-    const auto it = latest_.find(id);
-    if (it == latest_.end() || it->second.k + config_.window_periods < k) {
-      ++misses_[id];
-      fail_active(k, EventReason::kMissedDeadline, d.events);
-      continue;
-    }
-    if (accept(k, it->second.u_v, d)) {
-      hand_over(it->second, d.events);
       return d;
     }
   }

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "aero/estimation/sensor_reading.h"
+#include "aero/loop/auto_return.h"
 
 namespace aero::plant {
 
@@ -25,6 +26,16 @@ class PlantBackend {
   // Voltages for period k (already gated: finite, within the limit). A simulated backend
   // advances its model over the period here.
   virtual void write(const InputVector& u_v) = 0;
+  // Real time: no fresh command came for period k, and the plant holds the last applied one
+  // (loop/arbiter.h; never longer than the hold limit). A real rig counts held periods
+  // against its own copy of the limit, so that a hold cannot outlast it whatever the plant
+  // node does; a simulation applies it as any command.
+  virtual void hold(const InputVector& u_v) { write(u_v); }
+  // Real time: the hold limit the plant runs with [s], before start().
+  virtual void set_hold_limit(double hold_limit_s) { (void)hold_limit_s; }
+  // Whether, and where, the safe output may hand the motors back without a person
+  // (loop/auto_return.h). Off unless the backend says otherwise.
+  virtual loop::AutoReturn auto_return() const { return {}; }
   virtual void safe() = 0;
   // The true state at the last read; only a simulator knows it.
   virtual std::optional<StateVector> truth() const { return std::nullopt; }

@@ -13,6 +13,7 @@
 #include "hil/hil_backend.h"
 #include "hil/hil_config.h"
 #include "plant_node.h"
+#include "realtime_options.h"
 #include "sim_backend.h"
 
 using namespace aero;
@@ -32,7 +33,10 @@ int main(int argc, char** argv) {
        {"--controllers", "ID,ID,...", "cascade", "controllers of the run, in failover order"},
        {"--mode", "MODE", "lockstep", "lockstep (deterministic) or realtime"},
        {"--rate", "HZ", "", "loop rate (default: the scenario's period, 500 Hz)"},
-       {"--deadline", "PERIODS", "2", "real time: a command older than this fails over"},
+       {"--deadline", "PERIODS", "2", "real time: answered within this of taking the state"},
+       {"--hold-limit", "MS", "20", "real time: nobody to blame, the last command held this long"},
+       {"--no-auto-return", "", "", "real time: the safe output stays until a select"},
+       {"--auto-return-periods", "N", "50", "real time: answers in a row that end the safe output"},
        {"--latency-out", "FILE", "", "real time: write loop-latency percentiles (JSON)"},
        {"--voltage-limit", "V", "24", "motor voltage limit"},
        {"--step-timeout", "S", "1.0", "lockstep: wall time given to the controller in charge"},
@@ -67,6 +71,9 @@ int main(int argc, char** argv) {
     cfg.steps = scenario.steps();
     cfg.selects = scenario.selects;
     cfg.deadline_periods = static_cast<std::uint64_t>(std::max(1, args.integer("--deadline")));
+    if (const std::string e = plant::read_realtime_options(args, cfg); !e.empty()) {
+      return (std::cerr << "aero_plant: " << e << "\n", 2);
+    }
     const int window = args.integer("--recorder-window");
     if (window < 0 || window > aero::dds::kRecorderWindow) {
       std::cerr << "aero_plant: --recorder-window must be within [0, " << aero::dds::kRecorderWindow

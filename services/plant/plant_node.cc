@@ -31,16 +31,33 @@ Clock::time_point after_s(double seconds) {
          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
 }
 
-loop::ArbiterConfig arbiter_config(const PlantNodeConfig& c) {
+loop::ArbiterConfig arbiter_config(const PlantNodeConfig& c, const loop::AutoReturn& back) {
   loop::ArbiterConfig a;
   a.known = c.controllers;
   a.order = c.order;
   a.limit_v = c.voltage_limit_v;
   a.out_of_range_v = 1.5 * c.voltage_limit_v;
-  a.window_periods = c.timing.mode == dds::TimingMode::kRealtime
-                         ? std::max<std::uint64_t>(c.deadline_periods, 1) - 1
-                         : 0;
+  if (c.timing.mode != dds::TimingMode::kRealtime) return a;
+  const std::uint64_t deadline = std::max<std::uint64_t>(c.deadline_periods, 1);
+  a.window_periods = deadline - 1;
+  a.deadline_ns = static_cast<std::int64_t>(deadline) * c.timing.period_ns;
+  // Whole periods: a hold of 20 ms at 500 Hz is 10 periods of the previous command.
+  a.hold_limit_periods = static_cast<std::uint64_t>(
+      std::floor(c.hold_limit_s * 1e9 / static_cast<double>(c.timing.period_ns) + 1e-9));
+  a.auto_return_periods = back.enabled ? back.periods : 0;
   return a;
+}
+
+// The backend's way back from the safe output, unless the run turned it off.
+loop::AutoReturn auto_return_of(const PlantNodeConfig& c, const PlantBackend& b) {
+  loop::AutoReturn r = b.auto_return();
+  r.enabled = r.enabled && c.auto_return;
+  r.periods = c.auto_return_periods;
+  return r;
+}
+
+std::int64_t hop_ns(Clock::time_point t) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
 }
 
 loop::LoopEvent event_of(loop::EventKind kind, std::uint64_t k,
@@ -57,7 +74,9 @@ loop::LoopEvent event_of(loop::EventKind kind, std::uint64_t k,
 PlantNode::PlantNode(PlantNodeConfig config, std::unique_ptr<PlantBackend> backend)
     : config_(std::move(config)),
       backend_(std::move(backend)),
-      arbiter_(arbiter_config(config_)),
+      auto_return_(auto_return_of(config_, *backend_)),
+      arbiter_(arbiter_config(config_, auto_return_)),
+      ledger_(config_.timing.period_ns),
       barrier_(loop::StartBarrier::for_loop(config_.controllers)),
       recorder_(config_.timing.mode == dds::TimingMode::kLockstep && backend_->can_pause()
                     ? config_.recorder_window
@@ -205,11 +224,16 @@ void PlantNode::take_commands(std::uint64_t k) {
       reject_not_its_id(k, id, bound);
       return;
     }
+    if (!from_its_writer(k, id, dds::writer_of(info))) return;
+    const loop::HopTimes times{sensors_written_ns_, c.sensors_taken_ns(), c.state_written_ns(),
+                               c.state_taken_ns(),  c.written_ns(),       service::hop_clock_ns()};
     const loop::Offer offer =
-        arbiter_.offer(id, c.k(), dds::voltages(c), c.hand_over_to().to_string());
+        arbiter_.offer(id, c.k(), dds::voltages(c), c.hand_over_to().to_string(), times);
+    if (offer == loop::Offer::kAccepted && config_.timing.mode == dds::TimingMode::kRealtime) {
+      ledger_.answered(c.k(), times);
+    }
     if (offer == loop::Offer::kAccepted && c.k() == k && id == arbiter_.active() && hops_k_ != k) {
-      hops_.add({sensors_written_ns_, c.sensors_taken_ns(), c.state_written_ns(),
-                 c.state_taken_ns(), c.written_ns(), service::hop_clock_ns()});
+      hops_.add(times);
       hops_k_ = k;
     }
     if (offer != loop::Offer::kUnknown && offer != loop::Offer::kFuture) return;
@@ -226,6 +250,28 @@ void PlantNode::take_commands(std::uint64_t k) {
   });
 }
 
+// A command for a period the plant has reached, of an id of the run, from a writer bound to that
+// id: taken only from the id's first writer. A second one is ignored, counted (by the recorder,
+// which writes summary.json) and said once per writer.
+bool PlantNode::from_its_writer(std::uint64_t k, const std::string& id,
+                                const loop::WriterId& writer) {
+  if (!arbiter_.is_known(id)) return true;  // the arbiter rejects and counts it
+  const auto verdict = writers_.admit(id, writer, service::hop_clock_ns(), [&](const auto& w) {
+    return participant_.writer_present(w);
+  });
+  if (verdict == loop::CommandWriters::Verdict::kNewWriter && k > 0) {
+    spdlog::info("k={}: commands of '{}' now from writer {}", k, id, loop::writer_hex(writer));
+  }
+  if (verdict != loop::CommandWriters::Verdict::kIgnoredFirst) {
+    return loop::CommandWriters::taken(verdict);
+  }
+  loop::LoopEvent e = event_of(loop::EventKind::kSecondWriter, k);
+  e.controller = id;
+  e.next = loop::writer_hex(writer);
+  publish(e);
+  return false;
+}
+
 void PlantNode::take_selects() {
   select_.take_all([&](const msg::Select& s, const fdds::SampleInfo&) {
     std::vector<std::string> order;
@@ -235,7 +281,10 @@ void PlantNode::take_selects() {
 }
 
 void PlantNode::apply(std::uint64_t k, std::int64_t t_ns, const loop::Decision& d) {
-  backend_->write(d.u_v);
+  if (d.held)
+    backend_->hold(d.u_v);
+  else
+    backend_->write(d.u_v);
   report(k, t_ns, d);
 }
 
@@ -268,14 +317,16 @@ void PlantNode::apply_scripted_selects(std::int64_t t_ns) {
 }
 
 void PlantNode::open_period(std::uint64_t k, std::int64_t t_ns, bool wait_for_all,
-                            bool close_on_answer, Clock::time_point until) {
+                            bool close_on_answer, Clock::time_point until, Clock::time_point due) {
   k_ = k;
-  period_ = {true, k, t_ns, wait_for_all, close_on_answer, false, until};
-  sensors_sample_ = dds::to_msg(backend_->read(k, t_ns), backend_->truth());
+  period_ = {true, k, t_ns, wait_for_all, close_on_answer, false, until, due};
+  reading_ = backend_->read(k, t_ns);
+  sensors_sample_ = dds::to_msg(reading_, backend_->truth());
   sensors_written_ns_ = service::hop_clock_ns();
   sensors_sample_.written_ns(sensors_written_ns_);
   sensors_.write(sensors_sample_);
   sensors_written_ = Clock::now();
+  if (due != Clock::time_point{}) ledger_.opened(k, hop_ns(due), sensors_written_ns_);
 }
 
 void PlantNode::open_lockstep(std::uint64_t k) {
@@ -311,9 +362,18 @@ loop::Decision PlantNode::actuate_lockstep(bool passed) {
   return d;
 }
 
+// The open period's decision (loop/arbiter.h, "Real time"): when the plant checked it, against
+// when the check was due, goes into the ledger first, so a check the plant made late blames
+// nobody.
 void PlantNode::close_realtime() {
   period_.open = false;
-  apply(period_.k, period_.t_ns, arbiter_.decide_latest(period_.k));
+  const std::int64_t now_ns = service::hop_clock_ns();
+  ledger_.checked(period_.k, hop_ns(period_.until), now_ns);
+  const SensorReading& r = reading_;
+  const bool may_return = auto_return_.allows(
+      r.pitch_rad, r.has_gyro ? r.gyro_rad_s.y() : std::nan(""),
+      r.has_gyro ? yaw_rate_from_gyro_rad_s(r.gyro_rad_s, r.pitch_rad) : std::nan(""));
+  apply(period_.k, period_.t_ns, arbiter_.decide_realtime(period_.k, now_ns, ledger_, may_return));
 }
 
 bool PlantNode::wait_period(Lock& lock, Clock::duration resend_every) {
@@ -450,7 +510,7 @@ bool PlantNode::run_realtime() {
     apply_scripted_selects(t_ns);
     // A plant that woke late still gives the controllers their window: its lateness is
     // no controller's deadline miss.
-    open_period(k, t_ns, false, true, std::max(tick, Clock::now()) + period * 8 / 10);
+    open_period(k, t_ns, false, true, std::max(tick, Clock::now()) + period * 8 / 10, tick);
     wait_period(lock);
     if (service::StopSignal::instance().requested()) return false;
     if (period_.open) close_realtime();
@@ -463,27 +523,6 @@ bool PlantNode::run_realtime() {
   return true;
 }
 
-void PlantNode::write_latency_report() const {
-  if (latency_ns_.empty()) return;
-  std::vector<std::int64_t> v = latency_ns_;
-  std::sort(v.begin(), v.end());
-  const auto pct = [&](double p) {
-    return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))] * 1e-3;
-  };
-  spdlog::info(
-      "loop latency sensors->command: p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us over "
-      "{} periods; {} overruns",
-      pct(0.5), pct(0.99), v.back() * 1e-3, v.size(), overruns_);
-  if (hops_.periods() > 0) spdlog::info("per hop (p50 / p99): {}", hops_.line());
-  if (config_.latency_out.empty()) return;
-  std::ofstream out(config_.latency_out);
-  // `periods`: those the one in charge answered within their window, of `run_periods`.
-  out << "{\"periods\":" << v.size() << ",\"run_periods\":" << config_.steps
-      << ",\"p50_us\":" << pct(0.5) << ",\"p99_us\":" << pct(0.99)
-      << ",\"max_us\":" << v.back() * 1e-3 << ",\"overruns\":" << overruns_
-      << ",\"missed_steps\":" << missed_steps_ << ",\"hops_us\":" << hops_.json() << "}\n";
-}
-
 int PlantNode::run() {
   publish_status(msg::PLANT_STARTING, event_of(loop::EventKind::kHeartbeat, 0));
   const auto started_waiting = Clock::now();
@@ -493,6 +532,9 @@ int PlantNode::run() {
                                                    ? loop::EventReason::kSignal
                                                    : loop::EventReason::kPeersMissing));
     return 1;
+  }
+  if (config_.timing.mode == dds::TimingMode::kRealtime) {
+    backend_->set_hold_limit(config_.hold_limit_s);
   }
   backend_->start();
   spdlog::info(
@@ -534,6 +576,7 @@ int PlantNode::run() {
     spdlog::warn("{} commands rejected: their id was not their writer's", not_its_id_);
   }
   write_latency_report();
+  if (config_.timing.mode == dds::TimingMode::kRealtime) log_realtime_report();
   service::log_cpu_usage();
   return ok ? 0 : 1;
 }

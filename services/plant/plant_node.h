@@ -17,6 +17,8 @@
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/loop/arbiter.h"
+#include "aero/loop/command_writers.h"
+#include "aero/loop/common_cause.h"
 #include "aero/loop/hop_budget.h"
 #include "aero/loop/recorder_window.h"
 #include "aero/loop/start_barrier.h"
@@ -33,10 +35,13 @@ struct PlantNodeConfig {
   std::vector<std::string> controllers;  // every controller of the run
   std::vector<std::string> order;        // failover order, first in charge
   double voltage_limit_v = rig::kMotorVoltageLimit_v;
-  double step_timeout_s = 1.0;          // lockstep: wall time a silent controller is given
-  double start_timeout_s = 30.0;        // wall time to wait for every process to be there
-  std::vector<ScriptedSelect> selects;  // operator actions scripted by the scenario
-  std::uint64_t deadline_periods = 2;   // real time: a command older than this fails over
+  double step_timeout_s = 1.0;             // lockstep: wall time a silent controller is given
+  double start_timeout_s = 30.0;           // wall time to wait for every process to be there
+  std::vector<ScriptedSelect> selects;     // operator actions scripted by the scenario
+  std::uint64_t deadline_periods = 2;      // real time: answered within this of taking the state
+  double hold_limit_s = 0.020;             // real time: the last applied command held at most this
+  bool auto_return = true;                 // real time: the safe output hands the motors back
+  std::uint64_t auto_return_periods = 50;  // ... to one answering this many periods in a row
   std::uint64_t recorder_window = dds::kRecorderWindow;  // lockstep; 0: do not wait for it
   std::string latency_out;  // real time: write loop-latency percentiles here
 };
@@ -60,6 +65,7 @@ class PlantNode {
     bool close_on_answer = false;  // the receive thread may close it
     bool measured = false;         // the latency of the one in charge is in
     Clock::time_point until{};
+    Clock::time_point due{};  // real time: when its sensors were due (the tick)
   };
   using Lock = std::unique_lock<std::mutex>;
 
@@ -69,7 +75,7 @@ class PlantNode {
   bool run_realtime();
   // Publishes sensors(k) and opens period k.
   void open_period(std::uint64_t k, std::int64_t t_ns, bool wait_for_all, bool close_on_answer,
-                   Clock::time_point until);
+                   Clock::time_point until, Clock::time_point due = {});
   void open_lockstep(std::uint64_t k);
   bool period_answered();
   loop::Decision actuate_lockstep(bool passed);
@@ -82,8 +88,11 @@ class PlantNode {
   void on_commands_locked();
   void apply_scripted_selects(std::int64_t t_ns);
   void write_latency_report() const;
+  void log_realtime_report() const;
   void take_peers();
   void take_commands(std::uint64_t k);
+  // Of the writers bound to a controller's id, only the first (loop/command_writers.h).
+  bool from_its_writer(std::uint64_t k, const std::string& id, const loop::WriterId& writer);
   void reject_not_its_id(std::uint64_t k, const std::string& claimed,
                          const std::optional<std::string>& bound);
   void take_selects();
@@ -94,7 +103,10 @@ class PlantNode {
 
   PlantNodeConfig config_;
   std::unique_ptr<PlantBackend> backend_;
+  loop::AutoReturn auto_return_;  // the backend's, with the run's options
   loop::Arbiter arbiter_;
+  loop::CommonCause ledger_;  // real time: when each period's samples went where
+  loop::CommandWriters writers_;
   loop::StartBarrier barrier_;
   loop::RecorderWindow recorder_;
   dds::Participant participant_;
@@ -113,6 +125,7 @@ class PlantNode {
   std::mutex mutex_;
   OpenPeriod period_;
   msg::Sensors sensors_sample_;        // the open period's, kept for resending
+  SensorReading reading_;              // the open period's (the auto-return envelope)
   std::exception_ptr listener_error_;  // thrown on the receive thread; rethrown by the main
   msg::PlantMode mode_ = msg::PLANT_STARTING;
   std::uint64_t k_ = 0;

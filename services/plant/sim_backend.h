@@ -30,6 +30,7 @@ class SimBackend final : public PlantBackend {
   std::optional<StateVector> truth() const override { return x_; }
   std::string name() const override { return "sim:" + sim_.model().name(); }
   bool can_pause() const override { return true; }
+  loop::AutoReturn auto_return() const override { return loop::AutoReturn::anywhere(); }
 
  private:
   PlantSimulator sim_;

@@ -1,5 +1,6 @@
 // The arbiter (common/loop/arbiter.h): who is in charge of the motors, period by period.
-// Lockstep (window 0, decide) and real time (window 1, decide_latest); failover on a miss,
+// Lockstep (window 0, decide) and real time's window (decide_realtime; its holds and own
+// deadlines are arbiter_realtime_test.cc's); failover on a miss,
 // a non-finite or an out-of-range command; stale, repeated, future and unknown commands;
 // immediate, deferred and refused selects; the constructor's checks; determinism.
 #include "aero/loop/arbiter.h"
@@ -46,6 +47,12 @@ bool has_failover_of(const Decision& d, const std::string& id) {
 void expect_volts(const InputVector& u, double v0, double v1) {
   EXPECT_NEAR(u[kV0], v0, kTolV);
   EXPECT_NEAR(u[kV1], v1, kTolV);
+}
+
+// Real time with nothing in the ledger: no controller can be blamed for a stale command.
+Decision rt(Arbiter& a, std::uint64_t k) {
+  static const CommonCause nothing_seen(2'000'000);
+  return a.decide_realtime(k, 1, nothing_seen, true);
 }
 
 // Both controllers answer period k with their own voltages.
@@ -361,21 +368,6 @@ TEST(ArbiterOffer, FutureCommandNeverBecomesTheNewest) {
   EXPECT_EQ(a.failovers(), 0u);
 }
 
-TEST(ArbiterOffer, FutureCommandNeverBecomesTheNewestInRealTime) {
-  Arbiter a(config({"cascade", "lqr"}, 1));
-  a.begin_period(0);
-  EXPECT_EQ(a.offer("cascade", std::uint64_t{1} << 62, volts(20.0, 20.0)), Offer::kFuture);
-  a.offer("cascade", 0, volts(1.0, 1.0));
-  a.offer("lqr", 0, volts(2.0, 2.0));
-  EXPECT_EQ(a.decide_latest(0).from, "cascade");
-  a.begin_period(1);
-  a.begin_period(2);
-  // The real commands are two periods old: the future one must not hold them up.
-  const Decision d = a.decide_latest(2);
-  ASSERT_TRUE(has_failover_of(d, "cascade"));
-  EXPECT_EQ(events_of(d, EventKind::kFailover)[0].reason, EventReason::kMissedDeadline);
-}
-
 TEST(ArbiterOffer, UnknownIdIsRejectedAndCounted) {
   Arbiter a(config({"cascade"}));
   a.begin_period(0);
@@ -401,34 +393,6 @@ TEST(ArbiterOffer, PeriodNeverGoesBack) {
 // ---------------------------------------------------------------------------------------
 // Real time.
 
-TEST(ArbiterRealtime, CommandOnePeriodOldHoldsTwoPeriodsOldFailsOver) {
-  Arbiter a(config({"cascade", "lqr"}, 1));
-  a.begin_period(0);
-  a.offer("cascade", 0, volts(1.0, 2.0));
-  a.offer("lqr", 0, volts(3.0, 4.0));
-  EXPECT_EQ(a.decide_latest(0).from, "cascade");
-
-  a.begin_period(1);
-  a.offer("lqr", 1, volts(3.0, 4.0));
-  const Decision d1 = a.decide_latest(1);
-  EXPECT_TRUE(d1.events.empty());
-  EXPECT_EQ(d1.from, "cascade");
-  expect_volts(d1.u_v, 1.0, 2.0);
-
-  a.begin_period(2);
-  a.offer("lqr", 2, volts(5.0, 6.0));
-  const Decision d2 = a.decide_latest(2);
-  const auto failovers = events_of(d2, EventKind::kFailover);
-  ASSERT_EQ(failovers.size(), 1u);
-  EXPECT_EQ(failovers[0].reason, EventReason::kMissedDeadline);
-  EXPECT_EQ(failovers[0].controller, "cascade");
-  EXPECT_EQ(failovers[0].next, "lqr");
-  EXPECT_EQ(failovers[0].newest_k, 0u);
-  EXPECT_EQ(d2.from, "lqr");
-  expect_volts(d2.u_v, 5.0, 6.0);
-  EXPECT_EQ(a.deadline_misses("cascade"), 1u);
-}
-
 TEST(ArbiterRealtime, CommandOlderThanTheWindowIsStale) {
   Arbiter a(config({"cascade"}, 1));
   a.begin_period(3);
@@ -438,18 +402,7 @@ TEST(ArbiterRealtime, CommandOlderThanTheWindowIsStale) {
   EXPECT_EQ(a.offer("cascade", 3, volts(2.0, 2.0)), Offer::kAccepted);
   // An older one after a newer one does not replace it.
   EXPECT_EQ(a.offer("cascade", 2, volts(9.0, 9.0)), Offer::kStale);
-  expect_volts(a.decide_latest(3).u_v, 2.0, 2.0);
-}
-
-TEST(ArbiterRealtime, NeverAnsweredActiveFailsOverToTheSafeOutput) {
-  Arbiter a(config({"cascade"}, 1));
-  a.begin_period(0);
-  const Decision d = a.decide_latest(0);
-  EXPECT_EQ(d.from, "");
-  expect_volts(d.u_v, 0.0, 0.0);
-  ASSERT_EQ(d.events.size(), 1u);
-  EXPECT_EQ(d.events[0].reason, EventReason::kMissedDeadline);
-  EXPECT_EQ(d.events[0].next, "");
+  expect_volts(rt(a, 3).u_v, 2.0, 2.0);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -680,21 +633,21 @@ TEST(ArbiterSelect, DeferredSelectInRealTimeAppliesOnceTheCommandIsFresh) {
   Arbiter a(config({"cascade", "lqr"}, 1));
   a.begin_period(0);
   a.offer("cascade", 0, volts(1.0, 2.0));
-  a.decide_latest(0);
+  rt(a, 0);
   a.begin_period(1);
   ASSERT_EQ(a.select({"lqr"}, 4).kind, EventKind::kSelectDeferred);
   a.offer("cascade", 1, volts(1.0, 2.0));
-  const Decision d1 = a.decide_latest(1);
+  const Decision d1 = rt(a, 1);
   EXPECT_EQ(d1.from, "cascade");
   EXPECT_TRUE(d1.events.empty());
   a.begin_period(2);
   a.offer("cascade", 2, volts(1.0, 2.0));
   a.offer("lqr", 2, volts(3.0, 4.0));
-  EXPECT_EQ(a.decide_latest(2).from, "cascade") << "lqr's first answer";
+  EXPECT_EQ(rt(a, 2).from, "cascade") << "lqr's first answer";
   a.begin_period(3);
   a.offer("cascade", 3, volts(1.0, 2.0));
   a.offer("lqr", 3, volts(3.0, 4.0));
-  const Decision d2 = a.decide_latest(3);
+  const Decision d2 = rt(a, 3);
   ASSERT_EQ(events_of(d2, EventKind::kSelectApplied).size(), 1u);
   EXPECT_EQ(events_of(d2, EventKind::kSelectApplied)[0].request_id, 4u);
   EXPECT_EQ(d2.from, "lqr");
@@ -872,13 +825,13 @@ TEST(ArbiterHandOver, RealTimeActsOnceOnAHeldCommand) {
   for (std::uint64_t k = 0; k < 3; ++k) {
     a.begin_period(k);
     all_answer(a, k);
-    a.decide_latest(k);
+    rt(a, k);
   }
   a.begin_period(3);
   all_answer(a, 3, "st-b");
-  EXPECT_EQ(events_of(a.decide_latest(3), EventKind::kSelectApplied).size(), 1u);
+  EXPECT_EQ(events_of(rt(a, 3), EventKind::kSelectApplied).size(), 1u);
   a.begin_period(4);  // nobody answers 4: st-b's command of 3 holds, nothing is handed again
-  const Decision d = a.decide_latest(4);
+  const Decision d = rt(a, 4);
   EXPECT_TRUE(events_of(d, EventKind::kSelectApplied).empty());
   EXPECT_EQ(d.from, "st-b");
 }

@@ -34,8 +34,16 @@ options:
                       promotion shows as "ID-a handed the motors to ID-b"
   --realtime          run on the wall clock instead of lockstep
   --rate HZ           real-time loop rate (default 500; 1000 supported)
-  --deadline N        real time: a controller whose newest command is N periods old fails
-                      over (default 2)
+  --deadline N        real time: a controller answers within N periods of taking its state,
+                      or fails over when another answered (default 2)
+  --hold-limit MS     real time: when nobody is to blame (every controller late at once: the
+                      plant, the sensors, the estimator or the state late), the last applied
+                      command is held at most this long, then the safe output (default 20)
+  --no-auto-return    real time: the safe output stays until a select (default: the first
+                      controller of the order that answers --auto-return-periods periods in a
+                      row gets the motors back, on the simulator; on the rig only if its HIL
+                      config allows, inside its envelope)
+  --auto-return-periods N   (default 50)
   --estimator NAME    state estimator, deploy/config/estimators/NAME.pbtxt (default: passthrough)
   --sensors NAME      simulated sensors, deploy/config/sensors/NAME.pbtxt (default: ideal;
                       aero = quantised encoders and a noisy, drifting gyro)
@@ -58,6 +66,7 @@ list_names() { ls "$CONFIG/$1" 2>/dev/null | sed -n 's/\.pbtxt$//p' | tr '\n' ' 
 
 scenario=test1 plant=nonlinear controller=cascade estimator=passthrough out="" netns=1
 shadow="" mode=lockstep rate="" deadline="" sensors=ideal hil_config=aero
+hold_limit="" auto_return=1 auto_return_periods=""
 step_timeout=1 start_timeout=30 secure="${AERO_SECURE_DIR:-}"
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -68,6 +77,9 @@ while [[ $# -gt 0 ]]; do
     --realtime) mode=realtime; shift ;;
     --rate) rate="$2"; shift 2 ;;
     --deadline) deadline="$2"; shift 2 ;;
+    --hold-limit) hold_limit="$2"; shift 2 ;;
+    --no-auto-return) auto_return=0; shift ;;
+    --auto-return-periods) auto_return_periods="$2"; shift 2 ;;
     --estimator) estimator="$2"; shift 2 ;;
     --sensors) sensors="$2"; shift 2 ;;
     --hil-config) hil_config="$2"; shift 2 ;;
@@ -149,6 +161,9 @@ timing=(--mode "$mode")
 [[ -n "$rate" ]] && timing+=(--rate "$rate")
 plant_timing=()
 [[ -n "$deadline" ]] && plant_timing=(--deadline "$deadline")
+[[ -n "$hold_limit" ]] && plant_timing+=(--hold-limit "$hold_limit")
+((auto_return)) || plant_timing+=(--no-auto-return)
+[[ -n "$auto_return_periods" ]] && plant_timing+=(--auto-return-periods "$auto_return_periods")
 period=0.002
 [[ -n "$rate" ]] && period=$(awk -v r="$rate" 'BEGIN { printf "%.9g", 1 / r }')
 plant_model=(--plant "$plant")
@@ -221,6 +236,9 @@ if [[ $netns == 1 ]]; then
     [[ -n "$shadow" ]] && args+=(--shadow "$shadow")
     [[ $mode == realtime ]] && args+=(--realtime)
     [[ -n "$deadline" ]] && args+=(--deadline "$deadline")
+    [[ -n "$hold_limit" ]] && args+=(--hold-limit "$hold_limit")
+    ((auto_return)) || args+=(--no-auto-return)
+    [[ -n "$auto_return_periods" ]] && args+=(--auto-return-periods "$auto_return_periods")
     [[ -n "$rate" ]] && args+=(--rate "$rate")
     exec unshare -n "$0" "${args[@]}"
   fi
