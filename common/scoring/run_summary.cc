@@ -57,6 +57,28 @@ void add_streams(const RunScore& score, bool realtime, report::Summary& s) {
   s.set_lost_in_transit(in_transit);
 }
 
+// What the plant did when answers were late, and commands of a second writer.
+void add_realtime(const RunFacts& f, report::Summary& s) {
+  s.set_holds(f.holds);
+  if (f.holds > 0) s.set_longest_hold_ms(f.longest_hold_periods * f.period_s * 1e3);
+  for (const auto& [cause, n] : f.hold_causes) (*s.mutable_hold_causes())[cause] = n;
+  s.set_auto_returns(f.auto_returns);
+  if (f.holds > 0) {
+    std::string causes;
+    for (const auto& [cause, n] : f.hold_causes) {
+      causes += (causes.empty() ? "" : ", ") + cause + " " + std::to_string(n);
+    }
+    s.add_notes("the plant held the last applied command " + std::to_string(f.holds) +
+                " times, every controller late at once (longest " +
+                fmt("%.1f", f.longest_hold_periods * f.period_s * 1e3) + " ms; " + causes + ")");
+  }
+  for (const auto& [who, n] : f.second_writers) {
+    (*s.mutable_second_writers())[who] = n;
+    s.add_problems("ignored " + std::to_string(n) + " commands for " + who +
+                   ": a second writer under that controller's id");
+  }
+}
+
 }  // namespace
 
 report::Summary summarize(const RunScore& score, const RunFacts& f) {
@@ -79,6 +101,7 @@ report::Summary summarize(const RunScore& score, const RunFacts& f) {
   s.set_secured(f.secured);
   for (const auto& [what, n] : f.refused_commands) (*s.mutable_refused_commands())[what] = n;
   for (const auto& [what, n] : f.ignored_samples) (*s.mutable_ignored_samples())[what] = n;
+  add_realtime(f, s);
   if (score.performance_index) s.set_pi(*score.performance_index);
   if (score.max_abs_pitch_rad) s.set_max_abs_pitch_deg(rad_to_deg(*score.max_abs_pitch_rad));
   for (const auto& e : f.events) s.add_events(e);
@@ -116,6 +139,7 @@ report::Summary summarize(const RunScore& score, const RunFacts& f) {
                    std::to_string(score.steps_expected) + " periods");
   }
   if (!f.schedule_complete) s.add_problems("the setpoint schedule did not come whole");
+  s.set_safe_periods(score.safe_periods);
   if (score.safe_periods > 0) {
     s.add_problems(std::to_string(score.safe_periods) +
                    " periods on the safe output (no controller in charge)");
@@ -164,6 +188,16 @@ std::string summary_table(const report::Summary& s, const std::vector<std::strin
                 static_cast<unsigned long long>(s.lost_in_transit()), s.failovers(), pitch.c_str(),
                 s.wall_s(), speed.c_str());
   out += line;
+  if (s.mode() == "realtime") {
+    const std::string longest =
+        s.has_longest_hold_ms() ? fmt("%.1f ms", s.longest_hold_ms()) : std::string("n/a");
+    std::snprintf(line, sizeof line,
+                  "real time: %u holds (longest %s), %llu periods on the safe output, %u "
+                  "auto-returns\n",
+                  s.holds(), longest.c_str(), static_cast<unsigned long long>(s.safe_periods()),
+                  s.auto_returns());
+    out += line;
+  }
   for (const auto& n : s.notes()) out += "  note: " + n + "\n";
   for (const auto& p : s.problems()) out += "  not ok: " + p + "\n";
   out += "digest " + s.digest() + "  " + (s.ok() ? "OK" : "INCOMPLETE") + "\n";

@@ -30,6 +30,11 @@ struct RunFacts {
   bool secured = false;                                   // the recorder ran with DDS-Security
   std::map<std::string, std::uint64_t> refused_commands;  // "claimed <- bound": count
   std::map<std::string, std::uint64_t> ignored_samples;   // stream: count
+  // Real time (the plant's events): holds with nobody to blame, their causes, auto-returns.
+  std::uint32_t holds = 0, auto_returns = 0;
+  std::uint64_t longest_hold_periods = 0;
+  std::map<std::string, std::uint32_t> hold_causes;     // cause in words: count
+  std::map<std::string, std::uint64_t> second_writers;  // "id <- writer": commands ignored
 };
 
 report::Summary summarize(const RunScore& score, const RunFacts& facts);

@@ -6,7 +6,9 @@
 //   - sensors, applied and status from the plant only, state from the estimator only
 //     (dds/one_writer.h: another writer's samples are ignored, counted, said once);
 //   - a command only as its writer's own id (loop/command_authority.h): a writer bound to
-//     controller B that says "A" is refused, and said to the caller.
+//     controller B that says "A" is refused, and said to the caller;
+//   - of the writers bound to one id, the first only (loop/command_writers.h, as the plant):
+//     a second one's commands are ignored, counted, and said to the caller once.
 // Each sample comes with its CDR bytes as they arrived (dds/raw_topic.h). The readers' QoS is
 // the caller's role: the recorder's (reliable, deep) or a viewer's (best effort, volatile,
 // never holding the loop up).
@@ -20,7 +22,9 @@
 #include "aero/dds/raw_topic.h"
 #include "aero/dds/topics.h"
 #include "aero/loop/command_authority.h"
+#include "aero/loop/command_writers.h"
 #include "aero/msg/aeroPubSubTypes.h"
+#include "aero/service/hop_clock.h"
 
 namespace aero::service {
 
@@ -39,6 +43,10 @@ class LoopObserver {
         command;
     // A command whose writer is not bound to the id it claims: `bound` is "" when unbound.
     std::function<void(const std::string& claimed, const std::string& bound)> refused_command;
+    // The first command of a second writer bound to `id` (its GUID, its participant's name).
+    std::function<void(const std::string& id, const loop::WriterId& writer,
+                       const std::string& participant)>
+        second_writer;
     Handler<msg::Applied> applied;
     Handler<msg::Setpoint> setpoint;
     Handler<msg::Status> status;
@@ -47,8 +55,12 @@ class LoopObserver {
   template <class Topic>
   using RawReader = dds::Reader<dds::RawTopic<Topic>>;
 
-  LoopObserver(dds::Participant& p, const dds::LoopTiming& timing, dds::ReaderRole role)
+  // Commands for periods from `binding_periods` on (a k = 2^62 from a stranger) never make
+  // their writer an id's first: they pass, and the plant rejects them as from the future.
+  LoopObserver(dds::Participant& p, const dds::LoopTiming& timing, dds::ReaderRole role,
+               std::uint64_t binding_periods = ~0ull)
       : participant_(p),
+        binding_periods_(binding_periods),
         sensors_(p, timing, role),
         state_(p, timing, role),
         command_(p, timing, role, loop::kCommandPartitionPattern),
@@ -73,6 +85,7 @@ class LoopObserver {
         if (h.refused_command) h.refused_command(id, bound.value_or(""));
         return;
       }
+      if (r.sample.k() < binding_periods_ && !first_writer(id, info, writer, h)) return;
       if (h.command) h.command(r.sample, id, r.cdr, info);
     });
     take(applied_, plant_applied_, h.applied);
@@ -92,8 +105,22 @@ class LoopObserver {
   std::vector<const dds::OneWriter*> guards() const {
     return {&plant_status_, &plant_sensors_, &plant_applied_, &estimator_state_};
   }
+  // Commands of second writers, ignored, by (id, writer).
+  const loop::CommandWriters& command_writers() const { return command_writers_; }
 
  private:
+  bool first_writer(const std::string& id, const Info& info,
+                    const std::optional<dds::RemoteWriter>& writer, const Handlers& h) {
+    const loop::WriterId guid = dds::writer_of(info);
+    const auto verdict =
+        command_writers_.admit(id, guid, service::hop_clock_ns(),
+                               [&](const auto& w) { return participant_.writer_present(w); });
+    if (verdict == loop::CommandWriters::Verdict::kIgnoredFirst && h.second_writer) {
+      h.second_writer(id, guid, writer ? writer->participant : std::string("?"));
+    }
+    return loop::CommandWriters::taken(verdict);
+  }
+
   template <class Reader, class T>
   static void take(Reader& reader, dds::OneWriter& guard, const Handler<T>& handler) {
     reader.take_all([&](const dds::RawSample<T>& r, const Info& info) {
@@ -102,6 +129,8 @@ class LoopObserver {
   }
 
   dds::Participant& participant_;
+  std::uint64_t binding_periods_;
+  loop::CommandWriters command_writers_;
   RawReader<dds::SensorsTopic> sensors_;
   RawReader<dds::StateTopic> state_;
   RawReader<dds::CommandTopic> command_;

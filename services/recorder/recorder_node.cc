@@ -62,7 +62,7 @@ RecorderNode::RecorderNode(RecorderConfig config)
     : config_(std::move(config)),
       timing_{config_.mode, config_.scenario.period_ns()},
       participant_("aero_recorder"),
-      observer_(participant_, timing_, dds::ReaderRole::kRecorder),
+      observer_(participant_, timing_, dds::ReaderRole::kRecorder, config_.scenario.steps()),
       peers_(participant_, "recorder", msg::ROLE_RECORDER),
       scorer_(config_.scenario.steps(), config_.controllers) {
   peers_.watch(observer_.sensors());
@@ -110,11 +110,19 @@ void RecorderNode::take_status(const msg::Status& m) {
   if (loop::is_notable(e.kind) && e.kind != loop::EventKind::kFinished) {
     events_.push_back(loop::describe(e));
   }
+  if (e.kind == loop::EventKind::kHold) {
+    ++holds_;
+    longest_hold_periods_ = std::max(longest_hold_periods_, e.newest_k + 1 - e.k);
+    ++hold_causes_[e.reason == loop::EventReason::kNone ? "cause not known"
+                                                        : loop::to_string(e.reason)];
+  }
+  if (e.kind == loop::EventKind::kAutoReturn) ++auto_returns_;
   // The plant no longer waits for a silent controller: neither does our progress.
   const bool silent =
       e.kind == loop::EventKind::kStoppedAnswering ||
       (e.kind == loop::EventKind::kFailover && (e.reason == loop::EventReason::kMissedPeriod ||
-                                                e.reason == loop::EventReason::kMissedDeadline));
+                                                e.reason == loop::EventReason::kMissedDeadline ||
+                                                e.reason == loop::EventReason::kHoldLimit));
   if (silent) scorer_.mark_silent(e.controller, e.k);
   failovers_ = m.failovers();
   last_active_ = m.active().to_string();
@@ -156,9 +164,16 @@ void RecorderNode::set_handlers() {
     measured_[m.k()].estimate = dds::state_vector(m);
     measured_[m.k()].has_estimate = true;
   };
-  // As the plant: a command counts only as its writer's own (loop/command_authority.h).
+  // As the plant: a command counts only as its writer's own (loop/command_authority.h), and
+  // from the first writer bound to that id (loop/command_writers.h).
   handlers_.refused_command = [this](const std::string& claimed, const std::string& bound) {
     ++refused_commands_[claimed + " <- " + bound];
+  };
+  handlers_.second_writer = [this](const std::string& id, const loop::WriterId& writer,
+                                   const std::string& participant) {
+    writer_names_[writer] = participant;
+    spdlog::warn("commands for '{}' from a second writer ({}, participant '{}'): ignored", id,
+                 loop::writer_hex(writer), participant);
   };
   handlers_.command = [this, sent](const msg::Command& m, const std::string& id, const std::string&,
                                    const Info& info) {
@@ -285,6 +300,14 @@ int RecorderNode::run() {
   facts.digest = digest_.hex();
   facts.secured = config_.secured;
   facts.refused_commands = refused_commands_;
+  facts.holds = holds_;
+  facts.longest_hold_periods = longest_hold_periods_;
+  facts.hold_causes = hold_causes_;
+  facts.auto_returns = auto_returns_;
+  for (const auto& [who, n] : observer_.command_writers().ignored()) {
+    facts.second_writers[who.first + " <- " + loop::writer_hex(who.second) + " (" +
+                         writer_names_[who.second] + ")"] = n;
+  }
   for (const dds::OneWriter* w : observer_.guards()) {
     if (w->ignored_samples() > 0) facts.ignored_samples[w->stream()] = w->ignored_samples();
   }

@@ -12,6 +12,7 @@
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/log/run_log.h"
+#include "aero/loop/command_writers.h"
 #include "aero/msg/aeroPubSubTypes.h"
 #include "aero/scenario/setpoint_schedule.h"
 #include "aero/scoring/run_digest.h"
@@ -80,6 +81,12 @@ class RecorderNode {
   std::map<std::uint64_t, Measured> measured_;
   std::vector<std::string> events_;
   std::map<std::string, std::uint64_t> refused_commands_;  // "claimed <- bound": count
+  // Second writers of a controller's id (the observer ignores them): their participants' names.
+  std::map<loop::WriterId, std::string> writer_names_;
+  // The plant's holds and auto-returns, from its events.
+  std::uint32_t holds_ = 0, auto_returns_ = 0;
+  std::uint64_t longest_hold_periods_ = 0;
+  std::map<std::string, std::uint32_t> hold_causes_;
   bool started_ = false, finished_ = false;
   std::uint64_t final_k_ = 0;
   std::uint32_t failovers_ = 0;

@@ -227,6 +227,48 @@ TEST(RunSummary, PeriodsOnTheSafeOutputAreAProblem) {
   EXPECT_FALSE(s.ok());
   EXPECT_EQ(s.lost_samples(), 0u);
   EXPECT_TRUE(has_problem(s, "2 periods on the safe output")) << problems(s);
+  EXPECT_EQ(s.safe_periods(), 2u);
+}
+
+TEST(RunSummary, HoldsAreCountedWithTheirCausesAndDoNotMakeARunNotOk) {
+  RunFacts f = facts();
+  f.mode = "realtime";
+  f.holds = 3;
+  f.longest_hold_periods = 4;
+  f.hold_causes = {{"the estimator stalled", 2}, {"the plant itself ran late", 1}};
+  const report::Summary s = summarize(complete_run(), f);
+  EXPECT_TRUE(s.ok()) << problems(s);
+  EXPECT_EQ(s.holds(), 3u);
+  ASSERT_TRUE(s.has_longest_hold_ms());
+  EXPECT_NEAR(s.longest_hold_ms(), 8.0, kTol);
+  EXPECT_EQ(s.hold_causes().at("the estimator stalled"), 2u);
+  ASSERT_EQ(s.notes_size(), 1);
+  EXPECT_EQ(s.notes(0),
+            "the plant held the last applied command 3 times, every controller late at once "
+            "(longest 8.0 ms; the estimator stalled 2, the plant itself ran late 1)");
+  EXPECT_NE(summary_table(s, kControllers)
+                .find("real time: 3 holds (longest 8.0 ms), 0 periods "
+                      "on the safe output, 0 auto-returns"),
+            std::string::npos);
+}
+
+TEST(RunSummary, WithoutAHoldTheLongestIsAbsentNotZero) {
+  RunFacts f = facts();
+  f.mode = "realtime";
+  const report::Summary s = summarize(complete_run(), f);
+  EXPECT_EQ(s.holds(), 0u);
+  EXPECT_FALSE(s.has_longest_hold_ms());
+  EXPECT_NE(summary_table(s, kControllers).find("0 holds (longest n/a)"), std::string::npos);
+}
+
+TEST(RunSummary, CommandsOfASecondWriterAreAProblemNamingIt) {
+  RunFacts f = facts();
+  f.second_writers = {{"cascade <- 0102 (aero_rogue)", 5513}};
+  const report::Summary s = summarize(complete_run(), f);
+  EXPECT_FALSE(s.ok());
+  EXPECT_EQ(s.second_writers().at("cascade <- 0102 (aero_rogue)"), 5513u);
+  EXPECT_TRUE(has_problem(s, "ignored 5513 commands for cascade <- 0102 (aero_rogue)"))
+      << problems(s);
 }
 
 TEST(RunSummary, MissingTruthOnASimulatedPlantIsAProblem) {
