@@ -260,6 +260,92 @@ TEST_F(HilTest, WatchdogThreadZeroesTheMotorsWhenTheLoopStalls) {
   EXPECT_EQ(b.watchdog_trips(), 1u);
 }
 
+// Real time: the plant holds the last applied command while nobody answers; the backend counts
+// the held periods itself, and past its hold limit the motors are at 0 V until a fresh command.
+// 0.1 s periods keep the watchdog thread's wall time (the 0.4 s limit) out of this counted one.
+TEST_F(HilTest, AHoldNeverOutlastsTheHoldLimit) {
+  HilBackend b(settings(), 0.1);
+  b.set_hold_limit(0.4);  // 4 periods
+  b.start();
+  b.read(0, 0);
+  b.write(InputVector(5.0, -5.0));
+  for (int i = 0; i < 4; ++i) {
+    b.read(1 + i, 0);
+    b.hold(InputVector(5.0, -5.0));
+    EXPECT_EQ(emu().snapshot().analog_out_v[0], 5.0) << "held period " << i + 1;
+  }
+  b.read(5, 0);
+  b.hold(InputVector(5.0, -5.0));
+  AeroHilEmuSnapshot s = emu().snapshot();
+  EXPECT_EQ(s.analog_out_v[0], 0.0);
+  EXPECT_EQ(s.analog_out_v[1], 0.0);
+  test::expect_led(s, test::kAmber);
+  EXPECT_EQ(b.hold_limit_trips(), 1u);
+  b.read(6, 0);
+  b.hold(InputVector(5.0, -5.0));
+  EXPECT_EQ(emu().snapshot().analog_out_v[0], 0.0) << "still past the limit";
+  b.read(7, 0);
+  b.write(InputVector(4.0, -4.0));  // a fresh command resumes, and the count starts again
+  EXPECT_EQ(emu().snapshot().analog_out_v[0], 4.0);
+  b.read(8, 0);
+  b.hold(InputVector(4.0, -4.0));
+  EXPECT_EQ(emu().snapshot().analog_out_v[0], 4.0);
+  EXPECT_EQ(b.hold_limit_trips(), 1u);
+  EXPECT_EQ(b.watchdog_trips(), 0u);
+}
+
+TEST_F(HilTest, WithAHoldLimitOfZeroAHeldCommandIsZeroVolts) {
+  HilBackend b(settings(), 0.1);
+  b.set_hold_limit(0.0);
+  b.start();
+  b.read(0, 0);
+  b.write(InputVector(5.0, 5.0));
+  b.read(1, 0);
+  b.hold(InputVector(5.0, 5.0));
+  EXPECT_EQ(emu().snapshot().analog_out_v[0], 0.0);
+  EXPECT_THROW(b.set_hold_limit(0.02), std::logic_error) << "set before start only";
+}
+
+// A plant that stalls leaves the last command on the board's outputs: a hold too. The watchdog
+// thread zeroes it once the last fresh command is older than the hold limit, long before its own
+// watchdog_periods (here 500 ms).
+TEST_F(HilTest, AStallPastTheHoldLimitZeroesTheMotors) {
+  setenv("AERO_HIL_EMU_REALTIME", "1", 1);
+  HilSettings cfg = settings();
+  cfg.watchdog_periods = 250;
+  HilBackend b(cfg, kPeriod);
+  b.set_hold_limit(0.02);
+  b.start();
+  b.read(0, 0);
+  b.write(InputVector(5.0, -5.0));
+  const auto t0 = std::chrono::steady_clock::now();
+  double zero_after_s = -1.0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(600)) {
+    const AeroHilEmuSnapshot s = emu().snapshot();
+    if (s.analog_out_v[0] == 0.0 && s.analog_out_v[1] == 0.0) {
+      zero_after_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  EXPECT_GE(zero_after_s, 0.0195) << "not before the hold limit";
+  EXPECT_LT(zero_after_s, 0.3)
+      << "the hold limit (20 ms, checked every 4 ms), not the 500 ms watchdog";
+  EXPECT_EQ(b.watchdog_trips(), 1u);
+}
+
+TEST_F(HilTest, AutoReturnFollowsTheConfig) {
+  HilSettings cfg = settings();
+  EXPECT_FALSE(HilBackend(cfg, kPeriod).auto_return().enabled);
+  cfg.auto_return = true;
+  cfg.auto_return_max_pitch_rad = 0.1;
+  cfg.auto_return_max_rate_rad_s = 0.2;
+  const loop::AutoReturn r = HilBackend(cfg, kPeriod).auto_return();
+  EXPECT_TRUE(r.allows(0.05, 0.1, -0.1));
+  EXPECT_FALSE(r.allows(0.15, 0.0, 0.0));
+  EXPECT_FALSE(r.allows(0.0, 0.0, 0.3));
+}
+
 TEST_F(HilTest, SafeDisablesTheMotorsAndStaysSafe) {
   HilBackend b(settings(), kPeriod);
   b.start();

@@ -76,6 +76,21 @@ TEST(HilConfig, BadValuesNameFileLineAndField) {
   expect_config_error("no_such_field: 1\n", "no_such_field");
 }
 
+TEST(HilConfig, AutoReturnIsOffUnlessTheFileTurnsItOnInsideItsEnvelope) {
+  EXPECT_FALSE(load_hil_config(kDir + "aero.pbtxt").auto_return);
+  EXPECT_FALSE(load_hil_config(kDir + "aero2.pbtxt").auto_return);
+  const std::string path =
+      write_temp("auto_return { enabled: true max_abs_pitch_deg: 5 max_abs_rate_deg_s: 8 }\n");
+  const HilSettings s = load_hil_config(path);
+  std::remove(path.c_str());
+  EXPECT_TRUE(s.auto_return);
+  EXPECT_NEAR(s.auto_return_max_pitch_rad, deg_to_rad(5.0), 1e-12);
+  EXPECT_NEAR(s.auto_return_max_rate_rad_s, deg_to_rad(8.0), 1e-12);
+  expect_config_error("auto_return { enabled: true max_abs_pitch_deg: 55 }\n",
+                      "auto_return.max_abs_pitch_deg");
+  expect_config_error("auto_return { max_abs_rate_deg_s: 0 }\n", "auto_return.max_abs_rate_deg_s");
+}
+
 TEST(HilConfig, LowerVoltageLimitIsAllowed) {
   const std::string path = write_temp("voltage_limit_v: 6.5\n");
   EXPECT_DOUBLE_EQ(load_hil_config(path).voltage_limit_v, 6.5);

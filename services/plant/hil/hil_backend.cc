@@ -268,10 +268,46 @@ SensorReading HilBackend::convert(const Raw& raw, std::uint64_t k, std::int64_t 
   return r;
 }
 
-void HilBackend::write(const InputVector& u_v) {
+void HilBackend::write(const InputVector& u_v) { apply(u_v, true); }
+
+// The plant holds the last applied command (no fresh one came): counted against the hold limit,
+// and past it 0 V until a fresh command comes.
+void HilBackend::hold(const InputVector& u_v) {
+  if (!hold_limited_ || ++held_ <= hold_limit_periods_) {
+    apply(u_v, false);
+    return;
+  }
+  if (held_ == hold_limit_periods_ + 1) {
+    ++hold_trips_;
+    spdlog::warn("HIL: the last command held {} periods, the hold limit: motors at 0 V",
+                 hold_limit_periods_);
+  }
+  apply(InputVector::Zero(), false);
+}
+
+void HilBackend::set_hold_limit(double hold_limit_s) {
+  if (mode_ != Mode::kConfigured)
+    throw std::logic_error("HilBackend::set_hold_limit() after start()");
+  if (!std::isfinite(hold_limit_s) || hold_limit_s < 0.0) {
+    throw std::invalid_argument("HIL backend: the hold limit must be finite and not negative");
+  }
+  hold_limited_ = true;
+  hold_limit_s_ = hold_limit_s;
+  hold_limit_periods_ = static_cast<std::uint64_t>(std::floor(hold_limit_s / period_s_ + 1e-9));
+}
+
+loop::AutoReturn HilBackend::auto_return() const {
+  loop::AutoReturn r;
+  r.enabled = s_.auto_return;
+  r.envelope = loop::ReturnEnvelope{s_.auto_return_max_pitch_rad, s_.auto_return_max_rate_rad_s};
+  return r;
+}
+
+void HilBackend::apply(const InputVector& u_v, bool fresh) {
   const Mode m = mode_;
   if (m == Mode::kSafe || m == Mode::kFault) return;  // off stays off
   if (m == Mode::kConfigured) throw std::logic_error("HilBackend::write() before start()");
+  if (fresh) held_ = 0;
   const LimitedCommand c = limit_command(limits_, u_v, pitch_rad_, pitch_rate_rad_s_);
   if (c.rejected) ++rejected_;
   if (c.soft_limited) ++soft_limited_;
@@ -287,11 +323,11 @@ void HilBackend::write(const InputVector& u_v) {
     std::lock_guard<std::mutex> lock(io_);
     r = output_locked(c.u_v, true);
     if (r >= 0) {
-      if (!c.rejected) {
+      if (!c.rejected && fresh) {
         reads_without_write_ = 0;
         last_valid_write_ = Clock::now();
       }
-      led_locked(c.rejected ? Led::kAmber : Led::kGreen);
+      led_locked(c.rejected || (!fresh && held_ > hold_limit_periods_) ? Led::kAmber : Led::kGreen);
     }
   }
   check(r, "hil_write_analog (motor voltages)", "the USB cable and the AERO's power");
@@ -339,7 +375,10 @@ void HilBackend::led_locked(Led led) {
 }
 
 void HilBackend::watchdog_loop() {
-  const auto timeout = seconds(period_s_ * s_.watchdog_periods);
+  // A stalled plant leaves the last command on the board: that too is a hold. At least two
+  // periods, so that a hold limit of 0 (no holding) does not trip on a period's own jitter.
+  auto timeout = seconds(period_s_ * s_.watchdog_periods);
+  if (hold_limited_) timeout = std::min(timeout, seconds(std::max(hold_limit_s_, 2 * period_s_)));
   const auto tick = std::max(seconds(period_s_), timeout / 5);
   std::unique_lock<std::mutex> lock(io_);
   while (!watchdog_stop_) {

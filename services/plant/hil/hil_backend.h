@@ -19,6 +19,10 @@
 //   - watchdog: 0 V when `watchdog_periods` reads pass without a valid write, or when that
 //     much wall time passes without one (a thread: a stalled plant loop or a lockstep wait
 //     for a dead controller); the next valid write resumes;
+//   - hold limit (real time, set_hold_limit): the plant may hold the last applied command
+//     while nobody answers (hold()), and a stalled plant leaves it on the board's outputs;
+//     either way it is 0 V once the last fresh command is older than the hold limit: held
+//     periods are counted, and the watchdog thread's time is the shorter of the two;
 //   - the voltages really applied are reported in SensorReading::applied.
 //
 // Sensors (thesis sec. 4, 6.1): encoders → angles relative to the start position; gyro
@@ -51,6 +55,9 @@ class HilBackend final : public plant::PlantBackend {
   void start() override;
   SensorReading read(std::uint64_t k, std::int64_t t_ns) override;
   void write(const InputVector& u_v) override;
+  void hold(const InputVector& u_v) override;
+  void set_hold_limit(double hold_limit_s) override;
+  loop::AutoReturn auto_return() const override;
   void safe() override;
   std::string name() const override;
 
@@ -64,6 +71,7 @@ class HilBackend final : public plant::PlantBackend {
   Eigen::Vector3d accelerometer_g() const { return accel_g_; }
   Eigen::Vector2d motor_tach_counts_s() const { return tach_counts_s_; }
   std::uint32_t watchdog_trips() const { return watchdog_trips_.load(); }
+  std::uint32_t hold_limit_trips() const { return hold_trips_; }
   std::uint64_t soft_limited_writes() const { return soft_limited_; }
   std::uint64_t rejected_writes() const { return rejected_; }
 
@@ -86,6 +94,8 @@ class HilBackend final : public plant::PlantBackend {
   // Writes board voltages (project frame in, motor signs applied) and enables; io_ held.
   t_error output_locked(const InputVector& u_v, bool enable);
   void led_locked(Led led);
+  // write() and hold(): a fresh command resets the watchdog and the hold count, a held one not.
+  void apply(const InputVector& u_v, bool fresh);
   void watchdog_loop();
   void stop_watchdog();
 
@@ -128,6 +138,12 @@ class HilBackend final : public plant::PlantBackend {
   Eigen::Vector2d tach_counts_s_ = Eigen::Vector2d::Zero();
   std::uint64_t soft_limited_ = 0, rejected_ = 0;
   bool soft_limit_active_ = false;
+
+  // Hold limit (real time; 0 periods and no wall-time bound until set_hold_limit).
+  bool hold_limited_ = false;
+  std::uint64_t hold_limit_periods_ = 0, held_ = 0;
+  double hold_limit_s_ = 0.0;
+  std::uint32_t hold_trips_ = 0;
 };
 
 // The backend for `aero_plant --backend hil --hil-config FILE`. Throws config::ConfigError

@@ -5,6 +5,7 @@
 
 #include "aero/config/hil.pb.h"
 #include "aero/config/text_proto.h"
+#include "aero/model/rig.h"
 #include "aero/model/types.h"
 
 namespace aero::hil {
@@ -59,6 +60,14 @@ void HilSettings::validate() const {
           "signs.gyro_x/y/z", "must be +1 or -1");
   require(is_sign(motor_sign[0]) && is_sign(motor_sign[1]), "signs.motor0/motor1",
           "must be +1 or -1");
+  require(std::isfinite(auto_return_max_pitch_rad) && auto_return_max_pitch_rad > 0.0 &&
+              auto_return_max_pitch_rad < pitch_soft_limit_rad,
+          "auto_return.max_abs_pitch_deg", "must be in (0, pitch_soft_limit_deg) deg");
+  require(
+      std::isfinite(auto_return_max_rate_rad_s) && auto_return_max_rate_rad_s > 0.0 &&
+          auto_return_max_rate_rad_s <= rig::kMaxRate_rad_s,
+      "auto_return.max_abs_rate_deg_s",
+      "must be in (0, " + std::to_string(std::lround(rad_to_deg(rig::kMaxRate_rad_s))) + "] deg/s");
 }
 
 HilSettings load_hil_config(const std::string& path) {
@@ -99,6 +108,9 @@ HilSettings load_hil_config(const std::string& path) {
   s.task_clock = p.task_clock();
   s.task_buffer_samples = p.task_buffer_samples();
   s.led = p.led();
+  s.auto_return = p.auto_return().enabled();
+  s.auto_return_max_pitch_rad = deg_to_rad(p.auto_return().max_abs_pitch_deg());
+  s.auto_return_max_rate_rad_s = deg_to_rad(p.auto_return().max_abs_rate_deg_s());
   try {
     s.validate();
   } catch (const std::invalid_argument& e) {

@@ -43,6 +43,10 @@ struct HilSettings {
   t_clock task_clock = kHardwareClock0;
   std::uint32_t task_buffer_samples = 50;
   bool led = true;
+  // Real time, after the safe output (hil.proto HilAutoReturn): off unless the config says.
+  bool auto_return = false;
+  double auto_return_max_pitch_rad = 10.0 * 3.14159265358979323846 / 180.0;
+  double auto_return_max_rate_rad_s = 15.0 * 3.14159265358979323846 / 180.0;
 
   // Throws std::invalid_argument naming the field when a value is out of range.
   void validate() const;
