@@ -97,10 +97,13 @@ StallCause CommonCause::cause(std::uint64_t stalled, std::uint64_t through) cons
   }
   if (first) {
     const HopTimes& t = first->first;
+    // Sensors that waited a period or more, or behind periods nobody answered, waited behind
+    // others: the estimator was not running, and when it ran the controllers took only the
+    // newest of its backlog.
     const std::int64_t sensors_wait = t.sensors_taken - t.sensors_written;
-    consider(
-        sensors_wait >= period_ns_ ? EventReason::kEstimatorStalled : EventReason::kSensorsLate,
-        sensors_wait, first->k);
+    const bool behind = sensors_wait >= period_ns_ || first->k > stalled;
+    consider(behind ? EventReason::kEstimatorStalled : EventReason::kSensorsLate, sensors_wait,
+             first->k);
     consider(EventReason::kEstimatorStalled, t.state_written - t.sensors_taken, first->k);
     consider(EventReason::kStateLate, t.state_taken - t.state_written, first->k);
     consider(EventReason::kControllersLate, t.command_written - t.state_taken, first->k);

@@ -14,8 +14,9 @@
 //     the longest, when it took more than T/2 (T: the period):
 //       the plant's own wake-up (it opened or checked a period of s..k late), or its taking of
 //       the first answer (command written to taken): plant late;
-//       the first answer's sensors waiting for the estimator: for a period or more the
-//       estimator was not running (the next sample was due before it took this one):
+//       the first answer's sensors waiting for the estimator: for a period or more, or behind
+//       periods nobody answered, the estimator was not running (the next sample was due
+//       before it took this one; the controllers took only the newest of its backlog):
 //       estimator stalled; for less: sensors late; the estimator's own update: estimator
 //       stalled;
 //       the state waiting for the controllers: state late (the first answer is the fastest:

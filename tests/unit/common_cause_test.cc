@@ -80,6 +80,15 @@ TEST(CommonCause, SensorsThatWaitedAPeriodOrMoreMeanTheEstimatorStalled) {
   EXPECT_EQ(s.k, 10u);
 }
 
+TEST(CommonCause, SensorsThatWaitedBehindPeriodsNobodyAnsweredMeanTheEstimatorStalled) {
+  CommonCause c = on_time(20);
+  Parts p;
+  p.sensors = kT * 7 / 10;  // the newest of its backlog: taken soon after it was written
+  c.answered(14, answer_of(14, p));
+  EXPECT_EQ(c.cause(10, 16).reason, EventReason::kEstimatorStalled) << "10..13: nobody answered";
+  EXPECT_EQ(c.cause(14, 16).reason, EventReason::kSensorsLate);
+}
+
 TEST(CommonCause, AnEstimatorUpdateLongerThanHalfAPeriodIsAStall) {
   CommonCause c = on_time(20);
   Parts p;
