@@ -1,7 +1,8 @@
 # Fault tests: kill, stop, garbage, rogue publishers. Each its own network namespace and
 # DDS domain; one at a time (RESOURCE_LOCK), bounded by TIMEOUT and stopping by themselves.
 set(AERO_FAULT_TESTS kill_active nan_command rogue_commands kill_estimator stop_and_rejoin
-    restart_controller late_controller interrupt stall_recorder)
+    restart_controller late_controller interrupt stall_recorder stall_estimator stall_active
+    stall_past_hold_limit second_writer)
 set(domain 40)
 foreach(t ${AERO_FAULT_TESTS})
   add_test(NAME fault.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh)

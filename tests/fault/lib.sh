@@ -57,3 +57,12 @@ hover() {
   sed -e "s/^duration_s: .*/duration_s: $2/" -e "s/^name: .*/name: \"hover$2\"/" \
     "$AERO_CONFIG_DIR/scenarios/hover20.pbtxt" > "$1"
 }
+
+# stop_for PID SECONDS: SIGSTOP, SIGCONT SECONDS later, timed at a real-time priority above the
+# loop's (when allowed) so that a loaded machine does not stretch the stop: what stops is what
+# the test says.
+stop_for() {
+  local prio=()
+  chrt -f 30 true 2>/dev/null && prio=(chrt -f 30)
+  "${prio[@]}" bash -c 'kill -STOP "$0"; sleep "$1"; kill -CONT "$0"' "$1" "$2"
+}
