@@ -224,7 +224,7 @@ void PlantNode::take_commands(std::uint64_t k) {
       reject_not_its_id(k, id, bound);
       return;
     }
-    if (!from_its_writer(k, id, dds::writer_of(info))) return;
+    if (!from_its_writer(k, c.k(), id, dds::writer_of(info))) return;
     const loop::HopTimes times{sensors_written_ns_, c.sensors_taken_ns(), c.state_written_ns(),
                                c.state_taken_ns(),  c.written_ns(),       service::hop_clock_ns()};
     const loop::Offer offer =
@@ -253,9 +253,10 @@ void PlantNode::take_commands(std::uint64_t k) {
 // A command for a period the plant has reached, of an id of the run, from a writer bound to that
 // id: taken only from the id's first writer. A second one is ignored, counted (by the recorder,
 // which writes summary.json) and said once per writer.
-bool PlantNode::from_its_writer(std::uint64_t k, const std::string& id,
+bool PlantNode::from_its_writer(std::uint64_t k, std::uint64_t command_k, const std::string& id,
                                 const loop::WriterId& writer) {
-  if (!arbiter_.is_known(id)) return true;  // the arbiter rejects and counts it
+  // Unknown ids and periods the plant has not reached: the arbiter rejects and counts them.
+  if (!arbiter_.is_known(id) || command_k > arbiter_.period()) return true;
   const auto verdict = writers_.admit(id, writer, service::hop_clock_ns(), [&](const auto& w) {
     return participant_.writer_present(w);
   });

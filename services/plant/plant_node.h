@@ -92,7 +92,8 @@ class PlantNode {
   void take_peers();
   void take_commands(std::uint64_t k);
   // Of the writers bound to a controller's id, only the first (loop/command_writers.h).
-  bool from_its_writer(std::uint64_t k, const std::string& id, const loop::WriterId& writer);
+  bool from_its_writer(std::uint64_t k, std::uint64_t command_k, const std::string& id,
+                       const loop::WriterId& writer);
   void reject_not_its_id(std::uint64_t k, const std::string& claimed,
                          const std::optional<std::string>& bound);
   void take_selects();
