@@ -19,8 +19,10 @@
 # as a new participant, when they have not reached both 4 s after joining (aero_rogue
 # --expect-matches): Fast DDS 2.9.1 sometimes leaves a handshake stuck for good (CI once had
 # the impostor never authenticated by the plant in 9000 periods), and an attacker would retry.
-# Unsecured, there from period 0: the hijack reaches the motors; the fake "finished", the empty
-# select and the k = 2^62 command still fail (the hardening that holds without DDS-Security).
+# Unsecured, there from period 0: the hijack is a second writer of cascade, one of the two is
+# ignored and named and the run is not ok (if it came first it drives the motors); the fake
+# "finished", the empty select and the k = 2^62 command still fail (the hardening that holds
+# without DDS-Security).
 source "$(dirname "$0")/lib.sh"
 lab="$TMP/lab"
 make_lab "$lab" --controller spare
@@ -97,7 +99,24 @@ wait_run; stop_rogues
 s="$out/summary.json"
 export_applied "$out" "$TMP/plain.csv"
 hijacked=$(awk -F, 'NR > 1 && $3 == 24 { n++ } END { print n + 0 }' "$TMP/plain.csv")
-((hijacked > 0)) || fail "the hijack did not reach the motors without security (so its absence above proves nothing)"
+# Without security the partition is anyone's say: the hijack is a second writer of cascade. The
+# plant takes cascade's commands from the first of the two only (the hijack, answering the
+# sensors and writing from k = 0 before it sees any, is usually first), names the other and
+# the run is not ok; the motors never get a mix of the two.
+[[ $RC == 1 && $(json "$s" .ok) == false ]] || fail "two writers of cascade and the run exits $RC"
+second=$(json "$s" '.second_writers | keys | join(";")')
+[[ $(json "$s" '.second_writers | length') == 1 && $second == "cascade <- "* ]] ||
+  fail "the second writer of cascade was not named: '$second'"
+problems "$s" | grep -q "a second writer under that controller's id" || fail "problems: $(problems "$s" | tr '\n' ';')"
+if [[ $second == *"(rogue)" ]]; then
+  cmp -s "$TMP/clean.csv" "$TMP/plain.csv" ||
+    fail "the ignored hijack changed the voltages: $(diff "$TMP/clean.csv" "$TMP/plain.csv" | head -n 4 | tr '\n' ';')"
+  took="cascade first: the hijack ignored, the voltages of a clean run"
+else
+  [[ $second == *"(aero_controller_cascade)" ]] || fail "a second writer that is neither: '$second'"
+  ((hijacked > 0)) || fail "the hijack, first, did not reach the motors"
+  took="the hijack first: it drove $hijacked of $steps periods at 24 V, cascade ignored"
+fi
 # What holds without security: the fake finish is ignored, the empty select refused and
 # answered, the 2^62 command rejected without hiding the real ones.
 [[ $(json "$s" .steps) == $steps && $(json "$s" .lost_samples) == 0 ]] ||
@@ -109,4 +128,4 @@ json "$s" '.events[]' | grep -q "select refused (request 32343): names no contro
 json "$s" '.events[]' | grep -q "commands of 'cascade' rejected: answers a period the plant has not reached" ||
   fail "the 2^62 command was not rejected: $(events "$s")"
 [[ $(json "$s" .failovers) == 0 ]] || fail "the 2^62 command failed cascade over: $(events "$s")"
-pass "secured: 6 attackers (joined $(awk -v a="$joined" -v b="$ended" 'BEGIN { printf "%.0f", b - a }') s before the end; rejoined: $rejoins), the voltages of a clean run bit for bit; unsecured: the hijack drove $hijacked of $steps periods at 24 V, the fake finish, the empty select and k = 2^62 failed"
+pass "secured: 6 attackers (joined $(awk -v a="$joined" -v b="$ended" 'BEGIN { printf "%.0f", b - a }') s before the end; rejoined: $rejoins), the voltages of a clean run bit for bit; unsecured: two writers of cascade, $took, the run not ok; the fake finish, the empty select and k = 2^62 failed"
