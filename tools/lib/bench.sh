@@ -5,14 +5,16 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BUILD="${AERO_BUILD_DIR:-$ROOT/build}"
 out="$ROOT/out/bench"
-quick=0
+quick=0 only=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --out) out="$2"; shift 2 ;;
     --quick) quick=1; shift ;;
+    --only) only="$2"; shift 2
+      [[ $only == realtime ]] || { echo "aero bench: --only takes realtime" >&2; exit 2; } ;;
     --help|-h)
       cat <<'USAGE'
-usage: tools/aero bench [--out DIR] [--quick]
+usage: tools/aero bench [--out DIR] [--quick | --only realtime]
 
 Writes DIR/bench.json:
   loop      real-time loop latency (sensors written -> command of the one in charge at the
@@ -45,7 +47,14 @@ Writes DIR/bench.json:
   foxglove  the live Foxglove server's cost: loop latency (1 kHz, 4 controllers) without a
             watch, with a client that never reads and with one that reads everything, and the
             ratios (tools/aero bench_foxglove)
---quick runs the loop at 500 Hz only and lockstep with 1 controller (for a smoke check).
+  realtime  Test 1 (80 s) in real time at 500 Hz with 4 controllers, the default deadline
+            (2 periods) and hold limit (20 ms), three times idle and twice beside
+            stress-ng --cpu 2: per run the failovers, the holds of the last applied command
+            (nobody to blame) and the longest, their causes, the periods on the safe output,
+            auto-returns, and the PI beside lockstep's (lockstep_4); targets: 0 periods on the
+            safe output, 0 failovers, PI within 2 % of lockstep's (targets_met)
+--quick runs the loop at 500 Hz only and lockstep with 1 controller (for a smoke check), and
+no real-time runs; --only realtime runs lockstep_4 and the real-time runs only.
 USAGE
       exit 0 ;;
     *) echo "aero bench: unknown option '$1'" >&2; exit 2 ;;
@@ -80,7 +89,8 @@ lockstep_case() {  # name args...
   local name="$1"; shift
   echo "aero bench: lockstep $name (Test 1, 80 s)" >&2
   "$launch" --scenario test1 --out "$out/$name" "$@" >/dev/null 2>&1 || true
-  jq '{controllers: (.controllers | length), wall_s: .wall_s, realtime_factor: (.duration_s / .wall_s),
+  jq '{controllers: (.controllers | length), pi: (.pi // null), wall_s: .wall_s,
+       realtime_factor: (.duration_s / .wall_s),
        period_us: (.wall_s / (.steps | tonumber) * 1e6),
        lost_samples: .lost_samples, ok: .ok, startup_ms: '"$(startup_ms "$out/$name")"'}' \
     "$out/$name/summary.json" > "$out/$name.json"
@@ -121,6 +131,54 @@ machine_case() {
     "$out/cyclictest.json" > "$out/machine.json"
 }
 
+# realtime_case NAME idle|stress: Test 1 in real time with the four controllers, the defaults of
+# deadline and hold limit: what a lab's comparison run meets on this machine.
+realtime_case() {
+  local name="$1" load="$2" hog=""
+  if [[ $load == stress ]]; then
+    command -v stress-ng >/dev/null || { echo "aero bench: no stress-ng (tools/aero setup)" >&2; return 0; }
+    stress-ng --cpu 2 --timeout 300s >/dev/null 2>&1 &
+    hog=$!
+  fi
+  echo "aero bench: real time $name (Test 1, 80 s, 4 controllers, $load)" >&2
+  "$launch" --scenario test1 --realtime --out "$out/$name" "${four[@]}" >/dev/null 2>&1 || true
+  if [[ -n "$hog" ]]; then kill "$hog" 2>/dev/null; wait "$hog" 2>/dev/null; fi
+  jq --arg load "$load" '{load: $load, failovers: .failovers, holds: .holds,
+      longest_hold_ms: (.longest_hold_ms // null), hold_causes: .hold_causes,
+      safe_periods: (.safe_periods | tonumber), auto_returns: .auto_returns,
+      pi: (.pi // null), in_charge_at_end: ([.controllers | to_entries[] | select(.value.role == "active") | .key][0] // null),
+      lost_in_transit: (.lost_in_transit | tonumber), ok: .ok}' \
+    "$out/$name/summary.json" > "$out/$name.json"
+}
+
+# The real-time section, against lockstep_4's index; each run's targets and all of them.
+realtime_section() {
+  local r
+  for r in idle_1 idle_2 idle_3 stress_1 stress_2; do
+    [[ -f "$out/realtime_$r.json" ]] && jq --arg n "$r" '{($n): .}' "$out/realtime_$r.json"
+  done | jq -s 'add // {}' > "$out/realtime_runs.json"
+  jq -n --slurpfile lockstep "$out/lockstep_4.json" --slurpfile runs "$out/realtime_runs.json" '
+    ($lockstep[0].pi // null) as $lpi
+    | $runs[0] | map_values(. + {lockstep_pi: $lpi,
+        pi_over_lockstep: (if $lpi != null and .pi != null then .pi / $lpi else null end)})
+    | map_values(. + {targets_met: (.safe_periods == 0 and .failovers == 0
+        and .pi_over_lockstep != null and ((.pi_over_lockstep - 1) | fabs) <= 0.02)})
+    | {scenario: "test1", rate_hz: 500, controllers: 4, deadline_periods: 2, hold_limit_ms: 20,
+       lockstep_pi: $lpi, runs: ., targets_met: (length == 5 and ([.[].targets_met] | all))}' \
+    > "$out/realtime.json"
+}
+
+if [[ $only == realtime ]]; then
+  lockstep_case lockstep_4 "${four[@]}"
+  for i in 1 2 3; do realtime_case "realtime_idle_$i" idle; done
+  for i in 1 2; do realtime_case "realtime_stress_$i" stress; done
+  realtime_section
+  jq -n --slurpfile l "$out/lockstep_4.json" --slurpfile r "$out/realtime.json" \
+    '{machine: {nproc: '"$(nproc)"'}, lockstep: {lockstep_4: $l[0]}, realtime: $r[0]}' > "$out/bench.json"
+  cat "$out/bench.json"
+  exit 0
+fi
+
 machine_case
 echo "aero bench: bare DDS hop" >&2
 bare_hop() {  # answer out
@@ -142,6 +200,10 @@ fi
 lockstep_case lockstep_1
 ((quick)) || lockstep_case lockstep_4 "${four[@]}"
 ((quick)) || recorder_case
+if ((quick == 0)); then
+  for i in 1 2 3; do realtime_case "realtime_idle_$i" idle; done
+  for i in 1 2; do realtime_case "realtime_stress_$i" stress; done
+fi
 echo "aero bench: core (in-process)" >&2
 "$BUILD/tools/cli/aero_bench_core" --out "$out/core.json" >/dev/null 2>&1 || echo '{}' > "$out/core.json"
 
@@ -151,6 +213,7 @@ jq -n --slurpfile bare "$out/bare_hop.json" --slurpfile listener "$out/bare_hop_
   '{machine: ({nproc: '"$(nproc)"'} + {wakeup_latency: $m[0]}), bare_hop_us: $bare[0],
     bare_hop_listener_us: $listener[0], core: $core[0]}' > "$out/bench.json"
 for f in "$out"/loop_*.json "$out"/lockstep_*.json "$out"/recorder_*.json; do
+  [[ -f "$f" ]] || continue
   n=$(basename "$f" .json)
   jq --arg n "$n" --slurpfile v "$f" --slurpfile bare "$out/bare_hop.json" \
     --slurpfile listener "$out/bare_hop_listener.json" \
@@ -164,6 +227,11 @@ for f in "$out"/loop_*.json "$out"/lockstep_*.json "$out"/recorder_*.json; do
                                  fraction_of_floor: (3 * $listener[0].p50_us / $v[0].period_us)})
      else .recorder[$n] = $v[0] end' "$out/bench.json" > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
 done
+if ((quick == 0)); then
+  realtime_section
+  jq --slurpfile r "$out/realtime.json" '.realtime = $r[0]' "$out/bench.json" > "$out/bench.tmp" &&
+    mv "$out/bench.tmp" "$out/bench.json"
+fi
 # What DDS-Security costs, secured against plain (tools/lib/bench_secure.sh).
 if ((quick == 0)); then
   "$ROOT/tools/lib/bench_secure.sh" --out "$out/security" >/dev/null
