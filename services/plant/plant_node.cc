@@ -120,7 +120,9 @@ void PlantNode::publish(const loop::LoopEvent& event) {
     const bool bad = event.kind == loop::EventKind::kFailover ||
                      event.kind == loop::EventKind::kSelectRefused ||
                      event.kind == loop::EventKind::kCommandRejected ||
-                     event.kind == loop::EventKind::kStoppedAnswering;
+                     event.kind == loop::EventKind::kStoppedAnswering ||
+                     event.kind == loop::EventKind::kSecondWriter ||
+                     (event.kind == loop::EventKind::kHold && event.next.empty());
     if (bad)
       spdlog::warn("{}", loop::describe(event));
     else
