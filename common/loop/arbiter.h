@@ -55,8 +55,9 @@ struct Decision {
   InputVector u_v = InputVector::Zero();  // what goes to the motors
   std::string from;                       // controller id, empty for the safe output
   bool saturated = false;
-  bool held = false;              // real time: the last applied command, held (no fresh one)
-  std::vector<LoopEvent> events;  // failovers, selects that took effect, ...
+  bool held = false;                // real time: the last applied command, held (no fresh one)
+  std::optional<StallCause> stall;  // real time: what the hold or auto-return said, in detail
+  std::vector<LoopEvent> events;    // failovers, selects that took effect, ...
 };
 
 enum class Offer { kAccepted, kUnknown, kStale, kFuture };
@@ -167,9 +168,9 @@ class Arbiter {
   bool own_miss(const std::string& id, std::uint64_t k, std::int64_t now_ns,
                 const CommonCause& ledger) const;
   Decision& hold(std::uint64_t k, std::int64_t now_ns, const CommonCause& ledger, Decision& d);
-  void end_hold(std::uint64_t k, const CommonCause& ledger, std::vector<LoopEvent>& events);
+  void end_hold(std::uint64_t k, const CommonCause& ledger, Decision& d);
   bool auto_return(std::uint64_t k, std::int64_t now_ns, const CommonCause& ledger, bool may_return,
-                   std::vector<LoopEvent>& events);
+                   Decision& d);
 
   ArbiterConfig config_;
   std::vector<std::string> order_;

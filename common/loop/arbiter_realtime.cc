@@ -33,14 +33,14 @@ Decision Arbiter::decide_realtime(std::uint64_t k, std::int64_t now_ns, const Co
                                   bool may_return) {
   Decision d;
   resolve_pending(k, true, d.events);
-  if (order_.empty() && !auto_return(k, now_ns, ledger, may_return, d.events)) return d;
+  if (order_.empty() && !auto_return(k, now_ns, ledger, may_return, d)) return d;
   while (!order_.empty()) {
     if (charge_since_ns_ == 0) charge_since_ns_ = now_ns;
     const std::string id = active();
     if (fresh(id, k)) {
       Latest& l = latest_[id];
       if (!accept(k, l.u_v, d)) continue;  // failed over for its command: the next is judged
-      end_hold(k, ledger, d.events);
+      end_hold(k, ledger, d);
       hand_over(l, d.events);
       return d;
     }
@@ -92,9 +92,10 @@ Decision& Arbiter::hold(std::uint64_t k, std::int64_t now_ns, const CommonCause&
     return d;
   }
   // Nobody of the order answers: the safe output. Nobody is failed over either.
+  d.stall = ledger.cause(hold_->stalled_k, k);
   LoopEvent e;
   e.kind = EventKind::kHold;
-  e.reason = ledger.cause(hold_->stalled_k, k).reason;
+  e.reason = d.stall->reason;
   e.k = hold_->first_k;
   e.newest_k = k - 1;
   e.controller = hold_->controller;
@@ -109,17 +110,18 @@ Decision& Arbiter::hold(std::uint64_t k, std::int64_t now_ns, const CommonCause&
 
 // An answer of the one in charge ends the hold: a common cause, unless a controller was failed
 // over meanwhile (its own miss explained it).
-void Arbiter::end_hold(std::uint64_t k, const CommonCause& ledger, std::vector<LoopEvent>& events) {
+void Arbiter::end_hold(std::uint64_t k, const CommonCause& ledger, Decision& d) {
   if (!hold_) return;
   if (!hold_->blamed) {
+    d.stall = ledger.cause(hold_->stalled_k, k);
     LoopEvent e;
     e.kind = EventKind::kHold;
-    e.reason = ledger.cause(hold_->stalled_k, k).reason;
+    e.reason = d.stall->reason;
     e.k = hold_->first_k;
     e.newest_k = k - 1;
     e.controller = hold_->controller;
     e.next = active();
-    events.push_back(e);
+    d.events.push_back(e);
     ++holds_;
     longest_hold_periods_ = std::max(longest_hold_periods_, k - hold_->first_k);
   }
@@ -129,7 +131,7 @@ void Arbiter::end_hold(std::uint64_t k, const CommonCause& ledger, std::vector<L
 // The safe output: the first controller of the order as last set that answers in step, with
 // usable commands auto_return_periods periods in a row, gets the motors back.
 bool Arbiter::auto_return(std::uint64_t k, std::int64_t now_ns, const CommonCause& ledger,
-                          bool may_return, std::vector<LoopEvent>& events) {
+                          bool may_return, Decision& d) {
   if (config_.auto_return_periods == 0 || !may_return) return false;
   for (const auto& id : set_order_) {
     const auto it = latest_.find(id);
@@ -139,7 +141,8 @@ bool Arbiter::auto_return(std::uint64_t k, std::int64_t now_ns, const CommonCaus
     }
     LoopEvent e;
     e.kind = EventKind::kAutoReturn;
-    e.reason = safe_stalled_k_ ? ledger.cause(*safe_stalled_k_, k).reason : EventReason::kNone;
+    if (safe_stalled_k_) d.stall = ledger.cause(*safe_stalled_k_, k);
+    e.reason = d.stall ? d.stall->reason : EventReason::kNone;
     e.k = k;
     e.controller = id;
     e.newest_k = it->second.k;
@@ -151,7 +154,7 @@ bool Arbiter::auto_return(std::uint64_t k, std::int64_t now_ns, const CommonCaus
     charge_since_ns_ = now_ns;
     safe_stalled_k_.reset();
     ++auto_returns_;
-    events.push_back(e);
+    d.events.push_back(e);
     return true;
   }
   return false;

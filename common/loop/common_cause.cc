@@ -85,14 +85,15 @@ StallCause CommonCause::cause(std::uint64_t stalled, std::uint64_t through) cons
   const std::uint64_t from =
       std::max(stalled, through >= kPeriodsKept ? through - kPeriodsKept + 1 : 0);
   StallCause worst;
-  const auto consider = [&](EventReason why, std::int64_t took_ns, std::uint64_t k) {
-    if (took_ns > worst.late_ns) worst = {why, took_ns, k};
+  const auto consider = [&](EventReason why, std::int64_t took_ns, std::uint64_t k,
+                            const char* part) {
+    if (took_ns > worst.late_ns) worst = {why, took_ns, k, part};
   };
   const Record* first = nullptr;
   for (std::uint64_t j = from; j <= through; ++j) {
     const Record* r = find(j);
     if (!r) continue;
-    consider(EventReason::kPlantLate, plant_lateness_ns(*r), j);
+    consider(EventReason::kPlantLate, plant_lateness_ns(*r), j, "the plant's own wake-up");
     if (!first && r->answered && complete(r->first)) first = r;
   }
   if (first) {
@@ -103,13 +104,17 @@ StallCause CommonCause::cause(std::uint64_t stalled, std::uint64_t through) cons
     const std::int64_t sensors_wait = t.sensors_taken - t.sensors_written;
     const bool behind = sensors_wait >= period_ns_ || first->k > stalled;
     consider(behind ? EventReason::kEstimatorStalled : EventReason::kSensorsLate, sensors_wait,
-             first->k);
-    consider(EventReason::kEstimatorStalled, t.state_written - t.sensors_taken, first->k);
-    consider(EventReason::kStateLate, t.state_taken - t.state_written, first->k);
-    consider(EventReason::kControllersLate, t.command_written - t.state_taken, first->k);
-    consider(EventReason::kPlantLate, t.command_taken - t.command_written, first->k);
+             first->k, "the sensors' wait for the estimator");
+    consider(EventReason::kEstimatorStalled, t.state_written - t.sensors_taken, first->k,
+             "the estimator's update");
+    consider(EventReason::kStateLate, t.state_taken - t.state_written, first->k,
+             "the state's wait for the controllers");
+    consider(EventReason::kControllersLate, t.command_written - t.state_taken, first->k,
+             "the first controller's turn");
+    consider(EventReason::kPlantLate, t.command_taken - t.command_written, first->k,
+             "the commands' wait for the plant");
   }
-  if (worst.late_ns <= period_ns_ / 2) return StallCause{EventReason::kNone, 0, stalled};
+  if (worst.late_ns <= period_ns_ / 2) return StallCause{EventReason::kNone, 0, stalled, ""};
   return worst;
 }
 

@@ -40,8 +40,9 @@ namespace aero::loop {
 
 struct StallCause {
   EventReason reason = EventReason::kNone;  // kNone: not known (yet)
-  std::int64_t late_ns = 0;                 // how long the hop that carried it took
+  std::int64_t late_ns = 0;                 // how long the part that carried it took
   std::uint64_t k = 0;                      // the period whose times say so
+  const char* part = "";                    // that part, in words ("the commands' wait ...")
 };
 
 class CommonCause {

@@ -284,6 +284,11 @@ void PlantNode::take_selects() {
 }
 
 void PlantNode::apply(std::uint64_t k, std::int64_t t_ns, const loop::Decision& d) {
+  // What the ledger said of a hold or an auto-return, in detail, for the log.
+  if (d.stall && d.stall->reason != loop::EventReason::kNone) {
+    spdlog::info("k={}: {} took {:.1f} ms (period {})", k, d.stall->part, d.stall->late_ns * 1e-6,
+                 d.stall->k);
+  }
   if (d.held)
     backend_->hold(d.u_v);
   else
