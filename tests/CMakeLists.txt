@@ -16,6 +16,8 @@ foreach(src ${UNIT_SRCS})
 endforeach()
 # The one unit test of a service helper: it needs the DDS message types.
 target_link_libraries(setpoint_collector_test PRIVATE aero_service)
+# When the setpoint process says its schedule again (a service helper, header only).
+target_link_libraries(schedule_resend_test PRIVATE aero_service)
 # A process ends when its DDS teardown hangs (the service layer's run_main).
 target_link_libraries(bounded_teardown_test PRIVATE aero_service)
 # The performance bound's layer is linked by no other layer.

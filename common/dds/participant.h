@@ -206,6 +206,12 @@ class Writer {
     writer_->get_publication_matched_status(s);
     return static_cast<std::uint32_t>(s.current_count);
   }
+  // Readers matched since the writer was made, those gone included: it grows with each new one.
+  std::uint32_t matches_ever() const {
+    fdds::PublicationMatchedStatus s;
+    writer_->get_publication_matched_status(s);
+    return static_cast<std::uint32_t>(s.total_count);
+  }
   // Waits (at most timeout_s) until every matched reader has acknowledged every sample.
   bool wait_acknowledged(double timeout_s) {
     return writer_->wait_for_acknowledgments(to_duration(timeout_s)) == ReturnCode_t::RETCODE_OK;

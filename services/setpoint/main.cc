@@ -11,6 +11,7 @@
 #include "aero/service/notify.h"
 #include "aero/service/peer_reporter.h"
 #include "aero/service/run_watch.h"
+#include "aero/service/schedule_resend.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;
@@ -46,22 +47,20 @@ int main(int argc, char** argv) {
     };
     publish();
     spdlog::info("scenario {}: {} steps published", scenario.name, steps.size());
-    // Stay until the run is over, and say the schedule again every half second: Fast DDS
-    // does not always deliver the transient-local history to a reader that matches late
-    // (eProsima/Fast-DDS#3822); without the schedule a controller cannot start.
+    // Stay until the run is over, and say the schedule again to each new reader for a while:
+    // Fast DDS does not always deliver the transient-local history to a reader that matches
+    // late (eProsima/Fast-DDS#3822); without the schedule a controller cannot start
+    // (service/schedule_resend.h).
     fdds::WaitSet waitset;
     waitset.attach_condition(watch.condition());
     waitset.attach_condition(service::StopSignal::instance().condition());
     fdds::ConditionSeq active;
-    auto next = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+    service::ScheduleResend resend;
     while (!service::StopSignal::instance().requested() && !watch.over()) {
       waitset.wait(active, service::wait_period(watch.started()));
       if (!watch.started()) peers.update();
       service::Notify::instance().loop(watch.started(), "the loop runs");
-      if (std::chrono::steady_clock::now() >= next) {
-        publish();
-        next += std::chrono::milliseconds(500);
-      }
+      if (resend.due(std::chrono::steady_clock::now(), writer.matches_ever())) publish();
     }
     return 0;
   });
