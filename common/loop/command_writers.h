@@ -6,19 +6,22 @@
 // a stranger) is ignored and counted by writer, so the plant never mixes two writers' commands
 // under one id and the run says who it was.
 //
-// A new writer takes over only from one that has left the domain or has said nothing for
-// kTakeOverAfter_ns: a controller restarted after kill -9 answers within a second (compose
-// restarts it at once), before the dead writer's lease (3 s) has ended, and is no second
-// writer; no process starts and is discovered in 100 ms. Two writers that both write are one
-// too many, whichever came first: the loop asks each controller for a command every period
-// (2 ms in real time, well under 1 ms in lockstep), so the one taken is silent that long only
-// when the whole loop is (a stall), and if the other gets in then, the first is the second
-// from then on and is counted.
+// A new writer takes over from one that has left the domain, or that has owed an answer for
+// kTakeOverAfter_ns: a period after its newest command opened that long ago and it has not
+// answered. That is a controller restarted after kill -9, which answers within a second
+// (compose restarts it at once), before the dead writer's 3 s lease ends: it is no second
+// writer. Two writers that both write are one too many, whichever came first; silence alone
+// does not make one give way, since the whole loop is silent while the plant waits (for the
+// recorder, in lockstep), and neither owes anything then.
 //
-// Pure logic: writers are opaque 16-byte ids (a DDS GUID); the time and whether a writer is
-// still in the domain come from the caller.
+// Pure logic: writers are opaque 16-byte ids (a DDS GUID); the time, when each period opened
+// (its sensors went out, or came in) and whether a writer is still in the domain come from
+// the caller.
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -29,29 +32,36 @@ namespace aero::loop {
 class CommandWriters {
  public:
   static constexpr std::int64_t kTakeOverAfter_ns = 100'000'000;
+  static constexpr std::size_t kPeriodsKept = 256;
 
   enum class Verdict {
     kTaken,         // from the id's writer
-    kNewWriter,     // the first of the id, or one after the last left or fell silent: taken
+    kNewWriter,     // the first of the id, or one after the last left or stopped answering
     kIgnoredFirst,  // the first sample of a second writer of the id
     kIgnored,       // a later one
   };
   static bool taken(Verdict v) { return v == Verdict::kTaken || v == Verdict::kNewWriter; }
 
-  // A command of `id` from `writer` at now_ns (any monotonic clock); present(w): whether
-  // writer w is still in the domain, asked only of the id's writer when another writes.
+  // Period k opened at now_ns (any monotonic clock, the one admit() is given).
+  void opened(std::uint64_t k, std::int64_t now_ns) {
+    Opened& o = opened_[k % kPeriodsKept];
+    if (o.k == k && o.has) return;
+    o = Opened{k, now_ns, true};
+    newest_opened_ = std::max(newest_opened_, k);
+  }
+
+  // A command of `id` for period k from `writer` at now_ns; present(w): whether writer w is
+  // still in the domain, asked only of the id's writer when another writes.
   template <class Present>
-  Verdict admit(const std::string& id, const WriterId& writer, std::int64_t now_ns,
+  Verdict admit(const std::string& id, const WriterId& writer, std::uint64_t k, std::int64_t now_ns,
                 Present&& present) {
     Slot& s = slots_[id];
     if (s.has_writer && s.writer == writer) {
-      s.heard_ns = now_ns;
+      s.newest_k = std::max(s.newest_k, k);
       return Verdict::kTaken;
     }
-    const bool gone =
-        s.has_writer && (now_ns - s.heard_ns >= kTakeOverAfter_ns || !present(s.writer));
-    if (!s.has_writer || gone) {
-      s = Slot{true, writer, now_ns};
+    if (!s.has_writer || !present(s.writer) || owes_since_long(s, now_ns)) {
+      s = Slot{true, writer, k};
       return Verdict::kNewWriter;
     }
     return ignored_[{id, writer}]++ == 0 ? Verdict::kIgnoredFirst : Verdict::kIgnored;
@@ -66,10 +76,29 @@ class CommandWriters {
   struct Slot {
     bool has_writer = false;
     WriterId writer{};
-    std::int64_t heard_ns = 0;
+    std::uint64_t newest_k = 0;
   };
+  struct Opened {
+    std::uint64_t k = 0;
+    std::int64_t ns = 0;
+    bool has = false;
+  };
+  // The first period after the writer's newest that is known to have opened, opened
+  // kTakeOverAfter_ns ago or longer.
+  bool owes_since_long(const Slot& s, std::int64_t now_ns) const {
+    const std::uint64_t oldest =
+        newest_opened_ >= kPeriodsKept ? newest_opened_ - kPeriodsKept + 1 : 0;
+    for (std::uint64_t p = std::max(s.newest_k + 1, oldest); p <= newest_opened_; ++p) {
+      const Opened& o = opened_[p % kPeriodsKept];
+      if (o.has && o.k == p) return now_ns - o.ns >= kTakeOverAfter_ns;
+    }
+    return false;
+  }
+
   std::map<std::string, Slot> slots_;
   std::map<std::pair<std::string, WriterId>, std::uint64_t> ignored_;
+  std::array<Opened, kPeriodsKept> opened_{};
+  std::uint64_t newest_opened_ = 0;
 };
 
 // A writer's id as 32 hex digits, for the log and summary.json.

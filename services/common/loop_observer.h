@@ -75,7 +75,13 @@ class LoopObserver {
   // Takes everything waiting, topic by topic in this order: sensors, state, command, applied,
   // setpoint, status (the run's end, on status, is seen after the samples before it).
   void take_all(const Handlers& h) {
-    take(sensors_, plant_sensors_, h.sensors);
+    // Each period's sensors say when it opened: a controller's writer that owes an answer long
+    // after gives way to a new one (loop/command_writers.h).
+    sensors_.take_all([&](const dds::RawSample<msg::Sensors>& r, const Info& info) {
+      if (!plant_sensors_.admit(info)) return;
+      command_writers_.opened(r.sample.k(), service::hop_clock_ns());
+      if (h.sensors) h.sensors(r.sample, r.cdr, info);
+    });
     take(state_, estimator_state_, h.state);
     command_.take_all([&](const dds::RawSample<msg::Command>& r, const Info& info) {
       const std::string id = r.sample.controller_id().to_string();
@@ -85,7 +91,9 @@ class LoopObserver {
         if (h.refused_command) h.refused_command(id, bound.value_or(""));
         return;
       }
-      if (r.sample.k() < binding_periods_ && !first_writer(id, info, writer, h)) return;
+      if (r.sample.k() < binding_periods_ && !first_writer(id, r.sample.k(), info, writer, h)) {
+        return;
+      }
       if (h.command) h.command(r.sample, id, r.cdr, info);
     });
     take(applied_, plant_applied_, h.applied);
@@ -109,11 +117,11 @@ class LoopObserver {
   const loop::CommandWriters& command_writers() const { return command_writers_; }
 
  private:
-  bool first_writer(const std::string& id, const Info& info,
+  bool first_writer(const std::string& id, std::uint64_t k, const Info& info,
                     const std::optional<dds::RemoteWriter>& writer, const Handlers& h) {
     const loop::WriterId guid = dds::writer_of(info);
     const auto verdict =
-        command_writers_.admit(id, guid, service::hop_clock_ns(),
+        command_writers_.admit(id, guid, k, service::hop_clock_ns(),
                                [&](const auto& w) { return participant_.writer_present(w); });
     if (verdict == loop::CommandWriters::Verdict::kIgnoredFirst && h.second_writer) {
       h.second_writer(id, guid, writer ? writer->participant : std::string("?"));

@@ -259,9 +259,9 @@ bool PlantNode::from_its_writer(std::uint64_t k, std::uint64_t command_k, const 
                                 const loop::WriterId& writer) {
   // Unknown ids and periods the plant has not reached: the arbiter rejects and counts them.
   if (!arbiter_.is_known(id) || command_k > arbiter_.period()) return true;
-  const auto verdict = writers_.admit(id, writer, service::hop_clock_ns(), [&](const auto& w) {
-    return participant_.writer_present(w);
-  });
+  const auto verdict =
+      writers_.admit(id, writer, command_k, service::hop_clock_ns(),
+                     [&](const auto& w) { return participant_.writer_present(w); });
   if (verdict == loop::CommandWriters::Verdict::kNewWriter && k > 0) {
     spdlog::info("k={}: commands of '{}' now from writer {}", k, id, loop::writer_hex(writer));
   }
@@ -334,6 +334,7 @@ void PlantNode::open_period(std::uint64_t k, std::int64_t t_ns, bool wait_for_al
   sensors_sample_.written_ns(sensors_written_ns_);
   sensors_.write(sensors_sample_);
   sensors_written_ = Clock::now();
+  writers_.opened(k, sensors_written_ns_);
   if (due != Clock::time_point{}) ledger_.opened(k, hop_ns(due), sensors_written_ns_);
 }
 

@@ -1,6 +1,8 @@
 // One writer per controller id (common/loop/command_writers.h): the first writer bound to an id
-// is taken, a second one ignored and counted by writer while the first writes; a writer that
-// left, or fell silent for kTakeOverAfter_ns (a controller restarted after kill -9), gives way.
+// is taken, a second one ignored and counted by writer while the first answers; a writer that
+// left, or has owed an answer for kTakeOverAfter_ns (a controller restarted after kill -9,
+// before the dead one's lease ended), gives way; the whole loop silent (the plant waiting) is
+// no reason to.
 #include "aero/loop/command_writers.h"
 
 #include <gtest/gtest.h>
@@ -22,12 +24,14 @@ const auto kGone = [](const WriterId&) { return false; };
 
 TEST(CommandWriters, TheFirstWriterOfAnIdIsTakenAndASecondIsIgnoredAndCounted) {
   CommandWriters w;
-  EXPECT_EQ(w.admit("cascade", writer(1), 0, kThere), V::kNewWriter);
-  EXPECT_EQ(w.admit("cascade", writer(1), 2 * kMs, kThere), V::kTaken);
-  EXPECT_EQ(w.admit("cascade", writer(2), 2 * kMs, kThere), V::kIgnoredFirst);
-  for (int i = 0; i < 100; ++i) {
-    EXPECT_EQ(w.admit("cascade", writer(1), (3 + i) * kMs, kThere), V::kTaken);
-    EXPECT_EQ(w.admit("cascade", writer(2), (3 + i) * kMs, kThere), V::kIgnored);
+  w.opened(0, 0);
+  EXPECT_EQ(w.admit("cascade", writer(1), 0, 1 * kMs, kThere), V::kNewWriter);
+  EXPECT_EQ(w.admit("cascade", writer(2), 0, 1 * kMs, kThere), V::kIgnoredFirst);
+  for (std::uint64_t k = 1; k <= 100; ++k) {
+    const std::int64_t t = static_cast<std::int64_t>(k) * 2 * kMs;
+    w.opened(k, t);
+    EXPECT_EQ(w.admit("cascade", writer(2), k, t + kMs / 10, kThere), V::kIgnored) << k;
+    EXPECT_EQ(w.admit("cascade", writer(1), k, t + kMs / 5, kThere), V::kTaken) << k;
   }
   ASSERT_EQ(w.ignored().size(), 1u);
   EXPECT_EQ(w.ignored().at({"cascade", writer(2)}), 101u);
@@ -37,28 +41,62 @@ TEST(CommandWriters, TheFirstWriterOfAnIdIsTakenAndASecondIsIgnoredAndCounted) {
 
 TEST(CommandWriters, EachIdHasItsOwnWriter) {
   CommandWriters w;
-  EXPECT_EQ(w.admit("cascade", writer(1), 0, kThere), V::kNewWriter);
-  EXPECT_EQ(w.admit("lqr", writer(2), 0, kThere), V::kNewWriter);
-  EXPECT_EQ(w.admit("lqr", writer(1), 0, kThere), V::kIgnoredFirst) << "cascade's writer as lqr";
-  EXPECT_EQ(w.admit("lqr", writer(2), 1, kThere), V::kTaken);
+  w.opened(0, 0);
+  EXPECT_EQ(w.admit("cascade", writer(1), 0, 0, kThere), V::kNewWriter);
+  EXPECT_EQ(w.admit("lqr", writer(2), 0, 0, kThere), V::kNewWriter);
+  EXPECT_EQ(w.admit("lqr", writer(1), 0, 0, kThere), V::kIgnoredFirst) << "cascade's writer as lqr";
+  EXPECT_EQ(w.admit("lqr", writer(2), 0, 1, kThere), V::kTaken);
 }
 
 TEST(CommandWriters, AWriterThatLeftTheDomainGivesWayAtOnce) {
   CommandWriters w;
-  w.admit("cascade", writer(1), 0, kThere);
-  EXPECT_EQ(w.admit("cascade", writer(2), 2 * kMs, kGone), V::kNewWriter);
-  EXPECT_EQ(w.admit("cascade", writer(1), 4 * kMs, kThere), V::kIgnoredFirst)
+  w.opened(0, 0);
+  w.admit("cascade", writer(1), 0, 0, kThere);
+  w.opened(1, 2 * kMs);
+  EXPECT_EQ(w.admit("cascade", writer(2), 1, 2 * kMs, kGone), V::kNewWriter);
+  EXPECT_EQ(w.admit("cascade", writer(1), 1, 3 * kMs, kThere), V::kIgnoredFirst)
       << "the old one back is now the second";
 }
 
-TEST(CommandWriters, ARestartedControllerTakesOverFromADeadWriterStillInItsLease) {
+// Lockstep: cascade killed after answering 10; the plant waits for period 11 (its step
+// timeout) and the restarted cascade answers it 0.6 s after it opened, the dead writer still in
+// its lease.
+TEST(CommandWriters, ARestartedControllerTakesOverFromOneThatOwesAnAnswer) {
   CommandWriters w;
-  w.admit("cascade", writer(1), 0, kThere);
-  w.admit("cascade", writer(1), 10 * kMs, kThere);  // killed after this one
-  EXPECT_EQ(w.admit("cascade", writer(2), 10 * kMs + CommandWriters::kTakeOverAfter_ns - 1, kThere),
-            V::kIgnoredFirst);
-  EXPECT_EQ(w.admit("cascade", writer(2), 10 * kMs + CommandWriters::kTakeOverAfter_ns, kThere),
-            V::kNewWriter);
+  for (std::uint64_t k = 0; k <= 10; ++k) {
+    w.opened(k, static_cast<std::int64_t>(k) * kMs);
+    w.admit("cascade", writer(1), k, static_cast<std::int64_t>(k) * kMs, kThere);
+  }
+  w.opened(11, 11 * kMs);
+  const std::int64_t opened = 11 * kMs;
+  EXPECT_EQ(
+      w.admit("cascade", writer(2), 11, opened + CommandWriters::kTakeOverAfter_ns - 1, kThere),
+      V::kIgnoredFirst)
+      << "owed for less than 100 ms";
+  EXPECT_EQ(w.admit("cascade", writer(2), 11, opened + 600 * kMs, kThere), V::kNewWriter);
+}
+
+// Real time: the dead writer owes every period since its last; the first was long ago.
+TEST(CommandWriters, InRealTimeADeadWriterGivesWayToTheNewOne) {
+  CommandWriters w;
+  w.opened(0, 0);
+  w.admit("cascade", writer(1), 0, 0, kThere);
+  for (std::uint64_t k = 1; k <= 600; ++k) w.opened(k, static_cast<std::int64_t>(k) * 2 * kMs);
+  EXPECT_EQ(w.admit("cascade", writer(2), 600, 1200 * kMs + kMs / 5, kThere), V::kNewWriter);
+}
+
+// Lockstep: the plant waits 500 ms for the recorder; nobody writes; then period 11 opens and
+// the second writer happens to answer first. The first owes nothing long: it stays.
+TEST(CommandWriters, TheWholeLoopSilentIsNoTakeOver) {
+  CommandWriters w;
+  for (std::uint64_t k = 0; k <= 10; ++k) {
+    w.opened(k, static_cast<std::int64_t>(k) * kMs);
+    w.admit("cascade", writer(1), k, static_cast<std::int64_t>(k) * kMs, kThere);
+    w.admit("cascade", writer(2), k, static_cast<std::int64_t>(k) * kMs, kThere);
+  }
+  w.opened(11, 510 * kMs);
+  EXPECT_EQ(w.admit("cascade", writer(2), 11, 510 * kMs + kMs / 5, kThere), V::kIgnored);
+  EXPECT_EQ(w.admit("cascade", writer(1), 11, 510 * kMs + kMs / 4, kThere), V::kTaken);
 }
 
 TEST(CommandWriters, WriterIdsReadAsHex) {
