@@ -6,8 +6,11 @@ file(GLOB UNIT_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cc
 foreach(src ${UNIT_SRCS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE aero_config aero_sim aero_studies aero_sysid aero_log
-    aero_util GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE aero_config aero_sim aero_studies aero_log aero_util
+    GTest::gtest_main)
+  if(name MATCHES "^sysid_")
+    target_link_libraries(${name} PRIVATE aero_sysid)
+  endif()
   target_compile_definitions(${name} PRIVATE
     AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config"
     AERO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -23,7 +23,7 @@ std::vector<StateVector> simulate(const PlantSimulator& plant, double period_s,
                                   const StateVector& x0, const std::vector<InputVector>& u) {
   std::vector<StateVector> x(u.size() + 1);
   x[0] = x0;
-  for (std::size_t p = 0; p < u.size(); ++p) x[p + 1] = plant.advance(x[p], u[p], period_s);
+  for (std::size_t p = 0; p < u.size(); ++p) x[p + 1] = plant.advance_body(x[p], u[p]);
   return x;
 }
 
@@ -64,8 +64,8 @@ BoxLqProblem linearise(const PlantSimulator& plant, double period_s, const Refer
       jac[0].col(d).setZero();
       if (d < 4) jac[0](d, d) = 1.0;
       for (int j = 1; j <= len; ++j) {
-        xp = plant.advance(xp, up, period_s);
-        xm = plant.advance(xm, um, period_s);
+        xp = plant.advance_body(xp, up);
+        xm = plant.advance_body(xm, um);
         // Across a kink of the simulator (stiction snapping a joint to rest, the stop, the
         // dead-zone edge) the two one-sided differences disagree and the central one is a
         // spurious large slope that the LQ recursion would compound over thousands of
@@ -109,6 +109,11 @@ double segment_index(const PlantSimulator& plant, double period_s, const Referen
 SegmentBound optimise_segment(const PlantSimulator& plant, double period_s,
                               const Reference& reference, const StateVector& x_start, int periods,
                               const std::vector<InputVector>& seed, const BoundOptions& o) {
+  if (plant.has_motor_state()) {
+    throw std::invalid_argument("the bound takes a model whose state is its body: '" +
+                                plant.model().name() +
+                                "' has a motor lag or an input delay, which it cannot optimise over");
+  }
   if (!(period_s > 0.0) || periods < 1 || o.hold_periods < 1 || o.tail_periods < 0 ||
       !(o.voltage_limit_v > 0.0) || o.max_sqp_iterations < 1) {
     throw std::invalid_argument(

@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "aero/model/integrator.h"
+#include "aero/model/plant_simulator.h"
 #include "aero/scenario/setpoint_schedule.h"
 
 namespace aero {

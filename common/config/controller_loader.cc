@@ -57,10 +57,8 @@ CascadeConfig cascade_config(const TextProtoFile& file, const config::CascadeTun
   c.reference_filter_time_constant_s = t.reference_filter_time_constant_s();
   if (!t.feedforward_model().empty()) {
     const auto plant = config::load_plant(config_dir + "/" + t.feedforward_model());
-    if (!plant.nonlinear) {
-      file.fail("cascade.feedforward_model", "must name a nonlinear plant model");
-    }
-    auto model = std::make_shared<NonlinearModel>(*plant.nonlinear);
+    if (!plant.rigid()) file.fail("cascade.feedforward_model", "must name a nonlinear plant model");
+    const auto model = plant.model;
     c.gravity_feedforward_v = [model](double pitch_rad) {
       return hover_voltage_v(*model, pitch_rad);
     };
@@ -181,8 +179,8 @@ MracConfig mrac_config(const TextProtoFile& file, const config::MracTuning& t,
   c.theta_max = t.theta_max();
   if (!t.feedforward_model().empty()) {
     const auto plant = config::load_plant(config_dir + "/" + t.feedforward_model());
-    if (!plant.nonlinear) file.fail("mrac.feedforward_model", "must name a nonlinear plant model");
-    auto model = std::make_shared<NonlinearModel>(*plant.nonlinear);
+    if (!plant.rigid()) file.fail("mrac.feedforward_model", "must name a nonlinear plant model");
+    const auto model = plant.model;
     c.gravity_feedforward_v = [model](double pitch_rad) {
       return hover_voltage_v(*model, pitch_rad);
     };

@@ -3,6 +3,7 @@
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/tokenizer.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -64,17 +65,27 @@ std::string TextProtoFile::where(const std::string& field_path) const {
   const google::protobuf::Message* msg = message_;
   const google::protobuf::TextFormat::ParseInfoTree* tree = tree_.get();
   int line = -1;
-  for (const std::string& name : split(field_path, '.')) {
+  for (std::string name : split(field_path, '.')) {
     if (msg == nullptr || tree == nullptr) break;
+    // "effects[3]": the fourth entry of a repeated field (without an index: the first).
+    int index = 0;
+    if (const auto open = name.find('['); open != std::string::npos) {
+      index = std::atoi(name.c_str() + open + 1);
+      name = name.substr(0, open);
+    }
     const auto* field = msg->GetDescriptor()->FindFieldByName(name);
     if (field == nullptr) break;
-    const int index = field->is_repeated() ? 0 : -1;
+    const auto* reflection = msg->GetReflection();
+    if (field->is_repeated() && index >= reflection->FieldSize(*msg, field)) break;
+    if (!field->is_repeated()) index = -1;
     const auto loc = tree->GetLocation(field, index);
     if (loc.line < 0) break;
     line = loc.line;
     if (field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE) break;
+    if (field->is_map()) break;  // a map entry's line is the closest we keep
     tree = tree->GetTreeForNested(field, index);
-    msg = field->is_repeated() ? nullptr : &msg->GetReflection()->GetMessage(*msg, field);
+    msg = field->is_repeated() ? &reflection->GetRepeatedMessage(*msg, field, index)
+                               : &reflection->GetMessage(*msg, field);
   }
   return line >= 0 ? path_ + ":" + std::to_string(line + 1) : path_;
 }

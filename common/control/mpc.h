@@ -28,7 +28,7 @@
 #include "aero/control/controller.h"
 #include "aero/control/design.h"
 #include "aero/control/qp.h"
-#include "aero/model/linear_model.h"
+#include "aero/model/plant_params.h"
 
 namespace aero {
 

@@ -21,7 +21,7 @@
 #include <Eigen/Core>
 
 #include "aero/estimation/estimator.h"
-#include "aero/model/linear_model.h"
+#include "aero/model/plant_params.h"
 
 namespace aero {
 

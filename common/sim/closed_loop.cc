@@ -2,28 +2,32 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "aero/loop/actuation_gate.h"
 #include "aero/scoring/performance_index.h"
 
 namespace aero {
 
-int integration_substeps(double period_s, double max_step_s) {
-  return std::max(1, static_cast<int>(std::ceil(period_s / max_step_s - 1e-9)));
-}
-
 ClosedLoopResult run_closed_loop(const Scenario& scenario, const PlantSimulator& plant,
                                  SensorModel& sensors, StateEstimator& estimator,
                                  Controller& controller, const ClosedLoopOptions& options) {
+  if (plant.period_s() != scenario.period_s) {
+    throw std::invalid_argument("run_closed_loop: the plant simulates periods of " +
+                                std::to_string(plant.period_s()) + " s, the scenario has " +
+                                std::to_string(scenario.period_s) + " s");
+  }
   ClosedLoopResult result;
   PerformanceIndex pi;
   const std::int64_t period_ns = scenario.period_ns();
   const std::uint64_t steps = scenario.steps();
   if (options.keep_trace) result.trace.reserve(steps);
-  StateVector x = options.x0;
+  PlantState plant_state = plant.at_rest(options.x0);
   InputVector applied = InputVector::Zero();
   for (std::uint64_t k = 0; k < steps; ++k) {
     const std::int64_t t_ns = static_cast<std::int64_t>(k) * period_ns;
+    const StateVector x = plant_state.body();
     const SensorReading reading = sensors.measure(k, t_ns, x, applied);
     const Estimate estimate = estimator.update(reading);
     const Reference ref = scenario.schedule.at(t_ns);
@@ -44,7 +48,7 @@ ClosedLoopResult run_closed_loop(const Scenario& scenario, const PlantSimulator&
     if (options.keep_trace) {
       result.trace.push_back({k, t_ns * 1e-9, ref, x, estimate.x, gated.u});
     }
-    x = plant.advance(x, gated.u, scenario.period_s);
+    plant.advance(plant_state, gated.u);
     applied = gated.u;
   }
   result.performance_index = pi.value();

@@ -7,7 +7,7 @@
 #include "aero/control/controller.h"
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"
-#include "aero/model/integrator.h"
+#include "aero/model/plant_simulator.h"
 #include "aero/scenario/setpoint_schedule.h"
 
 namespace aero {
@@ -35,11 +35,9 @@ struct ClosedLoopOptions {
   StateVector x0 = StateVector::Zero();
 };
 
+// The plant simulates the scenario's period (else std::invalid_argument).
 ClosedLoopResult run_closed_loop(const Scenario& scenario, const PlantSimulator& plant,
                                  SensorModel& sensors, StateEstimator& estimator,
                                  Controller& controller, const ClosedLoopOptions& options = {});
-
-// Substeps of a fixed integration step no longer than max_step_s in one control period.
-int integration_substeps(double period_s, double max_step_s = 0.001);
 
 }  // namespace aero

@@ -9,7 +9,7 @@
 namespace aero {
 namespace {
 
-int checked_substeps(const ShadowPredictorConfig& c) {
+const ShadowPredictorConfig& checked(const ShadowPredictorConfig& c) {
   if (!(c.period_s > 0.0) || !std::isfinite(c.period_s)) {
     throw std::invalid_argument("shadow_predictor: period_s must be > 0");
   }
@@ -17,7 +17,7 @@ int checked_substeps(const ShadowPredictorConfig& c) {
     throw std::invalid_argument("shadow_predictor: voltage_limit_v must be > 0");
   }
   if (c.substeps < 0) throw std::invalid_argument("shadow_predictor: substeps must be >= 0");
-  return c.substeps > 0 ? c.substeps : integration_substeps(c.period_s);
+  return c;
 }
 
 std::shared_ptr<const PlantModel> checked_model(std::shared_ptr<const PlantModel> model) {
@@ -31,7 +31,7 @@ ShadowPredictor::ShadowPredictor(std::unique_ptr<Controller> prototype,
                                  std::shared_ptr<const PlantModel> model, SetpointSchedule schedule,
                                  ShadowPredictorConfig config)
     : tracker_(std::move(prototype)),
-      sim_(checked_model(std::move(model)), checked_substeps(config)),
+      sim_(checked_model(std::move(model)), checked(config).period_s, config.substeps),
       schedule_(std::move(schedule)),
       config_(std::move(config)),
       period_ns_(static_cast<std::int64_t>(std::llround(config_.period_s * 1e9))) {
@@ -50,7 +50,8 @@ void ShadowPredictor::start_fork(std::uint64_t k, std::int64_t t_ns, const State
   fork_.sensors = IdealSensors();
   fork_.k = k;
   fork_.t_ns = t_ns;
-  fork_.x = x_sync;
+  fork_.plant = motors_;  // the motors as the applied commands left them
+  fork_.plant.set_body(x_sync);
   fork_.applied = applied_prev;
   fork_.pi = PerformanceIndex();
   fork_.segment = ShadowSegment{k, 0, 0.0};
@@ -61,7 +62,8 @@ void ShadowPredictor::start_fork(std::uint64_t k, std::int64_t t_ns, const State
 void ShadowPredictor::advance_fork_to(std::uint64_t k_end) {
   Fork& f = fork_;
   while (f.k < k_end) {
-    const SensorReading reading = f.sensors.measure(f.k, f.t_ns, f.x, f.applied);
+    const StateVector x = f.plant.body();
+    const SensorReading reading = f.sensors.measure(f.k, f.t_ns, x, f.applied);
     const Estimate estimate = f.estimator->update(reading);
     const Reference ref = schedule_.at(f.t_ns);
     ControlInput in;
@@ -73,8 +75,8 @@ void ShadowPredictor::advance_fork_to(std::uint64_t k_end) {
     const InputVector command =
         estimate.valid ? f.controller->step(in).u : InputVector(InputVector::Zero());
     const GatedInput gated = gate_command(command, config_.voltage_limit_v);
-    f.pi.add(ref, f.x[kPitch], f.x[kYaw], config_.period_s);
-    f.x = sim_.advance(f.x, gated.u, config_.period_s);
+    f.pi.add(ref, x[kPitch], x[kYaw], config_.period_s);
+    sim_.advance(f.plant, gated.u);
     f.applied = gated.u;
     ++f.k;
     f.t_ns += period_ns_;
@@ -94,6 +96,11 @@ InputVector ShadowPredictor::observe(std::uint64_t k, std::int64_t t_ns,
                                      const StateVector& x_estimate, const StateVector& x_sync,
                                      const InputVector& applied_prev) {
   if (started_ && k <= last_k_) return InputVector::Zero();  // duplicate or out of order
+  // The motors' own state (a lag, a delay) follows what was applied; through a gap in k the
+  // last known input stands for the periods not seen.
+  if (sim_.has_motor_state() && started_) {
+    for (std::uint64_t j = last_k_; j < k; ++j) sim_.advance_motors(motors_, applied_prev);
+  }
   const Reference ref = schedule_.at(t_ns);
   const bool changed = !started_ || ref.pitch_rad != last_reference_.pitch_rad ||
                        ref.yaw_rad != last_reference_.yaw_rad;

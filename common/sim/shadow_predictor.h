@@ -29,7 +29,7 @@
 #include "aero/control/controller.h"
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"
-#include "aero/model/integrator.h"
+#include "aero/model/plant_simulator.h"
 #include "aero/scenario/setpoint_schedule.h"
 #include "aero/scoring/performance_index.h"
 
@@ -76,7 +76,7 @@ class ShadowPredictor {
     IdealSensors sensors;
     std::uint64_t k = 0;  // next period to simulate
     std::int64_t t_ns = 0;
-    StateVector x = StateVector::Zero();
+    PlantState plant;
     InputVector applied = InputVector::Zero();
     PerformanceIndex pi;
     ShadowSegment segment;
@@ -88,6 +88,7 @@ class ShadowPredictor {
 
   std::unique_ptr<Controller> tracker_;
   PlantSimulator sim_;
+  PlantState motors_;  // the model's motors (delay line, rotor speeds) under the applied inputs
   SetpointSchedule schedule_;
   ShadowPredictorConfig config_;
   std::int64_t period_ns_;

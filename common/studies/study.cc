@@ -16,7 +16,7 @@ EstimatorStudy run_estimator_study(const EstimatorStudySpec& spec) {
   const std::string& dir = spec.config_dir;
   const Scenario scenario = config::load_scenario(dir + "/" + spec.scenario);
   const config::LoadedPlant plant_cfg = config::load_plant(dir + "/" + spec.plant);
-  const PlantSimulator plant(plant_cfg.model, integration_substeps(scenario.period_s));
+  const PlantSimulator plant(plant_cfg.model, scenario.period_s);
   config::LoadedSensors sensors_cfg =
       config::load_sensors(config::resolve_config_path(spec.sensors, dir, "sensors"));
   if (spec.seed) sensors_cfg.config.seed = *spec.seed;

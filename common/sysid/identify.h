@@ -1,117 +1,127 @@
 #pragma once
-// Identification with residual analysis (docs/SYSID.md):
-//   1. fit the declared structure (Eq. 156 per axis, in acceleration form) by equation error:
-//      θ̈ from Savitzky-Golay derivatives of the angles, regressors smoothed by the same filter,
-//      all taken at centres one window apart so that residuals are independent;
-//   2. residuals on the held-out part: one-step prediction (equation) error and free-run
-//      simulation error, whiteness and cross-correlation tests;
-//   3./4. rank the candidate library by how much residual each explains on the estimation
-//      part, keep the best if its F-test passes (Bonferroni over the candidates), it lowers
-//      BIC and it lowers the held-out error; refit and repeat.
-#include <map>
-#include <memory>
-#include <optional>
+// Identification of the one model from records of one rig (docs/SYSID.md):
+//   1. the declared model (a PlantConfig: the thesis' nonlinear model, a linear one, or an
+//      identified model.pbtxt) gives the structure and the priors;
+//   2. every open-loop record is split by excitation (validation_split): its estimation part
+//      is fitted, its held-out part judges; a closed-loop record (feedback: its voltages change
+//      every period) is fitted whole in runs of `closed_loop_horizon_s` from the measured state,
+//      and judged by leaving it out;
+//   3. the search adds parts of the model's library one at a time (search.h): a part must
+//      lower BIC on the estimation data, lower the error on validation data its fit has not
+//      seen by a margin, and have physical values;
+//   4. the chosen structure is fitted on every record's estimation part (fit.h);
+//   5. never worse than the model as given: the identified model is kept when the mean over
+//      the records of both axes' held-out free-run NRMSE is no higher than the model as given
+//      has (closed-loop records: their step window, from the fit without them);
+//   6. metrics per record (free run, k-step at several horizons, per transient window, the
+//      step window) beside the trivial predictors and the model as given; a change of the
+//      plant within a record; what the model leaves (unexplained).
+#include <functional>
 #include <string>
 #include <vector>
 
-#include "aero/sysid/dataset.h"
-#include "aero/sysid/identified_model.h"
-#include "aero/sysid/statistics.h"
+#include "aero/sysid/fit.h"
+#include "aero/sysid/metrics.h"
+#include "aero/sysid/record.h"
 
 namespace aero::sysid {
 
-// The structure the user declares: Eq. 156, optionally with effects already in it (the
-// nonlinear model of Eq. 18-19 is Eq. 156 plus nine of them), and the model as given (its
-// own parameter values, simulated unfitted for comparison).
-struct DeclaredModel {
-  std::string name = "linear";
-  std::vector<EffectTerm> effects;  // initial values of the effects already in the structure
-  std::shared_ptr<const PlantModel> as_given;
+enum class SearchStrategy {
+  kAuto,           // free runs for a rigid body, the equation-error screen for a linear one
+  kFreeRun,        // each candidate judged by free runs (output error)
+  kEquationError,  // candidates screened by equation error, confirmed by free runs
 };
-// "linear" (Eq. 156, quanser.pbtxt as given), "nonlinear" (nonlinear.pbtxt) or a PlantConfig
-// .pbtxt path. Throws ConfigError / std::invalid_argument.
-DeclaredModel declared_model(const std::string& spec, const std::string& config_dir);
 
 struct SysidOptions {
-  double est_fraction = 0.6;     // first part of the record fits, the rest validates
-  double smooth_window_s = 0.2;  // Savitzky-Golay window (cubic)
-  double alpha = 0.01;           // family-wise significance, Bonferroni over candidates
+  double est_fraction = 0.6;
+  FitOptions fit;
+  double max_delay_s = 0.06;
+  std::vector<double> horizons_s = {0.1, 0.5, 1.0, 2.0};
+  double k_step_every_s = 0.1;
   int max_steps = 6;
-  int max_lag = 25;            // whiteness and cross-correlation lags (in centres)
-  double sim_horizon_s = 0.0;  // 0: one free run over the validation part
-  double max_delay_s = 0.2;
-  // Output-error refinement (Levenberg-Marquardt on the free-run error of the estimation
-  // part, multiple shooting over oe_horizon_s) of every model that is simulated.
-  bool output_error = true;
-  double oe_horizon_s = 10.0;
-  int oe_iterations = 6;
+  // Selection fits run until an LM step gains < 0.01 in L or this many iterations: candidates
+  // are compared at their optimum.
+  int selection_max_iterations = 30;
+  // The selection's free runs: one RK4 step over up to this much time where the inputs are
+  // constant; the final fit and the metrics use the model's 2 ms.
+  double selection_step_s = 0.004;
+  double min_validation_gain = 0.05;  // share of the validation cost a part must remove
+  double unexplained_nrmse = 0.05;    // k-step (0.5 s) residual share above which it is said
+  double closed_loop_horizon_s = 5.0;
+  double step_window_s = 5.0;  // a closed-loop record's transient: from its step, this long
+  bool leave_one_out = true;   // refit without each closed-loop record and score it
+  SearchStrategy search = SearchStrategy::kAuto;
+  std::vector<std::string> library;  // candidate labels to try (empty: the whole library)
+  std::function<void(const std::string&)> progress;
 };
 
-struct AxisPair {
-  double pitch = 0.0, yaw = 0.0;
+struct ParamReport {
+  std::string name, unit, part, source;
+  double prior = 0.0, prior_sd = 0.0, value = 0.0, posterior_sd = 0.0;
+  double phys_lo = 0.0, phys_hi = 0.0;
+  bool plausible = true;   // inside the physical range
+  bool identified = true;  // the data narrowed it (posterior σ < 0.7 prior σ)
 };
 
-struct Metrics {
-  AxisPair sim_nrmse, pred_nrmse, whiteness_p;
-  Whiteness whiteness[2];
-  // Cross-correlation of each axis' residual with v0, v1, pitch, yaw, pitch_rate, yaw_rate.
-  CrossCorrelation xcorr[2][6];
-  std::vector<double> t_sim_s, sim_pitch, sim_yaw;  // free run on the validation part
-  std::vector<double> residual[2];                  // validation equation errors
+struct PartDecision {
+  std::string part;
+  int round = 0;
+  double est_cost = 0.0, val_cost = 0.0, delta_bic = 0.0;
+  bool accepted = false;
+  std::string why;
 };
 
-struct ParamEstimate {
+struct PredictorRow {
+  std::string name;  // identified | as_given | hold | constant_velocity | final | left_out
+  AxisScore free_run;
+  std::vector<AxisScore> k_step;  // per horizon
+};
+
+struct WindowRow {
+  std::string what;  // "segment", "step", "held-out"
+  double t0_s = 0.0, t1_s = 0.0;
+  bool held_out = false;
+  std::vector<std::pair<std::string, AxisScore>> free_run;  // per predictor
+};
+
+struct RecordReport {
   std::string name;
-  double value = 0.0, ci95 = 0.0;     // value of the written model; 95% half-width (equation error)
-  double value_equation_error = 0.0;  // the equation-error estimate the interval belongs to
-  bool identifiable = true;           // false: too little excitation (CI wider than |value|)
-};
-
-struct CandidateScore {
-  std::string effect, axis;
-  double shape = 0.0;      // its nonlinear parameter (0 if none)
-  double explained = 0.0;  // fraction of the affected residual it removes (estimation)
-  double delta_j = 0.0;    // the residual removed, Σ RSS/σ² over the affected axes
-  double f = 0.0, p = 1.0, delta_bic = 0.0;
-  double val_change = 0.0;  // relative change of the held-out equation error (< 0 better)
-  double sim_change = 0.0;  // relative change of the held-out free-run error (the test)
-  bool physical = true;     // its coefficient has the sign the physics allows
-  bool significant = false, improves_validation = false;
-};
-
-struct Step {
-  CandidateScore score;
-  EffectTerm effect;  // fitted, after the refit
-  std::vector<ParamEstimate> estimates;
-  Metrics after;
-  std::vector<double> regressor, residual_before;  // estimation part, for the plot
-  std::string regressor_label;
+  bool primary = false, feedback = false;
+  std::vector<std::string> notes;
+  std::size_t samples = 0;
+  double period_s = 0.0, t_split_s = kNotComputed;
+  std::string split_why;
+  std::string grid[2];  // "2048 counts/rev", "not on a count grid", "not logged"
+  HeldAxes held;
+  std::vector<PredictorRow> rows;  // over the held-out part (whole closed-loop records)
+  std::vector<WindowRow> windows;  // transient windows, the step window
+  PlantChange change;
+  std::vector<std::string> verdicts;  // plain sentences (no better than extrapolating, …)
 };
 
 struct SysidResult {
-  std::string input, declared;
-  std::size_t samples = 0, centres_est = 0, centres_val = 0;
-  double period_s = 0.0, t_split_s = 0.0;
-  std::vector<std::string> notes;
-  std::optional<AxisPair> as_given_sim_nrmse;
-  Metrics baseline, final;
-  std::vector<ParamEstimate> baseline_params, final_params;
-  std::vector<Step> steps;
-  std::vector<CandidateScore> last_round;  // scores when the search stopped
-  std::string unexplained;
-  IdentifiedParams baseline_model, corrected;   // baseline: the declared structure, refitted
-  std::vector<double> t_s, pitch_rad, yaw_rad;  // measured, validation part (for plots)
+  std::string declared_name;
+  std::vector<RecordReport> records;
+  std::vector<ParamReport> params;
+  std::vector<PartDecision> decisions;
+  std::vector<std::string> parts;  // added by the search
+  std::vector<Unexplained> unexplained;
+  PlantParams declared, identified, written;  // written: what model.pbtxt holds (final)
+  bool kept_as_given = false;
+  std::string kept_why;
+  double guard_identified = kNotComputed, guard_as_given = kNotComputed;  // the means compared
+  std::vector<double> horizons_s;
+  std::string search;  // the strategy used
   double seconds = 0.0;
 };
 
-// Throws std::invalid_argument when the data are too short for the split and the window.
-SysidResult identify(const IdData& data, const DeclaredModel& declared,
-                     const SysidOptions& options = {});
+// records[0] is the primary record. Records with one angle missing and `held` unset get the
+// held/free choice that fits the declared model better (said in their notes). Throws
+// std::invalid_argument on records too short or no records.
+SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
+                     const std::string& declared_name, const SysidOptions& options);
 
-// Free run of a model with the measured inputs over samples [start, end) from x0 (the
-// actuator stage runs from sample 0); appends the simulated pitch and yaw.
-void free_run(const IdentifiedParams& params, const IdData& data, std::size_t start,
-              std::size_t end, const StateVector& x0, std::vector<double>* pitch,
-              std::vector<double>* yaw, int substeps = 0);  // 0: steps of at most 1 ms
+// Whether a record is a feedback run: its voltages change in most periods.
+bool is_feedback(const Record& r);
 
 }  // namespace aero::sysid

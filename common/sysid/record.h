@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "aero/sysid/greybox.h"
+#include "aero/model/plant_model.h"
 
 namespace aero::sysid {
 

@@ -1,26 +1,30 @@
 #pragma once
-// Output of an identification run (design time, not in any loop): DIR/report.json (the
-// issue's contract), DIR/report.md, DIR/*.png, DIR/corrected_model.pbtxt (PlantConfig with
-// `effects`, loadable by load_identified_plant) and DIR/design_model.pbtxt (the Eq. 156
-// structure refitted without effects: a plain linear PlantConfig that config::load_plant and
-// a controller's design_model field can read).
+// Output of an identification (design time): in DIR
+//   report.json, report.md   what was found, why, and how well each model predicts each record
+//   identified.pbtxt         the identified model (a PlantConfig: body and parts)
+//   model.pbtxt              the final one: the identified model, or the model as given when the
+//                            identified one predicts the held-out parts worse (report.md says)
+//   design_model.pbtxt       the final model's linear design model (for LQR and MPC)
+//   fit.png                  measured angles against the final model's free runs
+// A number that cannot be computed is null / "n/a".
 #include <string>
+#include <vector>
 
 #include "aero/sysid/identify.h"
 
 namespace aero::sysid {
 
+std::string report_json(const SysidResult& r, const std::string& command_line);
+std::string report_markdown(const SysidResult& r, const std::string& command_line);
+
 struct ReportOptions {
   bool plots = true;
 };
 
-std::string report_json(const SysidResult& r);
-std::string report_markdown(const SysidResult& r);
-// A PlantConfig text proto: A, B and the effects.
-std::string plant_pbtxt(const IdentifiedParams& p, const std::string& name,
-                        const std::string& description, bool with_effects);
-
-// Writes everything into dir (created if needed). Throws std::runtime_error on I/O failure.
-void write_report(const SysidResult& r, const std::string& dir, const ReportOptions& o = {});
+// Writes every file into dir (created if needed); refuses to write over an input (before any
+// is written). Throws std::runtime_error on I/O failure.
+void write_report(const SysidResult& r, const std::vector<Record>& records,
+                  const std::string& dir, const std::string& command_line,
+                  const ReportOptions& options = {});
 
 }  // namespace aero::sysid

@@ -21,7 +21,7 @@
 #include <array>
 #include <cstdint>
 
-#include "aero/model/linear_model.h"
+#include "aero/model/plant_params.h"
 #include "aero/tuning/recursive_least_squares.h"
 
 namespace aero {

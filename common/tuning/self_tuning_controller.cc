@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "aero/model/integrator.h"
+#include "aero/model/plant_simulator.h"
 
 namespace aero {
 namespace {
@@ -32,29 +32,29 @@ class ModelLoop {
             const InputVector& applied, std::uint64_t k0, double period_s, double limit_v)
       : c_(c),
         sim_(sim),
-        x_(x),
+        x_(sim.at_rest(x)),
         applied_(applied),
         k_(k0),
         period_s_(period_s),
         limit_v_(limit_v) {}
 
-  const StateVector& x() const { return x_; }
+  StateVector x() const { return x_.body(); }
   // One period under the command signal r.
   void step(const Reference& r) {
     ControlInput in;
     in.k = k_++;
     in.period_s = period_s_;
-    in.x = x_;
+    in.x = x_.body();
     in.reference = r;
     in.applied = applied_;
     applied_ = c_.step(in).u.cwiseMax(-limit_v_).cwiseMin(limit_v_);
-    x_ = sim_.advance(x_, applied_, period_s_);
+    sim_.advance(x_, applied_);
   }
 
  private:
   Controller& c_;
   const PlantSimulator& sim_;
-  StateVector x_;
+  PlantState x_;
   InputVector applied_;
   std::uint64_t k_;
   double period_s_, limit_v_;
@@ -74,7 +74,7 @@ Run run_on_model(Controller& c, const PlantSimulator& sim, const std::vector<Rep
     const auto t_ns = static_cast<std::int64_t>(std::llround(j * period_s * 1e9));
     while (next < probe.size() && probe[next].offset_ns <= t_ns) r = probe[next++].reference;
     loop.step(r);
-    const StateVector& x = loop.x();
+    const StateVector x = loop.x();
     const double ep = r.pitch_rad - x[kPitch], ey = r.yaw_rad - x[kYaw];
     run.pi += (ep * ep + ey * ey) * period_s;
     if (!x.allFinite() || std::abs(x[kPitch]) > kPitchBound_rad) return {INFINITY, false};
@@ -339,7 +339,7 @@ void SelfTuningController::start_evaluation(const ControlInput& in) {
   const std::vector<ReplayStep> replay{{0, {r.pitch_rad + config_.probe_pitch_rad, r.yaw_rad}},
                                        {hold_ns, {r.pitch_rad, r.yaw_rad + config_.probe_yaw_rad}},
                                        {2 * hold_ns, r}};
-  const auto model = std::make_shared<LinearModel>(config_.identifier.a, identifier_.b());
+  const auto model = PlantModel::linear(config_.identifier.a, identifier_.b());
   const auto periods =
       static_cast<std::uint64_t>(std::llround(3.0 * config_.probe_hold_s / period_s));
   const double limit = config_.voltage_limit_v;
@@ -350,15 +350,15 @@ void SelfTuningController::start_evaluation(const ControlInput& in) {
                                             rec.angles_rad.begin() + rec.periods);
   const std::vector<Reference> reference(rec.reference.begin(),
                                          rec.reference.begin() + rec.periods);
-  const auto design_model = std::make_shared<LinearModel>(config_.identifier.a, b_in_charge());
+  const auto design_model = PlantModel::linear(config_.identifier.a, b_in_charge());
   evaluation_ = std::async(std::launch::async, [=, x0 = rec.x0, applied0 = rec.applied0,
                                                 k0 = rec.k0] {
-    const PlantSimulator sim(model, 2);
+    const PlantSimulator sim(model, period_s, 2);
     Evaluation e;
     if (recorded) {
       e.nrmse_identified =
           replay_nrmse(*recorded, sim, x0, applied0, k0, period_s, angles, reference, limit);
-      e.nrmse_design = replay_nrmse(*recorded, PlantSimulator(design_model, 2), x0, applied0, k0,
+      e.nrmse_design = replay_nrmse(*recorded, PlantSimulator(design_model, period_s, 2), x0, applied0, k0,
                                     period_s, angles, reference, limit);
     }
     const Run ra = run_on_model(*a, sim, replay, in.x, in.applied, in.k, period_s, periods, limit);

@@ -19,7 +19,7 @@
 #include <cstdint>
 
 #include "aero/estimation/aero_sensors.h"
-#include "aero/model/nonlinear_model.h"
+#include "aero/model/plant_params.h"
 
 extern "C" {
 
@@ -45,13 +45,13 @@ struct AeroHilEmuSnapshot {
 };
 
 int aero_hil_emu_snapshot(AeroHilEmuSnapshot* out);
-// The plant and sensors of the next hil_open (default: NonlinearParams{}, noise-free gyro).
-void aero_hil_emu_configure(const aero::NonlinearParams* plant,
+// The plant and sensors of the next hil_open (default: the thesis' model, noise-free gyro).
+void aero_hil_emu_configure(const aero::PlantParams* plant,
                             const aero::AeroSensorConfig* sensors);
 // Puts the rig in state x now (when open) or at the next hil_open.
 void aero_hil_emu_set_state(const double x[4]);
 }
 
 using AeroHilEmuSnapshotFn = int (*)(AeroHilEmuSnapshot*);
-using AeroHilEmuConfigureFn = void (*)(const aero::NonlinearParams*, const aero::AeroSensorConfig*);
+using AeroHilEmuConfigureFn = void (*)(const aero::PlantParams*, const aero::AeroSensorConfig*);
 using AeroHilEmuSetStateFn = void (*)(const double*);

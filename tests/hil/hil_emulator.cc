@@ -1,5 +1,5 @@
 // The emulated Quanser AERO: a shared library exporting the Quanser HIL C functions the
-// backend uses (services/plant/hil/hil_api.h), behind which the project's NonlinearModel
+// backend uses (services/plant/hil/hil_api.h), behind which the project's PlantModel
 // (RK4, 1 ms steps) and AeroSensors (gyro noise and bias) stand for the rig. Encoders are
 // quantised to counts as the AERO's are (pitch 2048, yaw 4096 counts/rev; AERO 2 pitch
 // 2880). Not modelled: the motors' electrical dynamics (currents are V / 8 Ω, tachometers
@@ -20,7 +20,7 @@
 #include <thread>
 #include <type_traits>
 
-#include "aero/model/integrator.h"
+#include "aero/model/plant_model.h"
 #include "emulator_api.h"
 #include "hil_api.h"
 
@@ -92,13 +92,14 @@ struct Options {
 
 struct Board {
   std::mutex m;
-  aero::NonlinearParams plant;
+  aero::PlantParams plant = aero::thesis_rigid_params();
   aero::AeroSensorConfig sensor_config;
   std::optional<aero::StateVector> pending_state;
 
   Options opt;
   bool open = false;
-  std::unique_ptr<aero::PlantSimulator> sim;
+  std::unique_ptr<aero::PlantModel> model;
+  aero::ModelState s = aero::ModelState::Zero();  // the body and the rotors
   std::unique_ptr<aero::AeroSensors> sensors;
   aero::StateVector x = aero::StateVector::Zero();
   double t_s = 0.0;
@@ -151,7 +152,8 @@ void advance_to(Board& b, double t_target) {
   const aero::InputVector u = motor_voltages(b);
   while (b.t_s < t_target - 1e-12) {
     const double dt = std::min(0.001, t_target - b.t_s);
-    b.x = b.sim->advance(b.x, u, dt);
+    b.model->integrate(b.s, u, dt, 1);
+    b.x = b.s.head<4>();
     b.t_s += dt;
   }
   const aero::SensorReading r =
@@ -237,10 +239,10 @@ AERO_EXPORT t_error hil_open(const char* card_type, const char* card_identifier,
   b.snap.opens = old.opens + 1;
   b.snap.closes = old.closes;
   b.snap.open = 1;
-  b.sim =
-      std::make_unique<aero::PlantSimulator>(std::make_shared<aero::NonlinearModel>(b.plant), 1);
+  b.model = std::make_unique<aero::PlantModel>(b.plant, "hil emulator");
   b.sensors = std::make_unique<aero::AeroSensors>(b.sensor_config);
   b.x = b.pending_state.value_or(aero::StateVector::Zero());
+  b.s << b.x, 0.0, 0.0;
   b.pending_state.reset();
   b.t_s = 0.0;
   b.k = 0;
@@ -471,11 +473,11 @@ AERO_EXPORT int aero_hil_emu_snapshot(AeroHilEmuSnapshot* out) {
   return 0;
 }
 
-AERO_EXPORT void aero_hil_emu_configure(const aero::NonlinearParams* plant,
+AERO_EXPORT void aero_hil_emu_configure(const aero::PlantParams* plant,
                                         const aero::AeroSensorConfig* sensors) {
   Board& b = board();
   std::lock_guard<std::mutex> lock(b.m);
-  b.plant = plant ? *plant : aero::NonlinearParams{};
+  b.plant = plant ? *plant : aero::thesis_rigid_params();
   b.sensor_config = sensors ? *sensors : aero::AeroSensorConfig{};
 }
 
@@ -488,6 +490,7 @@ AERO_EXPORT void aero_hil_emu_set_state(const double x[4]) {
     return;
   }
   b.x = s;
+  b.s.head<4>() = s;
   for (int i = 0; i < 4; ++i) b.snap.x[i] = s[i];
 }
 

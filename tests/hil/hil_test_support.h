@@ -32,7 +32,7 @@ class Emulator {
     snapshot_(&s);
     return s;
   }
-  void configure(const NonlinearParams& p, const AeroSensorConfig& s) const { configure_(&p, &s); }
+  void configure(const PlantParams& p, const AeroSensorConfig& s) const { configure_(&p, &s); }
   void set_state(const double x[4]) const { set_state_(x); }
 
  private:
@@ -55,7 +55,7 @@ class HilTest : public ::testing::Test {
     for (const char* v : kEmuVariables) unsetenv(v);
     setenv("AERO_HIL_EMU_REALTIME", "0", 1);
     const std::string dir = AERO_CONFIG_DIR;
-    plant_ = config::load_plant(dir + "/plant/nonlinear.pbtxt").nonlinear.value();
+    plant_ = config::load_plant(dir + "/plant/nonlinear.pbtxt").params;
     sensors_ = config::load_sensors(dir + "/sensors/aero.pbtxt").config;
     emu().configure(plant_, sensors_);
   }
@@ -73,7 +73,7 @@ class HilTest : public ::testing::Test {
   }
   const AeroSensorConfig& sensors() const { return sensors_; }
 
-  NonlinearParams plant_;
+  PlantParams plant_;
   AeroSensorConfig sensors_;
 };
 

@@ -15,7 +15,7 @@
 #include "aero/config/sensor_loader.h"
 #include "aero/control/design.h"
 #include "aero/control/qp.h"
-#include "aero/model/linear_model.h"
+#include "aero/model/plant_model.h"
 #include "aero/sim/closed_loop.h"
 
 namespace aero {
@@ -107,7 +107,7 @@ TEST(PerformanceBound, IntegratorGivesTheAnalyticMinimumTimeIndex) {
   SystemMatrix a = SystemMatrix::Zero();
   InputMatrix bm = InputMatrix::Zero();
   bm(0, 0) = bm(1, 1) = b;
-  const PlantSimulator plant(std::make_shared<LinearModel>(a, bm), 2);
+  const PlantSimulator plant(PlantModel::linear(a, bm), 0.002, 2);
   const Reference r{0.3, -0.5};
   const int periods = 1000;
   double expected = 0.0;
@@ -133,7 +133,7 @@ TEST(PerformanceBound, IntegratorGivesTheAnalyticMinimumTimeIndex) {
 // predicts no further decrease; re-simulating the optimal inputs reproduces the index.
 TEST(PerformanceBound, LinearPlantConvergesInOneQpAndItsInputsReproduceTheIndex) {
   const auto plant = config::load_plant(std::string(AERO_CONFIG_DIR) + "/plant/linear.pbtxt");
-  const PlantSimulator sim(plant.model, 2);
+  const PlantSimulator sim(plant.model, 0.002, 2);
   BoundOptions o;
   const Reference r{deg_to_rad(20.0), deg_to_rad(-30.0)};
   const SegmentBound s = optimise_segment(sim, 0.002, r, StateVector::Zero(), 1500, {}, o);
@@ -157,7 +157,7 @@ TEST(PerformanceBound, IsBelowTheLqrOnTheLinearPlant) {
   const std::string dir = AERO_CONFIG_DIR;
   const auto plant = config::load_plant(dir + "/plant/linear.pbtxt");
   const Scenario scenario = config::load_scenario(dir + "/scenarios/short.pbtxt");
-  const PlantSimulator sim(plant.model, integration_substeps(scenario.period_s));
+  const PlantSimulator sim(plant.model, scenario.period_s);
   auto controller = make_controller(load_controller_config(dir + "/controllers/lqr.pbtxt"), dir);
   auto sensors = make_sensor_model("ideal", dir, std::nullopt);
   auto estimator = make_estimator("passthrough", dir);
@@ -176,11 +176,11 @@ TEST(PerformanceBound, IsBelowTheLqrOnTheLinearPlant) {
 // On the nonlinear plant the SQP descends from its seed and stays within the limits.
 TEST(PerformanceBound, NonlinearSqpImprovesOnItsSeedWithinTheLimits) {
   const auto plant = config::load_plant(std::string(AERO_CONFIG_DIR) + "/plant/nonlinear.pbtxt");
-  const PlantSimulator sim(plant.model, 2);
+  const PlantSimulator sim(plant.model, 0.002, 2);
   const Reference r{deg_to_rad(20.0), 0.0};
   // Seed: the hover voltage of the target on both motors.
-  ASSERT_TRUE(plant.nonlinear.has_value());
-  const double hover = hover_voltage_v(NonlinearModel(*plant.nonlinear), r.pitch_rad);
+  ASSERT_TRUE(plant.rigid());
+  const double hover = hover_voltage_v(*plant.model, r.pitch_rad);
   const std::vector<InputVector> seed(1000, InputVector(hover, hover));
   BoundOptions o;
   o.hold_periods = 5;

@@ -16,7 +16,7 @@
 
 #include "aero/config/controller_loader.h"
 #include "aero/config/plant_loader.h"
-#include "aero/model/integrator.h"
+#include "aero/model/plant_simulator.h"
 #include "aero/sim/closed_loop.h"
 
 namespace aero {
@@ -61,7 +61,7 @@ Window run_after(Controller& b, const PlantSimulator& sim, std::uint64_t k_from,
     const double du = (u - applied).cwiseAbs().maxCoeff();
     if (k == k_from) w.first_du_v = du;
     w.max_du_v = std::max(w.max_du_v, du);
-    x = sim.advance(x, u, kPeriodS);
+    x = sim.advance_body(x, u);
     applied = u;
   }
   return w;
@@ -69,7 +69,7 @@ Window run_after(Controller& b, const PlantSimulator& sim, std::uint64_t k_from,
 
 TEST(Bumpless, EveryOrderedPairSwapsInAHoverAtPitch20WithoutABump) {
   const auto plant = config::load_plant(kConfig + "/plant/nonlinear.pbtxt");
-  const PlantSimulator sim(plant.model, integration_substeps(kPeriodS));
+  const PlantSimulator sim(plant.model, kPeriodS);
 
   // B in charge all along: its own error over the window after the swap time.
   std::map<std::string, Window> alone;
@@ -79,7 +79,7 @@ TEST(Bumpless, EveryOrderedPairSwapsInAHoverAtPitch20WithoutABump) {
     InputVector applied = InputVector::Zero();
     for (std::uint64_t k = 0; k < kSwapK; ++k) {
       applied = c->step(input(k, x, applied)).u;
-      x = sim.advance(x, applied, kPeriodS);
+      x = sim.advance_body(x, applied);
     }
     alone[b] = run_after(*c, sim, kSwapK, x, applied);
   }
@@ -100,7 +100,7 @@ TEST(Bumpless, EveryOrderedPairSwapsInAHoverAtPitch20WithoutABump) {
       const ControlInput in = input(k, x, applied);
       const InputVector u = in_charge->step(in).u;
       for (auto& [name, s] : shadows) s->step(in);
-      x = sim.advance(x, u, kPeriodS);
+      x = sim.advance_body(x, u);
       applied = u;
     }
     const double e_pitch_at_swap = std::abs(kHover.pitch_rad - x[kPitch]);

@@ -39,7 +39,7 @@ std::unique_ptr<Controller> make(const std::string& name, const std::string& dir
 TEST(ControllersClosedLoop, AllTrackTest1OnTheNonlinearModelWithin1_5xOfTheBest) {
   const auto plant = config::load_plant(kConfig + "/plant/nonlinear.pbtxt");
   const Scenario test1 = config::load_scenario(kConfig + "/scenarios/test1.pbtxt");
-  const PlantSimulator sim(plant.model, integration_substeps(test1.period_s));
+  const PlantSimulator sim(plant.model, test1.period_s);
   std::vector<double> pi;
   for (const std::string& name : kControllers) {
     auto controller = make(name);
@@ -79,7 +79,7 @@ TEST(ControllersClosedLoop, AllTrackTest1OnTheNonlinearModelWithin1_5xOfTheBest)
 // voltages, where a controller without tracking jumps.
 TEST(ControllersClosedLoop, ShadowTrackingMakesTheSwapBumpless) {
   const auto plant = config::load_plant(kConfig + "/plant/nonlinear.pbtxt");
-  const PlantSimulator sim(plant.model, 2);
+  const PlantSimulator sim(plant.model, 0.002, 2);
   const Scenario test1 = config::load_scenario(kConfig + "/scenarios/test1.pbtxt");
   const std::uint64_t swap_k = 6000;
   for (const std::string& name : kControllers) {
@@ -99,7 +99,7 @@ TEST(ControllersClosedLoop, ShadowTrackingMakesTheSwapBumpless) {
       const InputVector u_candidate = candidate->step(in).u;
       const InputVector u = k < swap_k ? u_cascade : u_candidate;
       if (k == swap_k) bump = (u - applied).cwiseAbs().maxCoeff();
-      x = sim.advance(x, u, test1.period_s);
+      x = sim.advance_body(x, u);
       applied = u;
     }
     std::printf("%-16s swap bump %.3f V\n", name.c_str(), bump);
@@ -163,7 +163,7 @@ TEST_F(BadTuning, ImpossibleDesignsFailAtStartUpNamingTheField) {
 TEST(ControllersClosedLoop, MpcQpIsCheapOnTest1) {
   const auto plant = config::load_plant(kConfig + "/plant/nonlinear.pbtxt");
   const Scenario test1 = config::load_scenario(kConfig + "/scenarios/test1.pbtxt");
-  const PlantSimulator sim(plant.model, 2);
+  const PlantSimulator sim(plant.model, 0.002, 2);
   auto controller = make("mpc");
   auto* mpc = dynamic_cast<MpcController*>(controller.get());
   ASSERT_NE(mpc, nullptr);
@@ -182,7 +182,7 @@ TEST(ControllersClosedLoop, MpcQpIsCheapOnTest1) {
       constrained += mpc->last_qp_status() != QpStatus::kUnconstrained;
       EXPECT_NE(mpc->last_qp_status(), QpStatus::kIterationLimit) << "k " << k;
     }
-    x = sim.advance(x, applied, test1.period_s);
+    x = sim.advance_body(x, applied);
   }
   std::printf("mpc: %d of %llu samples constrained, max %d active-set iterations\n", constrained,
               static_cast<unsigned long long>(test1.steps() / 10), max_iterations);

@@ -139,7 +139,7 @@ TEST(KalmanOnTest1, SaysWhichModeItIsInAndDoesNotSpoilTheControl) {
 struct Rig {
   Scenario scenario = config::load_scenario(kConfigDir + "/scenarios/test1.pbtxt");
   config::LoadedPlant plant_cfg = config::load_plant(kConfigDir + "/plant/nonlinear.pbtxt");
-  PlantSimulator plant{plant_cfg.model, integration_substeps(scenario.period_s)};
+  PlantSimulator plant{plant_cfg.model, scenario.period_s};
   AeroSensorConfig sensors = config::load_sensors(kConfigDir + "/sensors/aero.pbtxt").config;
   LoadedController controller = load_controller_config(kConfigDir + "/controllers/cascade.pbtxt");
 

@@ -9,7 +9,7 @@
 #include <cstdio>
 
 #include "aero/config/plant_loader.h"
-#include "aero/model/integrator.h"
+#include "aero/model/plant_simulator.h"
 
 namespace aero {
 namespace {
@@ -31,7 +31,7 @@ struct YawRun {
 // A ±15° yaw square wave, 10 s period, for 8 periods; RMS of ω − ωm per period.
 YawRun run_yaw_square_wave(MracController& mrac) {
   const auto plant = config::load_plant(std::string(AERO_CONFIG_DIR) + "/plant/linear.pbtxt");
-  const PlantSimulator sim(plant.model, 2);
+  const PlantSimulator sim(plant.model, 0.002, 2);
   StateVector x = StateVector::Zero();
   ControlInput in;
   in.period_s = 0.002;
@@ -47,7 +47,7 @@ YawRun run_yaw_square_wave(MracController& mrac) {
       const double e = x[kYawRate] - mrac.state().yaw.model_rate;
       sum += e * e;
       run.min_theta = std::min({run.min_theta, mrac.state().yaw.theta1, mrac.state().yaw.theta2});
-      x = sim.advance(x, out.u, in.period_s);
+      x = sim.advance_body(x, out.u);
       in.applied = out.u;
     }
     const double rms = std::sqrt(sum / per_period);

@@ -37,7 +37,7 @@ CaseRun run_case(const std::string& controller, const std::string& plant_file,
                  const std::string& estimator_name = "kalman") {
   const auto plant = config::load_plant(kConfig + "/" + plant_file);
   const Scenario s = config::load_scenario(kConfig + "/" + scenario);
-  const PlantSimulator sim(plant.model, integration_substeps(s.period_s));
+  const PlantSimulator sim(plant.model, s.period_s);
   auto c = make_controller(
       load_controller_config(kConfig + "/controllers/" + controller + ".pbtxt"), kConfig);
   auto sensors = make_sensor_model(sensors_name, kConfig, std::nullopt);
@@ -151,7 +151,7 @@ TEST(InputMatrixIdentifier, FindsTheDamagedInputMatrixFromTheStateAndAppliedInpu
   const auto design = config::load_plant(kConfig + "/plant/linear.pbtxt");
   const auto damaged = config::load_plant(kConfig + "/plant/linear_damaged.pbtxt");
   InputMatrixIdentifier id(identifier_config(design));
-  const PlantSimulator sim(damaged.model, 2);
+  const PlantSimulator sim(damaged.model, 0.002, 2);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> volts(-10.0, 10.0);
   StateVector x = StateVector::Zero();
@@ -161,7 +161,7 @@ TEST(InputMatrixIdentifier, FindsTheDamagedInputMatrixFromTheStateAndAppliedInpu
     // Pull the angles back to keep the run near the origin, as a loop would.
     const InputVector held = u - 20.0 * Eigen::Vector2d(x[kPitch] + x[kYaw], x[kYaw] - x[kPitch]);
     if (k % 700 != 0) id.observe(k, x, applied);  // every 700th period lost on the way
-    x = sim.advance(x, held, 0.002);
+    x = sim.advance_body(x, held);
     applied = held;
   }
   const InputMatrix b = id.b(), truth = *damaged.b;
@@ -173,7 +173,7 @@ TEST(InputMatrixIdentifier, FindsTheDamagedInputMatrixFromTheStateAndAppliedInpu
 double bound_of(const std::string& plant_file) {
   const auto plant = config::load_plant(kConfig + "/" + plant_file);
   const Scenario s = config::load_scenario(kConfig + "/scenarios/test1.pbtxt");
-  const PlantSimulator sim(plant.model, integration_substeps(s.period_s));
+  const PlantSimulator sim(plant.model, s.period_s);
   return compute_bound(sim, s, BoundOptions{}).performance_index;
 }
 
@@ -232,7 +232,7 @@ ClosedLoopResult run_with_designer(Designer designer, std::vector<TunerEvent>* e
   IdealSensors sensors;
   PassthroughEstimator estimator;
   const ClosedLoopResult r =
-      run_closed_loop(s, PlantSimulator(damaged.model, 2), sensors, estimator, st);
+      run_closed_loop(s, PlantSimulator(damaged.model, 0.002, 2), sensors, estimator, st);
   *events = st.events();
   return r;
 }
@@ -306,7 +306,7 @@ TEST(SelfTuning, AModelThatDoesNotPredictTheClosedLoopPromotesNothingHarmful) {
         make_controller(load_controller_config(dir + "/controllers/" + controller + ".pbtxt"), dir);
     IdealSensors sensors;
     PassthroughEstimator estimator;
-    return run_closed_loop(s, PlantSimulator(plant.model, integration_substeps(s.period_s)),
+    return run_closed_loop(s, PlantSimulator(plant.model, s.period_s),
                            sensors, estimator, *c)
         .performance_index;
   };

@@ -35,7 +35,7 @@ std::unique_ptr<Controller> make(const std::string& name) {
 struct Fixture {
   config::LoadedPlant plant = config::load_plant(kConfig + "/plant/nonlinear.pbtxt");
   Scenario test1 = config::load_scenario(kConfig + "/scenarios/test1.pbtxt");
-  PlantSimulator sim{plant.model, integration_substeps(test1.period_s)};
+  PlantSimulator sim{plant.model, test1.period_s};
 
   ClosedLoopResult run(Controller& c, bool trace) const {
     IdealSensors sensors;

@@ -4,6 +4,7 @@
 // clock around each call: p50, p99, max), the MPC's QP iterations per MPC sample, the
 // estimators' update() time on the AERO sensor stream, and the whole system identification
 // (CSV read, identification, report) of a generated closed-loop log.
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -28,10 +29,8 @@
 #include "aero/estimation/sensor_model.h"
 #include "aero/sim/closed_loop.h"
 #include "aero/studies/evaluation.h"
-#include "aero/sysid/dataset.h"
+#include "aero/model/parts.h"
 #include "aero/sysid/experiment.h"
-#include "aero/sysid/greybox_experiment.h"
-#include "aero/sysid/greybox_identify.h"
 #include "aero/sysid/identify.h"
 #include "aero/sysid/report.h"
 #include "aero/util/csv.h"
@@ -52,7 +51,10 @@ const char* kUsage =
     "  mpc_qp_iterations    active-set iterations per MPC sample\n"
     "  estimator_update_us  update() of passthrough and kalman on 'aero' sensor readings\n"
     "  sysid                the whole identification of a generated closed-loop log\n"
-    "                       (default 120 s at 500 Hz): CSV read + identify + report\n"
+    "                       (default 120 s at 500 Hz; declared linear): CSV read + identify +\n"
+    "                       report, wall and CPU time\n"
+    "  sysid_open_loop      the same of a 120 s open-loop record (declared nonlinear; target:\n"
+    "                       < 10 s of CPU)\n"
     "  machine              nproc and load average at the start (the machine is shared)\n"
     "  clock_overhead_us    two back-to-back steady_clock reads: included in every timing\n"
     "  --no-sysid           leave the sysid measurement out (a few seconds)\n";
@@ -131,6 +133,13 @@ class TimedController final : public Controller {
   MpcController* mpc_ = nullptr;
 };
 
+// CPU time of this process (all threads) [s].
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -201,7 +210,7 @@ int main(int argc, char** argv) {
     // Controllers over nonlinear Test 1.
     const auto plant = config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
     const Scenario test1 = config::load_scenario(config_dir + "/scenarios/test1.pbtxt");
-    const PlantSimulator sim(plant.model, integration_substeps(test1.period_s));
+    const PlantSimulator sim(plant.model, test1.period_s);
     js << "  \"scenario\": {\"name\": \"" << test1.name << "\", \"plant\": \"nonlinear\", "
        << "\"periods\": " << test1.steps() << ", \"period_s\": " << num(test1.period_s, 4)
        << "},\n";
@@ -241,7 +250,7 @@ int main(int argc, char** argv) {
     // The self-tuning controllers where they re-tune: linear Test 2 (both slots, the RLS, and
     // the periods that copy a slot or install a design), beside the fixed designs.
     const auto damaged = config::load_plant(config_dir + "/plant/linear_damaged.pbtxt");
-    const PlantSimulator dsim(damaged.model, integration_substeps(test1.period_s));
+    const PlantSimulator dsim(damaged.model, test1.period_s);
     const std::vector<std::string> tuned = {"lqr", "lqr_self_tuning", "mpc", "mpc_self_tuning"};
     js << "  \"controller_step_us_linear_test2\": {\n";
     for (std::size_t n = 0; n < tuned.size(); ++n) {
@@ -289,11 +298,12 @@ int main(int argc, char** argv) {
       exp.duration_s = sysid_duration_s;
       exp.period_s = 0.002;
       std::cerr << "aero_bench_core: simulating a " << num(exp.duration_s, 0)
-                << " s identification experiment at 500 Hz (cascade on the nonlinear model) ...\n";
+                << " s closed-loop identification experiment at 500 Hz (cascade on the "
+                   "nonlinear model) ...\n";
       const auto t_gen = Clock::now();
       auto cascade = make_controller(
           load_controller_config(config_dir + "/controllers/cascade.pbtxt"), config_dir);
-      const sysid::IdData d = sysid::generate_experiment(plant.model, *cascade, exp);
+      const sysid::Record d = sysid::closed_loop_record(plant.params, *cascade, exp);
       std::vector<std::vector<double>> rows(d.size());
       for (std::size_t i = 0; i < d.size(); ++i) {
         rows[i] = {d.t_s[i], d.v0_v[i], d.v1_v[i], d.pitch_rad[i], d.yaw_rad[i]};
@@ -301,54 +311,45 @@ int main(int argc, char** argv) {
       const std::string csv = (dir / "experiment.csv").string();
       write_csv(csv, {"t", "v0", "v1", "pitch", "yaw"}, rows);
       const double generate_s = seconds_since(t_gen);
-
-      std::cerr << "aero_bench_core: identifying " << d.size()
-                << " samples (declared: linear) ...\n";
-      const auto t0 = Clock::now();
-      const sysid::IdData data = sysid::load_id_csv(csv);
-      const double load_s = seconds_since(t0);
-      const auto t1 = Clock::now();
-      const sysid::DeclaredModel declared = sysid::declared_model("linear", config_dir);
-      const sysid::SysidResult result = sysid::identify(data, declared);
-      const double identify_s = seconds_since(t1);
-      const auto t2 = Clock::now();
-      sysid::ReportOptions report;
-      report.plots = false;  // gnuplot's time is not ours
-      sysid::write_report(result, (dir / "report").string(), report);
-      const double report_s = seconds_since(t2);
-      const double total_s = seconds_since(t0);
-      std::cerr << "aero_bench_core: sysid " << num(total_s, 2) << " s (read " << num(load_s, 2)
-                << ", identify " << num(identify_s, 2) << ", report " << num(report_s, 2) << "), "
-                << result.steps.size() << " effects added\n";
-      js << ",\n  \"sysid\": {\"log_duration_s\": " << num(exp.duration_s, 1)
-         << ", \"rate_hz\": 500, \"samples\": " << d.size()
-         << ", \"declared\": \"linear\", \"effects_added\": " << result.steps.size()
-         << ", \"generate_s\": " << num(generate_s) << ", \"read_csv_s\": " << num(load_s)
-         << ", \"identify_s\": " << num(identify_s) << ", \"report_s\": " << num(report_s)
-         << ", \"analysis_s\": " << num(total_s) << ", \"plots\": false}";
-
-      // The grey-box analysis (issue 14) of a 120 s open-loop record like the AERO's own:
-      // the thesis model with rotor reaction on both motors, 2048/4096-count encoders.
-      {
-        const auto lp = config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
-        sysid::GreyBoxParams truth = sysid::thesis_prior(*lp.nonlinear);
-        sysid::add_effect(truth, {"rotor_reaction", 0});
-        sysid::add_effect(truth, {"rotor_reaction", 1});
-        sysid::OpenLoopConfig oc;
-        oc.duration_s = sysid_duration_s;
-        std::vector<sysid::Record> recs = {sysid::generate_open_loop(truth, oc)};
-        std::cerr << "aero_bench_core: grey-box identification of a " << num(oc.duration_s, 0)
-                  << " s open-loop record ...\n";
-        const auto tg = Clock::now();
-        const sysid::GreyResult g = sysid::identify_greybox(recs, *lp.nonlinear, {});
-        const double grey_s = seconds_since(tg);
-        std::cerr << "aero_bench_core: grey-box " << num(grey_s, 2) << " s, " << g.effects.size()
-                  << " effects added\n";
-        js << ",\n  \"sysid_greybox\": {\"log_duration_s\": " << num(oc.duration_s, 1)
-           << ", \"rate_hz\": 500, \"samples\": " << recs[0].size()
-           << ", \"declared\": \"nonlinear\", \"effects_added\": " << g.effects.size()
-           << ", \"analysis_s\": " << num(grey_s) << ", \"target_s\": 10}";
+      // Reading, identifying and writing the report, timed in wall and in CPU (the fit's
+      // Jacobian uses both cores; CPU is what the target is about).
+      const auto analyse = [&](const std::string& name, std::vector<sysid::Record> records,
+                               const std::string& declared_name, const std::string& json_key,
+                               double target_cpu_s) {
+        std::cerr << "aero_bench_core: identifying " << records.front().size()
+                  << " samples (declared: " << declared_name << ") ...\n";
+        const auto t0 = Clock::now();
+        const double cpu0 = process_cpu_s();
+        const auto declared = config::load_plant(
+            config_dir + (declared_name == "linear" ? "/plant/quanser.pbtxt" : "/plant/nonlinear.pbtxt"));
+        sysid::SysidOptions so;
+        so.leave_one_out = false;
+        const sysid::SysidResult result = sysid::identify(records, declared.params, declared_name, so);
+        sysid::ReportOptions report;
+        report.plots = false;  // gnuplot's time is not ours
+        sysid::write_report(result, records, (dir / name).string(), "bench", report);
+        const double wall_s = seconds_since(t0), cpu_s = process_cpu_s() - cpu0;
+        std::cerr << "aero_bench_core: " << name << " " << num(wall_s, 2) << " s wall, "
+                  << num(cpu_s, 2) << " s CPU, " << result.parts.size() << " parts added\n";
+        js << ",\n  \"" << json_key << "\": {\"log_duration_s\": " << num(exp.duration_s, 1)
+           << ", \"rate_hz\": 500, \"samples\": " << records.front().size()
+           << ", \"declared\": \"" << declared_name << "\", \"search\": \"" << result.search
+           << "\", \"parts_added\": " << result.parts.size() << ", \"analysis_s\": " << num(wall_s)
+           << ", \"analysis_cpu_s\": " << num(cpu_s) << ", \"target_cpu_s\": " << num(target_cpu_s)
+           << ", \"plots\": false}";
+      };
+      js << ",\n  \"sysid_generate_s\": " << num(generate_s);
+      analyse("closed_loop", {sysid::load_record(csv)}, "linear", "sysid", 0.0);
+      // A 120 s open-loop record like the AERO's own: the thesis model with rotor reaction on
+      // both motors, 2048/4096-count encoders, declared nonlinear.
+      PlantParams truth = plant.params;
+      for (int m = 0; m < 2; ++m) {
+        set_part(truth, "motor_lag", m, {{"time_constant_s", 0.1}});
+        set_part(truth, "rotor_reaction", m, {{"inertia_kg_m2", 2e-5}});
       }
+      sysid::OpenLoopConfig oc;
+      oc.duration_s = sysid_duration_s;
+      analyse("open_loop", {sysid::open_loop_record(truth, oc)}, "nonlinear", "sysid_open_loop", 10.0);
     }
     js << "\n}\n";
   } catch (const std::exception& e) {

@@ -152,12 +152,11 @@ int main(int argc, char** argv) {
       options.hold_periods = static_cast<int>(std::round(ratio));
     }
     options.tail_periods = static_cast<int>(std::round(tail_s / scenario.period_s));
-    const int substeps = integration_substeps(scenario.period_s);
-    const PlantSimulator sim(plant.model, substeps);
+    const PlantSimulator sim(plant.model, scenario.period_s);
     BoundSeed seed;
     if (!seed_file.empty()) {
       const auto seed_plant = config::load_plant(seed_file);
-      seed = bound_seed_from(std::make_shared<PlantSimulator>(seed_plant.model, substeps),
+      seed = bound_seed_from(std::make_shared<PlantSimulator>(seed_plant.model, scenario.period_s),
                              scenario.period_s, options);
     }
     const auto start = std::chrono::steady_clock::now();

@@ -4,17 +4,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "aero/config/plant_loader.h"
 #include "aero/config/text_proto.h"
-#include "aero/model/integrator.h"
-#include "aero/sim/closed_loop.h"
-#include "aero/sysid/greybox_fit.h"
-#include "aero/sysid/identified_model.h"
 #include "aero/sysid/record.h"
+#include "aero/sysid/simulate.h"
 #include "aero/sysid/statistics.h"
 #include "aero/util/csv.h"
 
@@ -25,8 +21,8 @@ namespace {
 
 const char* const kUsage =
     "usage: aero_predict --model M.pbtxt --input CSV --out CSV [--horizon S]\n\n"
-    "Runs a plant model (a PlantConfig: nonlinear, with grey-box effects as tools/aero sysid\n"
-    "writes them, or linear with effects) with the record's inputs and writes\n"
+    "Runs a plant model (any PlantConfig with its parts: deploy/config/plant/*.pbtxt or what\n"
+    "tools/aero sysid wrote) with the record's inputs and writes\n"
     "t,pitch_pred,yaw_pred (rad). Without --horizon: one free run from the first readings at\n"
     "rest. With --horizon S: each row is predicted S seconds ahead from the state measured\n"
     "then (angles and their Savitzky-Golay rates; the model's own state where not logged);\n"
@@ -42,61 +38,6 @@ const char* const kUsage =
   std::fprintf(stderr, "aero_predict: %s\n%s", what.c_str(), kUsage);
   std::exit(2);
 }
-
-// A model run over a record: the state is (θp, θy, θ̇p, θ̇y, and whatever else it has).
-struct Runner {
-  virtual ~Runner() = default;
-  virtual std::vector<GreyState> own(const Record& r) const = 0;  // free run from rest
-  // The angles at sample i0 + steps starting from x0 at i0.
-  virtual Eigen::Vector2d ahead(const Record& r, std::size_t i0, std::size_t steps,
-                                const GreyState& x0) const = 0;
-};
-
-struct GreyRunner final : Runner {
-  explicit GreyRunner(const GreyBoxParams& p, HeldAxes held) : model(p, held) {}
-  std::vector<GreyState> own(const Record& r) const override {
-    return own_states(model, r, r.size());
-  }
-  Eigen::Vector2d ahead(const Record& r, std::size_t i0, std::size_t steps,
-                        const GreyState& x0) const override {
-    const Trajectory t = simulate(model, r, i0, i0 + steps + 1, x0);
-    return {t.pitch.back(), t.yaw.back()};
-  }
-  GreyBoxModel model;
-};
-
-// A linear PlantConfig (with effects): the actuator stage depends on the inputs only, so it
-// runs once over the record.
-struct PlantRunner final : Runner {
-  PlantRunner(const LoadedIdentified& m, const Record& r)
-      : sim(m.model, integration_substeps(r.period_s)) {
-    ActuatorStage act(m.params.effects, r.period_s);
-    for (std::size_t i = 0; i < r.size(); ++i)
-      u.push_back(act.step(InputVector(r.v0_v[i], r.v1_v[i])));
-  }
-  std::vector<GreyState> own(const Record& r) const override {
-    std::vector<GreyState> out;
-    StateVector x = StateVector::Zero();
-    if (r.has_angle(0)) x[kPitch] = r.pitch_rad[0];
-    if (r.has_angle(1)) x[kYaw] = r.yaw_rad[0];
-    for (std::size_t i = 0; i < r.size(); ++i) {
-      GreyState g = GreyState::Zero();
-      g.head<4>() << x[kPitch], x[kYaw], x[kPitchRate], x[kYawRate];
-      out.push_back(g);
-      x = sim.advance(x, u[i], r.period_s);
-    }
-    return out;
-  }
-  Eigen::Vector2d ahead(const Record& r, std::size_t i0, std::size_t steps,
-                        const GreyState& x0) const override {
-    StateVector x;
-    x << x0[kGPitch], x0[kGYaw], x0[kGPitchRate], x0[kGYawRate];
-    for (std::size_t i = i0; i < i0 + steps; ++i) x = sim.advance(x, u[i], r.period_s);
-    return {x[kPitch], x[kYaw]};
-  }
-  PlantSimulator sim;
-  std::vector<InputVector> u;
-};
 
 }  // namespace
 
@@ -133,24 +74,21 @@ int main(int argc, char** argv) {
     const Record r = load_record(input);
     if (!r.has_inputs()) throw std::runtime_error(input + ": needs v0 and v1 columns");
     const config::LoadedPlant plant = config::load_plant(model_path);
-    std::unique_ptr<Runner> runner;
-    if (plant.nonlinear) {
-      runner = std::make_unique<GreyRunner>(load_greybox(model_path, r.period_s), r.held);
-    } else {
-      runner = std::make_unique<PlantRunner>(load_identified_plant(model_path), r);
-    }
+    const PlantModel model = record_model(plant.params, r);
     std::fprintf(
         stderr, "aero_predict: %s on %s (%zu samples), %s\n", model_path.c_str(), input.c_str(),
         r.size(),
         horizon_s > 0.0 ? ("k-step " + std::to_string(horizon_s) + " s").c_str() : "free run");
-    const std::vector<GreyState> own = runner->own(r);
+    const std::vector<ModelState> own = own_states(model, r, r.size());
     std::vector<std::vector<double>> rows(r.size());
     const std::size_t hn = static_cast<std::size_t>(std::lround(horizon_s / r.period_s));
     std::vector<double> pred[2];
     for (std::size_t i = 0; i < r.size(); ++i) {
-      Eigen::Vector2d y(own[i][kGPitch], own[i][kGYaw]);
+      Eigen::Vector2d y(own[i][kPitch], own[i][kYaw]);
       if (hn > 0 && i >= hn) {
-        y = runner->ahead(r, i - hn, hn, measured_state(r, i - hn, own[i - hn]));
+        const Trajectory t =
+            simulate(model, r, i - hn, i + 1, measured_state(r, i - hn, own[i - hn]));
+        y = Eigen::Vector2d(t.pitch.back(), t.yaw.back());
       }
       if (hn > 0 && i % 5000 == 0 && i > 0)
         std::fprintf(stderr, "aero_predict: %zu / %zu\n", i, r.size());

@@ -185,7 +185,7 @@ int main(int argc, char** argv) {
       }
       std::remove(tmp.c_str());
     }
-    PlantSimulator sim(p.model, integration_substeps(s.period_s));
+    PlantSimulator sim(p.model, s.period_s);
     auto sensors = make_sensor_model(sensors_name, dir);
     RecordingSensors recording(*sensors);
     auto estimator = make_estimator(estimator_name, dir);

@@ -1,19 +1,16 @@
-// aero_sysid: identification with residual analysis (issue 6, docs/SYSID.md).
+// aero_sysid: identification of the one plant model from measured records (docs/SYSID.md).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <exception>
-#include <iostream>
 #include <string>
 #include <vector>
 
 #include "aero/config/controller_loader.h"
 #include "aero/config/plant_loader.h"
-#include "aero/config/text_proto.h"
+#include "aero/model/parts.h"
+#include "aero/sysid/change.h"
 #include "aero/sysid/experiment.h"
-#include "aero/sysid/greybox_experiment.h"
-#include "aero/sysid/greybox_report.h"
 #include "aero/sysid/identify.h"
 #include "aero/sysid/report.h"
 #include "aero/util/csv.h"
@@ -22,56 +19,46 @@ namespace {
 
 const char* const kUsage =
     R"(usage: aero_sysid --record CSV[:hold=AXIS] [--record CSV ...] --out DIR [options]
-       aero_sysid --input CSV --out DIR [options]   (the equation-error effect search)
+       aero_sysid --input CSV --out DIR [options]      (the same, one record)
+       aero_sysid --baseline MODEL.pbtxt --record CSV [--record CSV ...] [--out DIR]
 
-Grey-box (docs/SYSID.md, issue 14): fits the thesis' nonlinear model Eq. 18-19 with its
-values as priors to several records of one rig at once, tries the effect library (motor
-lag, rotor reaction, thrust inflow, input delay; each judged on a validation part of the
-estimation data), keeps the result on each axis only where it is no worse on held-out
-data than the model as given, and scores it beside hold and constant velocity.
+Fits the one plant model (docs/MODEL.md) to records of one rig at once: the declared model
+gives the structure and the priors; the search adds parts of the model's library (motor lag,
+rotor reaction, thrust inflow, input delay, Stribeck friction, ...) one at a time, each judged
+on data its fit has not seen; the final model is kept only when it predicts the records'
+held-out parts no worse than the model as given (the mean of both axes over every record);
+closed-loop records are also left out in turn and their steps scored.
 
   --record CSV        columns t,v0,v1 and any of pitch,yaw,pitch_rate,yaw_rate,
-                      rotor0_speed,rotor1_speed; a file with t and rotor speeds only is
-                      merged into the record with its time base. The first record is the
-                      primary one (its held-out part is the claim); :hold=pitch says that
-                      joint was locked (otherwise a missing axis is chosen held or free by
-                      the declared model's fit, and said)
-  --est-fraction F    estimation share of the primary record (default 0.6; moved by
-                      excitation, see the report)
-  --max-steps N       at most N effects added (default 6)
-  --generate-open-loop CSV  instead: write a synthetic open-loop record (the grey-box
-                      model at its priors with rotor reaction on both motors, 2048/4096-count
-                      encoders) of --duration S for tools/aero bench
-
-Effect search (the method of issue 6):
-
-Fits the declared model to measured data, tests its residuals, traces what is left to a
-library of candidate effects, adds the significant ones and reports the error before/after.
-
-  --input CSV         columns t,v0,v1,pitch,yaw[,pitch_rate,yaw_rate] (s, V, rad, rad/s;
-                      v0 pitch motor, v1 yaw motor, signs of thesis sec. 4). A recorder log
-                      is read through its CSV export: tools/aero export LOG > run.csv
-  --out DIR           report.json, report.md, *.png, corrected_model.pbtxt (simulate it:
-                      sysid::load_identified_plant), design_model.pbtxt (linear A, B for a
-                      controller's design_model)
-  --model M           linear (Eq. 156, default) | nonlinear (Eq. 18-19) | FILE.pbtxt
-  --resample HZ       resample non-uniform data to HZ (otherwise bad timing is an error)
-  --est-fraction F    first fraction of the record for estimation (default 0.6)
-  --smooth-window S   Savitzky-Golay window [s] for the derivatives (default 0.2)
-  --sim-horizon S     restart the free-run simulation every S seconds (default 0: never)
-  --alpha A           family-wise significance level (default 0.01, Bonferroni)
-  --max-steps N       at most N effects added (default 6)
-  --oe-horizon S      output-error refinement over segments of S seconds (default 10)
-  --equation-error-only  no output-error refinement (faster; weaker on short records)
-  --no-plots          skip the PNGs (gnuplot)
+                      rotor0_speed,rotor1_speed; a file with t and rotor speeds only is merged
+                      into the record with its time base. The first record is the primary one.
+                      :hold=pitch says that joint was locked (otherwise a missing axis is
+                      chosen held or free by the declared model's fit, and said). A recorder
+                      log is read through its CSV export: tools/aero export LOG > run.csv
+  --input CSV         one --record
+  --out DIR           report.json, report.md, fit.png, identified.pbtxt, model.pbtxt (the
+                      final model: tools/aero run --plant DIR/model.pbtxt flies it),
+                      design_model.pbtxt (its linear design model)
+  --model M           the declared model: nonlinear (Eq. 18-19, default) | linear (Eq. 156,
+                      quanser.pbtxt) | FILE.pbtxt (any plant model, an identified one too)
+  --search S          auto (default: free-run for a nonlinear model, equation-error for a
+                      linear one) | free-run | equation-error
+  --parts A,B,...     try only these parts ("motor_lag v1,stribeck_friction yaw")
+  --est-fraction F    estimation share of each record (default 0.6; moved by excitation)
+  --max-steps N       at most N parts added (default 6)
+  --no-leave-one-out  do not refit without each closed-loop record
+  --no-plots          skip fit.png (gnuplot)
+  --baseline FILE     instead: what changed against FILE (an identified model.pbtxt) in the
+                      new records: the values and parts that moved beyond their uncertainty
   --config-dir DIR    where plant/*.pbtxt live (default: the source tree's deploy/config)
 
   --generate CSV      instead: write a synthetic closed-loop experiment (cascade P-PI of
-                      deploy/config, PRBS dither, 2048/4096-count encoders, disturbance) to CSV
-  --truth FILE        its plant: a PlantConfig (nonlinear, or linear A, B with effects;
-                      default plant/linear.pbtxt, Eq. 158)
-  --duration S        its length (default 120 s); --seed N its random seed (default 1)
-  --pitch-range R     its setpoints are uniform in ±R rad (default 0.8)
+                      deploy/config, PRBS dither, 2048/4096-count encoders, disturbance)
+  --generate-open-loop CSV  instead: a synthetic open-loop record (voltage steps)
+  --truth FILE        their plant (default: plant/linear.pbtxt closed loop; the thesis'
+                      nonlinear model with rotor reaction on both motors open loop)
+  --duration S        their length (default 120 s); --seed N their random seed (default 1)
+  --pitch-range R     closed loop: set-points uniform in ±R rad (default 0.8)
 exit: 0 done, 1 failure (bad data, unreadable file), 2 bad usage
 )";
 
@@ -80,242 +67,242 @@ exit: 0 done, 1 failure (bad data, unreadable file), 2 bad usage
   std::exit(2);
 }
 
-double number(const char* flag, const char* value) {
+double number(const std::string& flag, const char* value) {
   char* end = nullptr;
   const double v = std::strtod(value, &end);
-  if (end == value || *end != '\0')
-    usage_error(std::string(flag) + " needs a number, not '" + value + "'");
+  if (end == value || *end != '\0' || !std::isfinite(v))
+    usage_error(flag + " needs a number, not '" + value + "'");
   return v;
 }
 
-int run_greybox(const std::vector<std::string>& specs, const std::string& out,
-                const std::string& config_dir, aero::sysid::GreyOptions opt,
-                const std::string& command_line) {
-  try {
-    std::vector<std::string> paths;
-    std::vector<std::string> holds;
-    for (const auto& s : specs) {
-      const auto colon = s.rfind(":hold=");
-      paths.push_back(colon == std::string::npos ? s : s.substr(0, colon));
-      holds.push_back(colon == std::string::npos ? "" : s.substr(colon + 6));
-      if (!holds.back().empty() && holds.back() != "pitch" && holds.back() != "yaw")
-        usage_error("--record " + s + ": hold= must be pitch or yaw");
+std::string show(double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", v);
+  return b;
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t b = 0;
+  while (b <= s.size()) {
+    const std::size_t e = s.find(',', b);
+    const std::string item = s.substr(b, e == std::string::npos ? std::string::npos : e - b);
+    if (!item.empty()) out.push_back(item);
+    if (e == std::string::npos) break;
+    b = e + 1;
+  }
+  return out;
+}
+
+std::vector<aero::sysid::Record> read_records(const std::vector<std::string>& specs) {
+  std::vector<std::string> paths, holds;
+  for (const auto& s : specs) {
+    const auto colon = s.rfind(":hold=");
+    paths.push_back(colon == std::string::npos ? s : s.substr(0, colon));
+    holds.push_back(colon == std::string::npos ? "" : s.substr(colon + 6));
+    if (!holds.back().empty() && holds.back() != "pitch" && holds.back() != "yaw")
+      usage_error("--record " + s + ": hold= must be pitch or yaw");
+  }
+  std::fprintf(stderr, "aero_sysid: reading %zu files\n", paths.size());
+  std::vector<aero::sysid::Record> records = aero::sysid::load_records(paths);
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    for (auto& r : records) {
+      if (r.path != paths[i] || holds[i].empty()) continue;
+      (holds[i] == "pitch" ? r.held.pitch : r.held.yaw) = true;
+      r.notes.push_back(holds[i] + " held (locked) as the command line says");
     }
-    std::fprintf(stderr, "aero_sysid: reading %zu files\n", paths.size());
-    std::vector<aero::sysid::Record> records = aero::sysid::load_records(paths);
-    for (std::size_t i = 0; i < paths.size(); ++i) {
-      for (auto& r : records) {
-        if (r.path != paths[i] || holds[i].empty()) continue;
-        (holds[i] == "pitch" ? r.held.pitch : r.held.yaw) = true;
-        r.notes.push_back(holds[i] + " held (locked) as the command line says");
-      }
-    }
-    const auto declared = aero::config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
-    opt.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
-    opt.fit.progress = opt.progress;
-    const aero::sysid::GreyResult r =
-        aero::sysid::identify_greybox(records, *declared.nonlinear, opt);
-    aero::sysid::write_greybox_report(r, records, out, command_line);
-    const auto& p = r.records.front();
-    const auto show = [](double v) {
-      char b[32];
-      if (!std::isfinite(v)) return std::string("n/a");
-      std::snprintf(b, sizeof b, "%.3f", v);
-      return std::string(b);
-    };
-    std::printf("%s, held-out free-run NRMSE (pitch / yaw) from %s s:\n", p.name.c_str(),
-                show(p.t_split_s).c_str());
-    for (const auto& row : p.rows) {
+  }
+  return records;
+}
+
+// "nonlinear", "linear" or a file: the declared model and its name for the report.
+aero::config::LoadedPlant declared_model(const std::string& spec, const std::string& config_dir) {
+  if (spec == "nonlinear") return aero::config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
+  if (spec == "linear") return aero::config::load_plant(config_dir + "/plant/quanser.pbtxt");
+  return aero::config::load_plant(spec);
+}
+
+void print_result(const aero::sysid::SysidResult& r, const std::string& out) {
+  for (const auto& rec : r.records) {
+    std::printf("%s%s, held-out free-run NRMSE (pitch / yaw) from %s s:\n", rec.name.c_str(),
+                rec.feedback ? " (closed loop)" : "", show(rec.t_split_s).c_str());
+    for (const auto& row : rec.rows) {
       std::printf("  %-18s %s / %s\n", row.name.c_str(), show(row.free_run.pitch).c_str(),
                   show(row.free_run.yaw).c_str());
     }
-    std::printf("effects added:");
-    if (r.effects.empty()) std::printf(" none");
-    for (const auto& e : r.effects) std::printf(" %s;", e.c_str());
-    std::printf("\n%s\n", r.kept_why.c_str());
-    for (const auto& u : r.unexplained) std::printf("unexplained: %s\n", u.text.c_str());
-    for (const auto& rec : r.records) {
-      if (rec.change.detected)
-        std::printf("plant change in %s: %s at %.2f s\n", rec.name.c_str(), rec.change.axis.c_str(),
-                    rec.change.t_s);
+    for (const auto& w : rec.windows) {
+      if (w.what != "step") continue;
+      std::printf("  step %s-%s s:", show(w.t0_s).c_str(), show(w.t1_s).c_str());
+      for (const auto& [name, s] : w.free_run) {
+        std::printf(" %s %s / %s;", name.c_str(), show(s.pitch).c_str(), show(s.yaw).c_str());
+      }
+      std::printf("\n");
     }
-    std::printf("analysis %.2f s; report in %s/report.md, model in %s/model.pbtxt\n", r.seconds,
-                out.c_str(), out.c_str());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "aero_sysid: %s\n", e.what());
-    return 1;
   }
+  std::printf("parts added:");
+  if (r.parts.empty()) std::printf(" none");
+  for (const auto& e : r.parts) std::printf(" %s;", e.c_str());
+  std::printf("\nfinal: %s. %s\n", r.kept_as_given ? "the model as given" : "the identified model",
+              r.kept_why.c_str());
+  for (const auto& u : r.unexplained) std::printf("unexplained: %s\n", u.text.c_str());
+  for (const auto& rec : r.records) {
+    if (rec.change.detected)
+      std::printf("plant change in %s: %s at %.2f s\n", rec.name.c_str(), rec.change.axis.c_str(),
+                  rec.change.t_s);
+  }
+  std::printf("analysis %.2f s; report in %s/report.md, model in %s/model.pbtxt\n", r.seconds,
+              out.c_str(), out.c_str());
+}
+
+int write_record_csv(const aero::sysid::Record& d, const std::string& path) {
+  std::vector<std::vector<double>> rows(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i)
+    rows[i] = {d.t_s[i], d.v0_v[i], d.v1_v[i], d.pitch_rad[i], d.yaw_rad[i]};
+  aero::write_csv(path, {"t", "v0", "v1", "pitch", "yaw"}, rows);
+  std::printf("wrote %s (%zu samples)\n", path.c_str(), d.size());
   return 0;
+}
+
+struct Args {
+  std::vector<std::string> records;
+  std::string out, model = "nonlinear", config_dir = AERO_CONFIG_DIR, generate, truth;
+  std::string generate_open_loop, baseline;
+  aero::sysid::ExperimentConfig exp;
+  aero::sysid::SysidOptions opt;
+  aero::sysid::ReportOptions rep;
+  std::string command_line = "tools/aero sysid";
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) a.command_line += std::string(" ") + argv[i];
+  a.exp.duration_s = 120.0;
+  a.exp.pitch_range_rad = 0.8;
+  for (int i = 1; i < argc; ++i) {
+    const std::string f = argv[i];
+    if (f == "--help" || f == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    }
+    if (f == "--no-plots") {
+      a.rep.plots = false;
+      continue;
+    }
+    if (f == "--no-leave-one-out") {
+      a.opt.leave_one_out = false;
+      continue;
+    }
+    static const char* const kValued[] = {
+        "--input",    "--out",       "--model",        "--config-dir", "--est-fraction",
+        "--max-steps", "--generate", "--truth",        "--duration",   "--seed",
+        "--pitch-range", "--record", "--generate-open-loop", "--search", "--parts", "--baseline"};
+    bool known = false;
+    for (const char* k : kValued) known = known || f == k;
+    if (!known) usage_error("unknown option " + f);
+    if (i + 1 >= argc) usage_error(f + " needs a value");
+    const char* v = argv[++i];
+    if (f == "--record" || f == "--input") {
+      a.records.push_back(v);
+    } else if (f == "--generate-open-loop") {
+      a.generate_open_loop = v;
+    } else if (f == "--out") {
+      a.out = v;
+    } else if (f == "--model") {
+      a.model = v;
+    } else if (f == "--generate") {
+      a.generate = v;
+    } else if (f == "--truth") {
+      a.truth = v;
+    } else if (f == "--baseline") {
+      a.baseline = v;
+    } else if (f == "--duration") {
+      a.exp.duration_s = number(f, v);
+      if (!(a.exp.duration_s >= 10.0 && a.exp.duration_s <= 3600.0))
+        usage_error("--duration must be 10 to 3600 s");
+    } else if (f == "--seed") {
+      a.exp.seed = static_cast<std::uint64_t>(number(f, v));
+    } else if (f == "--pitch-range") {
+      a.exp.pitch_range_rad = number(f, v);
+      if (!(a.exp.pitch_range_rad > 0.0 && a.exp.pitch_range_rad < 1.05))
+        usage_error("--pitch-range must be in (0, 1.05) rad (the pitch stops)");
+    } else if (f == "--config-dir") {
+      a.config_dir = v;
+    } else if (f == "--est-fraction") {
+      a.opt.est_fraction = number(f, v);
+      if (!(a.opt.est_fraction > 0.1 && a.opt.est_fraction < 0.95))
+        usage_error("--est-fraction must be in (0.1, 0.95)");
+    } else if (f == "--max-steps") {
+      const double n = number(f, v);
+      if (!(n >= 0.0 && n <= 20.0) || n != std::floor(n)) usage_error("--max-steps must be 0 to 20");
+      a.opt.max_steps = static_cast<int>(n);
+    } else if (f == "--search") {
+      const std::string s = v;
+      if (s == "auto") a.opt.search = aero::sysid::SearchStrategy::kAuto;
+      else if (s == "free-run") a.opt.search = aero::sysid::SearchStrategy::kFreeRun;
+      else if (s == "equation-error") a.opt.search = aero::sysid::SearchStrategy::kEquationError;
+      else usage_error("--search must be auto, free-run or equation-error, not '" + s + "'");
+    } else if (f == "--parts") {
+      a.opt.library = split_list(v);
+    }
+  }
+  return a;
+}
+
+int generate(const Args& a) {
+  if (!a.generate_open_loop.empty()) {
+    aero::PlantParams truth = a.truth.empty()
+                                  ? aero::config::load_plant(a.config_dir + "/plant/nonlinear.pbtxt").params
+                                  : aero::config::load_plant(a.truth).params;
+    if (a.truth.empty()) {
+      for (int m = 0; m < 2; ++m) {
+        aero::set_part(truth, "motor_lag", m, {{"time_constant_s", 0.1}});
+        aero::set_part(truth, "rotor_reaction", m, {{"inertia_kg_m2", 2e-5}});
+      }
+    }
+    aero::sysid::OpenLoopConfig c;
+    c.duration_s = a.exp.duration_s;
+    c.seed = a.exp.seed;
+    return write_record_csv(aero::sysid::open_loop_record(truth, c), a.generate_open_loop);
+  }
+  const std::string path = a.truth.empty() ? a.config_dir + "/plant/linear.pbtxt" : a.truth;
+  const auto lp = aero::config::load_plant(path);
+  auto controller = aero::make_controller(
+      aero::load_controller_config(a.config_dir + "/controllers/cascade.pbtxt"), a.config_dir);
+  std::fprintf(stderr, "aero_sysid: simulating %.0f s of closed loop on %s...\n",
+               a.exp.duration_s, path.c_str());
+  return write_record_csv(aero::sysid::closed_loop_record(lp.params, *controller, a.exp),
+                          a.generate);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string input, out, model = "linear", config_dir = AERO_CONFIG_DIR, generate, truth;
-  std::string generate_open_loop;
-  std::vector<std::string> records;
-  aero::sysid::GreyOptions grey;
-  std::string command_line = "tools/aero sysid";
-  for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
-  aero::sysid::ExperimentConfig exp;
-  exp.duration_s = 120.0;
-  exp.pitch_range_rad = 0.8;
-  aero::sysid::LoadOptions load;
-  aero::sysid::SysidOptions opt;
-  aero::sysid::ReportOptions rep;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
-    if (a == "--equation-error-only") {
-      opt.output_error = false;
-      continue;
-    }
-    if (a == "--no-plots") {
-      rep.plots = false;
-      continue;
-    }
-    static const char* const kValued[] = {
-        "--input",         "--out",         "--model",
-        "--config-dir",    "--resample",    "--est-fraction",
-        "--smooth-window", "--sim-horizon", "--oe-horizon",
-        "--alpha",         "--max-steps",   "--generate",
-        "--truth",         "--duration",    "--seed",
-        "--pitch-range",   "--record",      "--generate-open-loop"};
-    bool known = false;
-    for (const char* k : kValued) known = known || a == k;
-    if (!known) usage_error("unknown option " + a);
-    if (i + 1 >= argc) usage_error(a + " needs a value");
-    const char* v = argv[++i];
-    if (a == "--record")
-      records.push_back(v);
-    else if (a == "--generate-open-loop")
-      generate_open_loop = v;
-    else if (a == "--input")
-      input = v;
-    else if (a == "--out")
-      out = v;
-    else if (a == "--model")
-      model = v;
-    else if (a == "--generate")
-      generate = v;
-    else if (a == "--truth")
-      truth = v;
-    else if (a == "--duration")
-      exp.duration_s = number("--duration", v);
-    else if (a == "--seed")
-      exp.seed = static_cast<std::uint64_t>(number("--seed", v));
-    else if (a == "--pitch-range")
-      exp.pitch_range_rad = number("--pitch-range", v);
-    else if (a == "--config-dir")
-      config_dir = v;
-    else if (a == "--resample")
-      load.resample_hz = number("--resample", v);
-    else if (a == "--est-fraction")
-      opt.est_fraction = number("--est-fraction", v);
-    else if (a == "--smooth-window")
-      opt.smooth_window_s = number("--smooth-window", v);
-    else if (a == "--sim-horizon")
-      opt.sim_horizon_s = number("--sim-horizon", v);
-    else if (a == "--oe-horizon")
-      opt.oe_horizon_s = number("--oe-horizon", v);
-    else if (a == "--alpha")
-      opt.alpha = number("--alpha", v);
-    else if (a == "--max-steps")
-      opt.max_steps = static_cast<int>(number("--max-steps", v));
-    else
-      usage_error("unknown option " + a);
-  }
-  if (!generate_open_loop.empty()) {
-    try {
-      const auto lp = aero::config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
-      aero::sysid::GreyBoxParams truth_p = aero::sysid::thesis_prior(*lp.nonlinear);
-      aero::sysid::add_effect(truth_p, {"rotor_reaction", 0});
-      aero::sysid::add_effect(truth_p, {"rotor_reaction", 1});
-      aero::sysid::OpenLoopConfig c;
-      c.duration_s = exp.duration_s;
-      c.seed = exp.seed;
-      const aero::sysid::Record d = aero::sysid::generate_open_loop(truth_p, c);
-      std::vector<std::vector<double>> rows(d.size());
-      for (std::size_t i = 0; i < d.size(); ++i)
-        rows[i] = {d.t_s[i], d.v0_v[i], d.v1_v[i], d.pitch_rad[i], d.yaw_rad[i]};
-      aero::write_csv(generate_open_loop, {"t", "v0", "v1", "pitch", "yaw"}, rows);
-      std::printf("wrote %s (%zu samples)\n", generate_open_loop.c_str(), d.size());
-      return 0;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "aero_sysid: %s\n", e.what());
-      return 1;
-    }
-  }
-  if (!records.empty()) {
-    if (out.empty()) usage_error("--out is required");
-    if (!input.empty()) usage_error("--record and --input do not mix");
-    grey.est_fraction = opt.est_fraction;
-    grey.max_steps = opt.max_steps;
-    if (!(grey.est_fraction > 0.1 && grey.est_fraction < 0.95))
-      usage_error("--est-fraction must be in (0.1, 0.95)");
-    return run_greybox(records, out, config_dir, grey, command_line);
-  }
-  if (!generate.empty()) {
-    try {
-      const std::string path = truth.empty() ? config_dir + "/plant/linear.pbtxt" : truth;
-      const auto lp = aero::config::load_plant(path);
-      auto controller = aero::make_controller(
-          aero::load_controller_config(config_dir + "/controllers/cascade.pbtxt"), config_dir);
-      std::fprintf(stderr, "aero_sysid: simulating %.0f s of closed loop on %s...\n",
-                   exp.duration_s, path.c_str());
-      const aero::sysid::IdData d =
-          lp.nonlinear ? aero::sysid::generate_experiment(lp.model, *controller, exp)
-                       : aero::sysid::generate_experiment(
-                             aero::sysid::load_identified_plant(path).params, *controller, exp);
-      std::vector<std::vector<double>> rows(d.size());
-      for (std::size_t i = 0; i < d.size(); ++i) {
-        rows[i] = {d.t_s[i], d.v0_v[i], d.v1_v[i], d.pitch_rad[i], d.yaw_rad[i]};
-      }
-      aero::write_csv(generate, {"t", "v0", "v1", "pitch", "yaw"}, rows);
-      std::printf("wrote %s (%zu samples)\n", generate.c_str(), d.size());
-      return 0;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "aero_sysid: %s\n", e.what());
-      return 1;
-    }
-  }
-  if (input.empty() || out.empty()) usage_error("--input and --out are required");
-  if (!(opt.est_fraction > 0.1 && opt.est_fraction < 0.95))
-    usage_error("--est-fraction must be in (0.1, 0.95)");
-  if (load.resample_hz < 0.0) usage_error("--resample must be > 0");
-  if (!(opt.smooth_window_s > 0.0)) usage_error("--smooth-window must be > 0");
-  const auto dot = input.rfind('.');
-  if (dot == std::string::npos || input.substr(dot) != ".csv") {
-    std::fprintf(stderr,
-                 "aero_sysid: %s is not a .csv; for a recorder log, export it first: "
-                 "tools/aero export LOG > run.csv\n",
-                 input.c_str());
-    return 1;
-  }
+  Args a = parse(argc, argv);
   try {
-    std::fprintf(stderr, "aero_sysid: reading %s\n", input.c_str());
-    const aero::sysid::IdData data = aero::sysid::load_id_csv(input, load);
-    const aero::sysid::DeclaredModel declared = aero::sysid::declared_model(model, config_dir);
-    std::fprintf(stderr, "aero_sysid: %zu samples at %.1f Hz; identifying (model %s)...\n",
-                 data.size(), 1.0 / data.period_s, declared.name.c_str());
-    const aero::sysid::SysidResult r = aero::sysid::identify(data, declared, opt);
-    aero::sysid::write_report(r, out, rep);
-    std::printf("baseline  sim NRMSE pitch %.4f yaw %.4f   pred NRMSE pitch %.4f yaw %.4f\n",
-                r.baseline.sim_nrmse.pitch, r.baseline.sim_nrmse.yaw, r.baseline.pred_nrmse.pitch,
-                r.baseline.pred_nrmse.yaw);
-    for (const auto& st : r.steps) {
-      std::printf("+ %-18s %-5s explains %5.1f%%  p %.2g  -> sim NRMSE pitch %.4f yaw %.4f\n",
-                  st.effect.name.c_str(), st.effect.axis.c_str(), 100.0 * st.score.explained,
-                  st.score.p, st.after.sim_nrmse.pitch, st.after.sim_nrmse.yaw);
+    if (!a.generate.empty() || !a.generate_open_loop.empty()) return generate(a);
+    if (a.records.empty()) usage_error("--record (or --input) is required");
+    std::vector<aero::sysid::Record> records = read_records(a.records);
+    const auto progress = [](const std::string& line) {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    };
+    if (!a.baseline.empty()) {
+      const aero::config::LoadedPlant base = aero::config::load_plant(a.baseline);
+      aero::sysid::ChangeOptions co;
+      co.progress = progress;
+      const aero::sysid::ChangeResult c = aero::sysid::what_changed(records, base.params, base.uncertainty, co);
+      std::printf("%s", aero::sysid::change_text(c, a.baseline).c_str());
+      if (!a.out.empty()) aero::sysid::write_change_report(c, a.baseline, a.out, a.command_line);
+      return 0;
     }
-    std::printf("final     sim NRMSE pitch %.4f yaw %.4f   pred NRMSE pitch %.4f yaw %.4f\n",
-                r.final.sim_nrmse.pitch, r.final.sim_nrmse.yaw, r.final.pred_nrmse.pitch,
-                r.final.pred_nrmse.yaw);
-    if (!r.unexplained.empty()) std::printf("unexplained: %s\n", r.unexplained.c_str());
-    std::printf("analysis %.2f s; report in %s/report.json\n", r.seconds, out.c_str());
+    if (a.out.empty()) usage_error("--out is required");
+    const aero::config::LoadedPlant declared = declared_model(a.model, a.config_dir);
+    a.opt.progress = progress;
+    a.opt.fit.progress = progress;
+    const aero::sysid::SysidResult r =
+        aero::sysid::identify(records, declared.params, a.model, a.opt);
+    aero::sysid::write_report(r, records, a.out, a.command_line, a.rep);
+    print_result(r, a.out);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "aero_sysid: %s\n", e.what());
     return 1;

@@ -252,7 +252,7 @@ int main(int argc, char** argv) {
     for (const Case& cs : cases) {
       const auto plant = config::load_plant(config_dir + "/" + cs.plant_file);
       const Scenario scenario = config::load_scenario(config_dir + "/" + cs.scenario_file);
-      const PlantSimulator sim(plant.model, integration_substeps(scenario.period_s));
+      const PlantSimulator sim(plant.model, scenario.period_s);
       if (with_bound) {
         // The bound is on the plant itself: no sensors, no estimator. A nonlinear case starts
         // each segment from the bound of its linear twin.
@@ -261,8 +261,8 @@ int main(int argc, char** argv) {
           std::string twin = cs.plant_file;
           twin.replace(twin.find("nonlinear"), 9, "linear");
           const auto seed_plant = config::load_plant(config_dir + "/" + twin);
-          seed = bound_seed_from(std::make_shared<PlantSimulator>(
-                                     seed_plant.model, integration_substeps(scenario.period_s)),
+          seed = bound_seed_from(std::make_shared<PlantSimulator>(seed_plant.model,
+                                                                   scenario.period_s),
                                  scenario.period_s, BoundOptions{});
         }
         std::cerr << "bound on " << cs.name() << " ... " << std::flush;
