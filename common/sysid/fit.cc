@@ -120,8 +120,8 @@ Residuals residuals(const PlantParams& p, const std::vector<FitSet>& sets, bool 
       if (end <= start + 1) continue;
       ModelState own = rest_state(r);
       simulate_sampled(model, r, 0, start, rest_state(r), start, o.max_step_s, &own);
-      t = simulate_sampled(model, r, start, end, measured_state(r, start, own), stride,
-                           o.max_step_s);
+      t = runs(model, r, start, end, measured_state(r, start, own), stride, s.horizon_s,
+               o.max_step_s);
     } else {
       t = runs(model, r, 0, end, rest_state(r), stride, s.horizon_s, o.max_step_s);
     }

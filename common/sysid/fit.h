@@ -60,8 +60,9 @@ FitResult fit_model(const PlantParams& start, const PlantParams& declared,
                     const std::vector<FitSet>& sets, const FitOptions& options,
                     const std::vector<double>& n_eff = {});
 
-// Each channel's error over the estimation parts or over the validation parts (free run from
-// the measured state at est_end, the model's own state where nothing is measured).
+// Each channel's error over the estimation parts or over the validation parts (from the
+// measured state at est_end, the model's own state where nothing is measured; in runs of the
+// set's horizon when it has one).
 struct ChannelError {
   const Record* record = nullptr;
   int kind = 0;  // 0 pitch, 1 yaw, 2 rotor 0, 3 rotor 1

@@ -155,12 +155,16 @@ std::vector<std::string> verdicts(const RecordReport& rep, const SysidOptions& o
 
 bool is_feedback(const Record& r) {
   if (!r.has_inputs() || r.size() < 10) return false;
-  std::size_t changes = 0;
+  // An open-loop record's voltages step a handful of times; a controller's move in a good
+  // share of its periods once it has begun (a PD law on quantised angles holds between
+  // encoder counts: a third of them, measured on the AERO's).
+  std::size_t first = 0, changes = 0;
   for (std::size_t i = 1; i < r.size(); ++i) {
-    if (std::abs(r.v0_v[i] - r.v0_v[i - 1]) > 1e-3 || std::abs(r.v1_v[i] - r.v1_v[i - 1]) > 1e-3)
-      ++changes;
+    if (std::abs(r.v0_v[i] - r.v0_v[i - 1]) > 1e-3 || std::abs(r.v1_v[i] - r.v1_v[i - 1]) > 1e-3) {
+      if (changes++ == 0) first = i;
+    }
   }
-  return changes > r.size() / 2;
+  return changes > 0 && changes > (r.size() - first) / 20;
 }
 
 SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
@@ -236,39 +240,7 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
   res.identified = fit.params;
   res.params = param_reports(fit, fit.params);
 
-  // 4. Never worse than the model as given: the mean over the records of both axes' held-out
-  // free-run NRMSE (the held-out part is used here, so the final numbers are a check that the
-  // model is no worse, not an unbiased estimate of how much better it is).
-  double sum_fit = 0.0, sum_given = 0.0;
-  int n = 0;
-  std::ostringstream why;
-  why << "held-out free-run NRMSE, mean of both axes:";
-  for (std::size_t k = 0; k < records.size(); ++k) {
-    const Record& r = records[k];
-    const std::size_t b = sets[k].est_end;
-    if (b + 2 >= r.size()) continue;
-    const double f = free_run_nrmse(r, b, r.size(), Predictor::kModel, &res.identified).mean();
-    const double g = free_run_nrmse(r, b, r.size(), Predictor::kModel, &declared).mean();
-    if (!std::isfinite(f) || !std::isfinite(g)) continue;
-    sum_fit += f, sum_given += g, ++n;
-    why << " " << r.name << " " << fmt(f) << " (as given " << fmt(g) << ");";
-  }
-  res.guard_identified = n > 0 ? sum_fit / n : kNotComputed;
-  res.guard_as_given = n > 0 ? sum_given / n : kNotComputed;
-  why << " over the records: identified " << fmt(res.guard_identified) << ", as given "
-      << fmt(res.guard_as_given) << ": ";
-  if (n == 0 || res.guard_identified <= res.guard_as_given) {
-    res.written = res.identified;
-    why << (n == 0 ? "no held-out part to judge by; the identified model is kept"
-                   : "the identified model is kept (no worse than the model as given)");
-  } else {
-    res.written = declared;
-    res.kept_as_given = true;
-    why << "the model as given is kept (the identified one predicts the held-out parts worse)";
-  }
-  res.kept_why = why.str();
-
-  // 5. Closed-loop records left out in turn: the chosen structure refitted on the others.
+  // 4. Closed-loop records left out in turn: the chosen structure refitted on the others.
   std::vector<std::pair<std::size_t, PlantParams>> left_out;
   if (o.leave_one_out && records.size() > 1) {
     for (std::size_t k = 0; k < records.size(); ++k) {
@@ -283,6 +255,52 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
       left_out.push_back({k, fit_model(res.identified, declared, others, lo).params});
     }
   }
+  const auto left_out_model = [&](std::size_t k) -> const PlantParams* {
+    for (const auto& [j, p] : left_out) {
+      if (j == k) return &p;
+    }
+    return nullptr;
+  };
+
+  // 5. Never worse than the model as given: the mean over the records of both axes' free-run
+  // NRMSE on data the fit has not seen: an open-loop record's held-out part, a closed-loop
+  // record's step from the fit without it (its held-out part is the hold, where the rig barely
+  // moves). The held-out parts are used here, so the final numbers are a check that the model
+  // is no worse, not an unbiased estimate of how much better it is.
+  double sum_fit = 0.0, sum_given = 0.0;
+  int n = 0;
+  std::ostringstream why;
+  why << "free-run NRMSE on unseen data, mean of both axes:";
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    const Record& r = records[k];
+    std::size_t b = sets[k].est_end, e = r.size();
+    const PlantParams* fitted = &res.identified;
+    std::string what = "held out";
+    if (const PlantParams* p = left_out_model(k)) {
+      const Segment w = step_window(r, o.step_window_s);
+      if (w.end > w.begin + 2) b = w.begin, e = w.end, fitted = p, what = "step, left out";
+    }
+    if (b + 2 >= e) continue;
+    const double f = free_run_nrmse(r, b, e, Predictor::kModel, fitted).mean();
+    const double g = free_run_nrmse(r, b, e, Predictor::kModel, &declared).mean();
+    if (!std::isfinite(f) || !std::isfinite(g)) continue;
+    sum_fit += f, sum_given += g, ++n;
+    why << " " << r.name << " (" << what << ") " << fmt(f) << " (as given " << fmt(g) << ");";
+  }
+  res.guard_identified = n > 0 ? sum_fit / n : kNotComputed;
+  res.guard_as_given = n > 0 ? sum_given / n : kNotComputed;
+  why << " over the records: identified " << fmt(res.guard_identified) << ", as given "
+      << fmt(res.guard_as_given) << ": ";
+  if (n == 0 || res.guard_identified <= res.guard_as_given) {
+    res.written = res.identified;
+    why << (n == 0 ? "no unseen data to judge by; the identified model is kept"
+                   : "the identified model is kept (no worse than the model as given)");
+  } else {
+    res.written = declared;
+    res.kept_as_given = true;
+    why << "the model as given is kept (the identified one predicts unseen data worse)";
+  }
+  res.kept_why = why.str();
 
   // 6. Metrics per record.
   say(o, "sysid: scoring (free run, k-step, windows, residuals)");
@@ -292,9 +310,7 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
     rep.notes = r.notes;
     std::vector<std::pair<std::string, const PlantParams*>> models = {
         {"identified", &res.identified}, {"as_given", &declared}, {"final", &res.written}};
-    for (const auto& [j, p] : left_out) {
-      if (j == k) models.push_back({"left_out", &p});
-    }
+    if (const PlantParams* p = left_out_model(k)) models.push_back({"left_out", p});
     const std::size_t b = sets[k].est_end < r.size() ? sets[k].est_end : 0;
     rep.rows = predictor_rows(r, b, r.size(), models, o);
     if (rep.feedback) {

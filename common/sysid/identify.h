@@ -121,7 +121,8 @@ struct SysidResult {
 SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
                      const std::string& declared_name, const SysidOptions& options);
 
-// Whether a record is a feedback run: its voltages change in most periods.
+// Whether a record is a feedback run: its voltages change in more than one period in 20 once
+// they have begun to (an open-loop record's step a handful of times).
 bool is_feedback(const Record& r);
 
 }  // namespace aero::sysid
