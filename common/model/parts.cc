@@ -79,8 +79,10 @@ const std::vector<PartSpec>& part_catalogue() {
        {{"time_constant_s", "s", 1e-3, 2.0, 0.1}, {"speed_gain_rad_s_v", "rad/s/V", 0.1, 1e3, 18.3}},
        {{"time_constant_s", "s", 1e-3, 2.0, 0.1}, {"speed_gain_rad_s_v", "rad/s/V", 0.1, 1e3, 18.3}}},
       {"rotor_reaction", kMotors, true, false,
-       "the reaction torque J_r ω̇ of a rotor spinning up or down, on the axis its own spins about",
-       "the main rotor's on the yaw, the tail rotor's on the pitch",
+       "a rotor's angular momentum on the body: the reaction J_r ω̇ as it spins up or down, and "
+       "the gyroscopic moment J_r ω Ω as the body turns its axis",
+       "the main rotor's reaction on the yaw and its gyroscopic moment on both axes; the tail "
+       "rotor's reaction on the pitch",
        {{"inertia_kg_m2", "kg m2", 0.0, 1e-2, 0.0}},
        {}},
       {"thrust_inflow", kMotors, true, false,

@@ -187,7 +187,16 @@ PlantModel::Moments PlantModel::rigid_moments(const ModelState& s, const double 
   // the rotor's steady drag (its cross-torque). The tail rotor's axis is parallel to the pitch
   // axis, the main rotor's to the yaw axis when level.
   if (m1.reaction) mo.pitch += m1.rotor_inertia_kg_m2 * dw[1];
-  if (m0.reaction) mo.yaw -= m0.rotor_inertia_kg_m2 * dw[0] * c;
+  if (m0.reaction) {
+    // The main rotor's angular momentum H = J_r ω n (n its axis, up when level) turned by the
+    // body: the body takes −Ω × H, −J_r ω θ̇y sin θ about the pitch axis and +J_r ω θ̇p sin θ
+    // about the yaw axis (the tail rotor's axis is the pitch axis: turning it about yaw acts on
+    // the roll the rig does not have).
+    const double h = m0.rotor_inertia_kg_m2 * e[0] * m0.speed_gain_rad_s_v;
+    mo.yaw -= m0.rotor_inertia_kg_m2 * dw[0] * c;
+    mo.pitch -= h * yaw_rate * sn;
+    mo.yaw += h * pitch_rate * sn;
+  }
   mo.cos_pitch = c;
   return mo;
 }

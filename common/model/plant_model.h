@@ -10,7 +10,10 @@
 //   F_m   = g_m(sign e_m) F(e_m) · max(0, 1 − κ_m a_m sign F)    Eq. 140, thrust_inflow
 //           (a_0 = θ̇p, a_1 = θ̇y: the rotor moving along its axis)
 //   M_p   = F_0 D + g_c1 F(e_1) D + J_r1 ω̇_1 − m_m g sin θ − c θ̇y² sin θ cos θ       Eq. 18
-//   M_y   = [F_1 D − g_c0 F(e_0) D − J_r0 ω̇_0] cos θ                                Eq. 19
+//           − J_r0 ω_0 θ̇y sin θ
+//   M_y   = [F_1 D − g_c0 F(e_0) D − J_r0 ω̇_0] cos θ + J_r0 ω_0 θ̇p sin θ            Eq. 19
+//   (J_r ω̇: rotor_reaction as the rotor spins up and down; J_r0 ω_0 θ̇ sin θ: its gyroscopic
+//   moment as the body turns the main rotor's axis; the tail rotor's axis is the pitch axis)
 //   J_y   = J_y0 cos^n θ                                                            Eq. 144
 // Linear body (Eq. 145-158), unit inertia:
 //   ũ_m   = Q_m(A_m(Z_m(e_m)))   dead zone, asymmetry (negative gain), quadratic thrust

@@ -3,8 +3,11 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 #include <thread>
+#include <cstdio>
+#include <cstdlib>
 
 #include "aero/sysid/metrics.h"
 #include "aero/sysid/simulate.h"
@@ -19,6 +22,21 @@ bool affects(const Candidate& c, int axis) {
   const bool yaw = c.label.size() > 4 && c.label.compare(c.label.size() - 4, 4, " yaw") == 0;
   if (!pitch && !yaw) return true;
   return axis == 0 ? pitch : yaw;
+}
+
+// Where a shape value's cost is searched before its fit (the ranges a rig can have).
+struct ShapeGrid {
+  double lo, hi;
+  bool log;
+  int points;
+};
+const ShapeGrid* shape_grid(const std::string& label) {
+  static const std::map<std::string, ShapeGrid> kGrids = {
+      {"dead_zone", {0.05, 6.0, false, 21}},     {"quadratic_thrust", {-0.02, 0.1, false, 21}},
+      {"thrust_asymmetry", {0.1, 2.5, false, 21}}, {"motor_lag", {0.004, 0.4, true, 21}},
+      {"yaw_inertia_pitch", {-2.0, 4.0, false, 21}}};
+  const auto it = kGrids.find(label.substr(0, label.find(' ')));
+  return it == kGrids.end() ? nullptr : &it->second;
 }
 
 }  // namespace
@@ -226,15 +244,16 @@ std::vector<EeScore> EquationError::screen(const PlantParams& current, const Pla
         if (j < best) best = j, best_d = d;
       }
       start.motor[cand.motor].delay_s = best_d * period_s;
-    } else {
-      // A grid over the part's first value: its equation-error cost is not convex in a dead
-      // zone, a lag or an exponent, and the fit starts from the best point.
+    } else if (const ShapeGrid* g = shape_grid(cand.label)) {
+      // A grid over a shape value (a dead zone, a lag, an exponent, a curvature, an asymmetry):
+      // its equation-error cost is not convex there, and the fit starts from the best point.
       const std::vector<FitParam> fp = fit_params(start, declared);
       for (const FitParam& f : fp) {
         if (f.part != cand.label) continue;
         double best = INFINITY, best_v = f.get(start);
-        for (int g = 0; g <= 8; ++g) {
-          const double v = f.lo + (f.hi - f.lo) * g / 8.0;
+        for (int k = 0; k < g->points; ++k) {
+          const double u = static_cast<double>(k) / (g->points - 1);
+          const double v = g->log ? g->lo * std::pow(g->hi / g->lo, u) : g->lo + u * (g->hi - g->lo);
           PlantParams t = start;
           f.set(t, v);
           const Cost c = cost(t);
@@ -249,6 +268,7 @@ std::vector<EeScore> EquationError::screen(const PlantParams& current, const Pla
     s.candidate = i;
     s.params = fit(start, declared, 6);
     const Cost c1 = cost(s.params);
+    if (std::getenv("AERO_EE_DEBUG")) std::fprintf(stderr, "EE %s: rss0 %g %g rss1 %g %g n %d\n", cand.label.c_str(), c0.rss[0], c0.rss[1], c1.rss[0], c1.rss[1], c1.n[0]);
     double j0 = 0.0, j1 = 0.0;
     int n = 0;
     for (int a = 0; a < 2; ++a) {

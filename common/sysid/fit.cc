@@ -170,6 +170,22 @@ double angle_cost(const std::vector<ChannelError>& e) {
   return s;
 }
 
+double quantisation_floor(const std::vector<FitSet>& sets) {
+  double floor = 0.0;
+  for (const FitSet& s : sets) {
+    const Record& r = *s.record;
+    if (s.est_end + 1 >= r.size()) continue;
+    for (const Channel& c : channels(r)) {
+      if (c.kind >= 2) continue;
+      const CountGrid g = count_grid(r.angle(c.kind));
+      const double counts = g.on_grid ? g.counts_per_rev : (c.kind == 0 ? 2048.0 : 4096.0);
+      const double q = 2.0 * kPi / counts;
+      floor += q * q / 12.0 / (c.scale * c.scale);
+    }
+  }
+  return floor;
+}
+
 double neg2ll(const std::vector<ChannelError>& e, const std::vector<double>& n_eff) {
   if (n_eff.size() != e.size()) throw std::invalid_argument("neg2ll: channel count differs");
   double s = 0.0;

@@ -72,6 +72,10 @@ std::vector<ChannelError> channel_errors(const PlantParams& p, const std::vector
                                          bool validation, const FitOptions& options);
 // Σ mse over the angle channels: the squared NRMSE the metrics are about.
 double angle_cost(const std::vector<ChannelError>& e);
+// What angle_cost over the validation parts cannot go below: each logged angle's encoder
+// quantisation, q²/12 with q one count (of its count grid, or the AERO's 2048/4096 counts per
+// revolution when its readings are not on one), against the channel's spread.
+double quantisation_floor(const std::vector<FitSet>& sets);
 // Σ n_c ln mse_c with the given n_c (twice L's data term).
 double neg2ll(const std::vector<ChannelError>& e, const std::vector<double>& n_eff);
 std::vector<double> n_eff_of(const std::vector<ChannelError>& e);

@@ -28,7 +28,9 @@ Candidate part_candidate(const std::string& name, int axis,
   c.label = part_label({name, axis});
   c.is_on = [name, axis](const PlantParams& p) { return has_part(p, name, axis); };
   c.turn_on = [name, axis, start](PlantParams& p) {
-    if (name == "rotor_reaction" && !p.motor[axis].lag) set_part(p, "motor_lag", axis, {});
+    if (name == "rotor_reaction" && !p.motor[axis].lag) {
+      set_part(p, "motor_lag", axis, {{"time_constant_s", 0.01}});
+    }
     set_part(p, name, axis, start);
   };
   c.delay = name == "input_delay";
@@ -56,6 +58,20 @@ void rigid_body_params(const PlantParams& d, std::vector<FitParam>& out, const P
         [m](const PlantParams& q) { return q.motor[m].cross_torque_gain; },
         [m](PlantParams& q, double v) { q.motor[m].cross_torque_gain = v; }));
   }
+  // The thrust curve's shape (Eq. 140 was measured on another unit with a force gauge): its
+  // quadratic term and its offset (which sets the dead zone), shared by both motors as the
+  // thesis found them; the linear term stays, its scale being each motor's gain.
+  out.push_back(param("thrust.a2_n_per_v2", "N/V2", d.rigid.thrust.a2_n_per_v2,
+                      0.3 * d.rigid.thrust.a2_n_per_v2, 0.0, 5.0 * d.rigid.thrust.a2_n_per_v2,
+                      0.3 * d.rigid.thrust.a2_n_per_v2, 3.0 * d.rigid.thrust.a2_n_per_v2, "",
+                      "Eq. 140 (a regression of force-gauge data: ±30%)",
+                      [](const PlantParams& q) { return q.rigid.thrust.a2_n_per_v2; },
+                      [](PlantParams& q, double v) { q.rigid.thrust.a2_n_per_v2 = v; }));
+  out.push_back(param("thrust.a0_n", "N", d.rigid.thrust.a0_n, 0.3 * std::abs(d.rigid.thrust.a0_n),
+                      3.0 * d.rigid.thrust.a0_n, 0.0, 2.0 * d.rigid.thrust.a0_n, 0.0, "",
+                      "Eq. 140's offset: the dead zone's edge, 2.45 V (±30%)",
+                      [](const PlantParams& q) { return q.rigid.thrust.a0_n; },
+                      [](PlantParams& q, double v) { q.rigid.thrust.a0_n = v; }));
   out.push_back(param("mass_moment_kg_m", "kg m", d.rigid.mass_moment_kg_m,
                       0.2 * d.rigid.mass_moment_kg_m, 0.0005, 0.02, 0.0015, 0.006, "",
                       "Eq. 139 (weights test: ±20%)",
@@ -247,9 +263,12 @@ std::vector<Candidate> candidates(BodyKind body) {
   std::vector<Candidate> out;
   if (body == BodyKind::kRigid) {
     for (int m = 0; m < 2; ++m) {
-      out.push_back(part_candidate("motor_lag", m, {{"time_constant_s", 0.1}}));
-      out.push_back(part_candidate("rotor_reaction", m, {{"inertia_kg_m2", 2e-5}}));
-      out.push_back(part_candidate("thrust_inflow", m, {{"inflow_s_rad", 0.15}}));
+      // Each part starts next to where it does nothing (a lag of 10 ms, no reaction, no inflow,
+      // a breakaway level at the Coulomb one), so the structure with it starts where the
+      // current one is and its fit can only gain.
+      out.push_back(part_candidate("motor_lag", m, {{"time_constant_s", 0.01}}));
+      out.push_back(part_candidate("rotor_reaction", m, {{"inertia_kg_m2", 1e-6}}));
+      out.push_back(part_candidate("thrust_inflow", m, {{"inflow_s_rad", 0.01}}));
       out.push_back(part_candidate("input_delay", m, {{"delay_s", 0.0}}));
     }
     for (int a = 0; a < 2; ++a) {
@@ -257,7 +276,7 @@ std::vector<Candidate> candidates(BodyKind body) {
       c.label = part_label({"stribeck_friction", a});
       c.is_on = [a](const PlantParams& p) { return p.friction[a].breakaway > 0.0; };
       c.turn_on = [a](PlantParams& p) {
-        p.friction[a].breakaway = 2.0 * std::max(p.friction[a].coulomb, 1e-4);
+        p.friction[a].breakaway = 1.05 * std::max(p.friction[a].coulomb, 1e-4);
         p.friction[a].stribeck_velocity_rad_s = 0.3;
       };
       out.push_back(c);

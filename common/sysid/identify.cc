@@ -239,6 +239,14 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
   const FitResult fit = fit_model(found.fit.params, declared, sets, final_fit);
   res.identified = fit.params;
   res.params = param_reports(fit, fit.params);
+  // The declared structure on the same data, for the error before the parts were added.
+  if (res.parts.empty()) {
+    res.refitted = res.identified;
+  } else {
+    FitOptions before = quiet;
+    before.posterior = false;
+    res.refitted = fit_model(start.params, declared, sets, before).params;
+  }
 
   // 4. Closed-loop records left out in turn: the chosen structure refitted on the others.
   std::vector<std::pair<std::size_t, PlantParams>> left_out;
@@ -309,7 +317,8 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
     RecordReport& rep = res.records[k];
     rep.notes = r.notes;
     std::vector<std::pair<std::string, const PlantParams*>> models = {
-        {"identified", &res.identified}, {"as_given", &declared}, {"final", &res.written}};
+        {"identified", &res.identified}, {"refitted", &res.refitted}, {"as_given", &declared},
+        {"final", &res.written}};
     if (const PlantParams* p = left_out_model(k)) models.push_back({"left_out", p});
     const std::size_t b = sets[k].est_end < r.size() ? sets[k].est_end : 0;
     rep.rows = predictor_rows(r, b, r.size(), models, o);

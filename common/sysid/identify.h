@@ -44,7 +44,7 @@ struct SysidOptions {
   int selection_max_iterations = 30;
   // The selection's free runs: one RK4 step over up to this much time where the inputs are
   // constant; the final fit and the metrics use the model's 2 ms.
-  double selection_step_s = 0.004;
+  double selection_step_s = 0.002;
   double min_validation_gain = 0.05;  // share of the validation cost a part must remove
   double unexplained_nrmse = 0.05;    // k-step (0.5 s) residual share above which it is said
   double closed_loop_horizon_s = 5.0;
@@ -72,7 +72,9 @@ struct PartDecision {
 };
 
 struct PredictorRow {
-  std::string name;  // identified | as_given | hold | constant_velocity | final | left_out
+  // identified | refitted (the declared structure fitted: the error before) | as_given |
+  // final | left_out | hold | constant_velocity
+  std::string name;
   AxisScore free_run;
   std::vector<AxisScore> k_step;  // per horizon
 };
@@ -107,6 +109,7 @@ struct SysidResult {
   std::vector<std::string> parts;  // added by the search
   std::vector<Unexplained> unexplained;
   PlantParams declared, identified, written;  // written: what model.pbtxt holds (final)
+  PlantParams refitted;  // the declared structure, fitted on the same data: the error "before"
   bool kept_as_given = false;
   std::string kept_why;
   double guard_identified = kNotComputed, guard_as_given = kNotComputed;  // the means compared

@@ -208,14 +208,26 @@ Split validation_split(const Record& r, double fraction) {
   why.precision(4);
   why << "the first " << fraction * 100.0 << "% of the time (" << r.t_s[split] << " s)";
   if (!excited(r, events, split, n)) {
+    // The record's motion ends before the fraction (a coast-down that stops): the fraction of
+    // the span from the first input change to the last motion instead, so both parts hold some
+    // of the coast-down. With no motion after the last input change: back to it.
     std::size_t back = 0;
     for (std::size_t ev : events) {
       if (ev < split) back = ev;
     }
+    const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(0.1 / r.period_s));
+    std::size_t last = split;
+    while (last > back + step && !excited(r, events, last, n)) last -= step;
+    const std::size_t first = events.empty() ? 0 : events.front();
+    std::size_t at = back;
+    if (last > back + step && last > first) {
+      at = first + static_cast<std::size_t>(fraction * static_cast<double>(last - first));
+      at = std::max(at, std::min(back + step, last));
+    }
     why << " would leave a validation part without excitation (a static hold): moved back to "
-           "the last input change, "
-        << r.t_s[back] << " s";
-    split = back;
+        << (at == back ? "the last input change, " : "the same share of the motion, ") << r.t_s[at]
+        << " s";
+    split = at;
   } else {
     bool input_before = false;
     for (std::size_t ev : events) input_before |= ev < split;

@@ -49,9 +49,10 @@ std::vector<Segment> transient_segments(const Record& r);
 Segment step_window(const Record& r, double length_s);
 
 // Where the estimation part of a record ends: the requested fraction of its time, moved back
-// to the last input change before it when the validation part would hold no excitation (no
-// input change and less than 10 encoder counts of motion on every logged axis), or forward
-// when the estimation part would hold no input change.
+// when the validation part would hold no excitation (no input change and less than 10 encoder
+// counts of motion on every logged axis) to the latest point that leaves it some (a
+// coast-down's end), at most to the last input change; or forward when the estimation part
+// would hold no input change.
 struct Split {
   std::size_t index = 0;
   std::string why;

@@ -31,11 +31,22 @@ struct Search {
   FitOptions coarse, cand, converge;
   std::vector<double> neff;
   double n_total = 0.0;
+  double floor = 0.0;  // the validation cost no model can go below (encoder quantisation)
   int max_delay = 1;
   double period_s = 0.002;
 
+  // The same records split the other way round (the estimation share of the validation's):
+  // a part that predicts its validation part by chance, fitting a disturbance's phase, does
+  // not predict this one's as well.
+  std::vector<FitSet> sel2;
+  double floor2 = 0.0;
+
   Search(const PlantParams& d, const std::vector<FitSet>& s, const SysidOptions& opt)
       : declared(d), sel(s), o(opt) {
+    for (const FitSet& f : sel) {
+      sel2.push_back({f.record, validation_split(*f.record, 1.0 - o.est_fraction).index, f.horizon_s});
+    }
+    floor2 = quantisation_floor(sel2);
     coarse = o.fit;
     coarse.progress = nullptr;
     coarse.max_step_s = o.selection_step_s;
@@ -44,10 +55,17 @@ struct Search {
     converge = cand;
     converge.max_iterations = o.selection_max_iterations;
     period_s = sel.front().record->period_s;
+    floor = quantisation_floor(sel);
     max_delay = std::max(1, static_cast<int>(std::lround(o.max_delay_s / period_s)));
   }
   double ll(const PlantParams& p) const { return neg2ll(channel_errors(p, sel, false, coarse), neff); }
   double val(const PlantParams& p) const { return angle_cost(channel_errors(p, sel, true, coarse)); }
+  double val2(const PlantParams& p) const {
+    return angle_cost(channel_errors(p, sel2, true, coarse));
+  }
+  FitResult fit2(const PlantParams& start) const {
+    return fit_model(start, declared, sel2, converge);
+  }
   FitResult fit(const PlantParams& start, const FitOptions& fo) const {
     return fit_model(start, declared, sel, fo, neff);
   }
@@ -89,8 +107,15 @@ struct Search {
 
   // A candidate's fit; a delay is searched again over the grid with the refitted values (the
   // fit may have absorbed part of it) and refitted, until it stays.
-  FitResult fit_candidate(const PlantParams& start, const Candidate& c, const FitOptions& fo) const {
-    FitResult f = fit(start, fo);
+  // First the new values alone (the others held where the current fit has them), then all:
+  // a part that starts where it does nothing can then only gain, and the values it competes
+  // with move once it has found its own.
+  FitResult fit_candidate(const PlantParams& current, const PlantParams& start, const Candidate& c,
+                          const FitOptions& fo) const {
+    FitOptions alone = fo;
+    alone.max_iterations = 3;
+    for (const FitParam& q : fit_params(current, declared)) alone.fixed.push_back(q.name);
+    FitResult f = fit(fit(start, alone).params, fo);
     for (int pass = 0; pass < 3 && c.delay; ++pass) {
       PlantParams again = f.params;
       again.motor[c.motor].delay_s = best_delay(again, c.motor) * period_s;
@@ -98,6 +123,31 @@ struct Search {
       f = fit(again, fo);
     }
     return f;
+  }
+
+  // How far the part's main value is from where the part does nothing, in its posterior σ: a
+  // part whose value the data cannot tell from doing nothing is not one the rig has.
+  double effect_sigmas(const FitResult& f, const Candidate& c) const {
+    FitOptions at = cand;
+    at.max_iterations = 0;
+    at.posterior = true;
+    const FitResult post = fit_model(f.params, declared, sel, at, neff);
+    for (std::size_t i = 0; i < post.free.size(); ++i) {
+      const FitParam& q = post.free[i];
+      if (q.part != c.label) continue;
+      const double v = q.get(post.params);
+      double neutral = 0.0;
+      if (c.label.rfind("stribeck_friction", 0) == 0) {
+        neutral = post.params.friction[c.label.find("yaw") != std::string::npos ? 1 : 0].coulomb;
+      } else if (c.label.rfind("thrust_asymmetry", 0) == 0) {
+        neutral = post.params.body == BodyKind::kRigid
+                      ? post.params.motor[c.motor].thrust_gain_positive
+                      : 1.0;
+      }
+      const double sd = post.posterior_sd[i];
+      return sd > 0.0 ? std::abs(v - neutral) / sd : INFINITY;
+    }
+    return INFINITY;  // a delay: its profile decided
   }
 
   std::vector<std::string> implausible(const FitResult& f, const Candidate& c) const {
@@ -131,6 +181,11 @@ PartDecision judge(const Search& s, const Candidate& c, const FitResult& f, int 
   } else if (!(val < (1.0 - s.o.min_validation_gain) * cur_val)) {
     d.why = "validation cost does not fall by " + fmt(s.o.min_validation_gain * 100.0) + "% (" +
             fmt(cur_val) + " → " + fmt(val) + "; ΔBIC " + fmt(dbic) + ")";
+  } else if (!(cur_val - val > 3.0 * s.floor)) {
+    // What is left is the encoders' own resolution: no part explains a count's rounding, and a
+    // part that gains there fits the integration of stick and slip, not the rig.
+    d.why = "validation cost falls by less than 3 × the encoders' quantisation (" + fmt(cur_val) +
+            " → " + fmt(val) + ", quantisation " + fmt(s.floor) + ")";
   } else if (!bad.empty()) {
     d.why = "implausible: " + bad.front();
   } else {
@@ -175,6 +230,7 @@ SearchResult search_parts(const FitResult& declared_fit, const PlantParams& decl
     // (equation error) the significant ones by the residual they explain.
     std::vector<std::size_t> order;
     std::vector<PlantParams> starts(library.size());
+    double cur_val2 = -1.0;  // the current structure on the other split, when first needed
     for (std::size_t i = 0; i < library.size(); ++i) {
       const Candidate& c = library[i];
       if (c.is_on(out.fit.params)) continue;
@@ -216,17 +272,34 @@ SearchResult search_parts(const FitResult& declared_fit, const PlantParams& decl
       // to the optimum, where both are judged. A short fit can be far from it either way.
       FitOptions short_fit = s.cand;
       short_fit.max_iterations = 2;
-      FitResult f = s.fit_candidate(start, c, short_fit);
+      FitResult f = s.fit_candidate(out.fit.params, start, c, short_fit);
       const double dbic0 = s.ll(f.params) - cur_ll + added * std::log(std::max(2.0, s.n_total));
       const double val0 = s.val(f.params);
       bool converged = false;
       if (dbic0 < 0.0 || val0 < (1.0 - o.min_validation_gain) * cur_val) {
-        f = s.fit_candidate(f.params, c, s.converge);
+        f = s.fit(f.params, s.converge);
         converged = true;
       }
       bool admitted = false;
       double val = INFINITY;
       PartDecision d = judge(s, c, f, round, added, cur_ll, cur_val, converged, &admitted, &val);
+      if (admitted) {
+        const double sigmas = s.effect_sigmas(f, c);
+        if (!(sigmas > 2.0)) {
+          admitted = false;
+          d.why = "its value is " + fmt(sigmas) +
+                  " σ from where it does nothing (2 needed): " + d.why;
+        }
+      }
+      if (admitted) {
+        if (cur_val2 < 0.0) cur_val2 = s.val2(s.fit2(out.fit.params).params);
+        const double val2 = s.val2(s.fit2(f.params).params);
+        if (!(val2 < (1.0 - o.min_validation_gain) * cur_val2 && cur_val2 - val2 > 3.0 * s.floor2)) {
+          admitted = false;
+          d.why = "does not predict the other split's validation part (" + fmt(cur_val2) + " → " +
+                  fmt(val2) + "): " + d.why;
+        }
+      }
       // Of those admitted, the one that predicts the validation part best (it has not seen it;
       // all are compared at their optimum). The equation-error screen takes the first admitted
       // in its order, as the effect search always has.

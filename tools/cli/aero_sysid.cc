@@ -45,6 +45,8 @@ closed-loop records are also left out in turn and their steps scored.
                       linear one) | free-run | equation-error
   --parts A,B,...     try only these parts ("motor_lag v1,stribeck_friction yaw")
   --est-fraction F    estimation share of each record (default 0.6; moved by excitation)
+  --closed-loop-horizon S  a closed-loop record is fitted in runs of S s from the measured
+                      state (default 5)
   --max-steps N       at most N parts added (default 6)
   --no-leave-one-out  do not refit without each closed-loop record
   --no-plots          skip fit.png (gnuplot)
@@ -196,7 +198,8 @@ Args parse(int argc, char** argv) {
     static const char* const kValued[] = {
         "--input",    "--out",       "--model",        "--config-dir", "--est-fraction",
         "--max-steps", "--generate", "--truth",        "--duration",   "--seed",
-        "--pitch-range", "--record", "--generate-open-loop", "--search", "--parts", "--baseline"};
+        "--pitch-range", "--record", "--generate-open-loop", "--search", "--parts", "--baseline",
+        "--closed-loop-horizon"};
     bool known = false;
     for (const char* k : kValued) known = known || f == k;
     if (!known) usage_error("unknown option " + f);
@@ -242,6 +245,10 @@ Args parse(int argc, char** argv) {
       else if (s == "free-run") a.opt.search = aero::sysid::SearchStrategy::kFreeRun;
       else if (s == "equation-error") a.opt.search = aero::sysid::SearchStrategy::kEquationError;
       else usage_error("--search must be auto, free-run or equation-error, not '" + s + "'");
+    } else if (f == "--closed-loop-horizon") {
+      a.opt.closed_loop_horizon_s = number(f, v);
+      if (!(a.opt.closed_loop_horizon_s >= 0.5 && a.opt.closed_loop_horizon_s <= 60.0))
+        usage_error("--closed-loop-horizon must be 0.5 to 60 s");
     } else if (f == "--parts") {
       a.opt.library = split_list(v);
     }
@@ -303,24 +310,6 @@ int main(int argc, char** argv) {
         aero::sysid::identify(records, declared.params, a.model, a.opt);
     aero::sysid::write_report(r, records, a.out, a.command_line, a.rep);
     print_result(r, a.out);
-    if (std::getenv("AERO_SYSID_DEBUG")) {
-      const auto back = aero::config::load_plant(a.out + "/identified.pbtxt");
-      const auto& rec = records[0];
-      const std::size_t b = static_cast<std::size_t>(std::lround((r.records[0].t_split_s - rec.t_s[0]) / rec.period_s));
-      const auto s1 = aero::sysid::free_run_nrmse(rec, b, rec.size(), aero::sysid::Predictor::kModel, &r.identified);
-      const auto s2 = aero::sysid::free_run_nrmse(rec, b, rec.size(), aero::sysid::Predictor::kModel, &back.params);
-      std::printf("DEBUG in memory %g/%g, reloaded %g/%g\n", s1.pitch, s1.yaw, s2.pitch, s2.yaw);
-      const auto s3 = aero::sysid::free_run_nrmse(rec, b, rec.size(), aero::sysid::Predictor::kModel, &declared.params);
-      const auto s4 = aero::sysid::free_run_nrmse(rec, b, rec.size(), aero::sysid::Predictor::kModel, &r.declared);
-      std::printf("DEBUG declared %g/%g res.declared %g/%g b %zu\n", s3.pitch, s3.yaw, s4.pitch, s4.yaw, b);
-      const std::string t1 = aero::config::plant_text(r.identified, "x", "y");
-      const std::string t2 = aero::config::plant_text(back.params, "x", "y");
-      std::printf("DEBUG text %s\n", t1 == t2 ? "same" : "differs");
-      const auto& p1 = r.identified; const auto& p2 = back.params;
-      for (int m = 0; m < 2; ++m) std::printf("m%d delay %g %g lag %d %d tau %g %g neg %g %g inflow %d %d\n", m, p1.motor[m].delay_s, p2.motor[m].delay_s, p1.motor[m].lag, p2.motor[m].lag, p1.motor[m].time_constant_s, p2.motor[m].time_constant_s, p1.motor[m].thrust_gain_negative, p2.motor[m].thrust_gain_negative, p1.motor[m].inflow, p2.motor[m].inflow);
-      for (int x = 0; x < 2; ++x) std::printf("f%d %g %g %g %g | %g %g %g %g\n", x, p1.friction[x].coulomb, p1.friction[x].viscous, p1.friction[x].quadratic, p1.friction[x].breakaway, p2.friction[x].coulomb, p2.friction[x].viscous, p2.friction[x].quadratic, p2.friction[x].breakaway);
-      std::printf("off %g %g limit %g %g\n", p1.sensor_offset_rad, p2.sensor_offset_rad, p1.pitch_limit_rad, p2.pitch_limit_rad);
-    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "aero_sysid: %s\n", e.what());
     return 1;
