@@ -18,8 +18,11 @@ ChangeResult what_changed(std::vector<Record>& records, const PlantParams& basel
   const auto say = [&](const std::string& s) {
     if (o.progress) o.progress(s);
   };
+  // Runs of a few seconds from the measured state: from the baseline's values a free run of a
+  // whole record is far from the new data (the yaw integrates every error), and its cost has
+  // valleys a fit cannot leave; short runs keep it one valley.
   std::vector<FitSet> whole;
-  for (const Record& r : records) whole.push_back({&r, r.size(), is_feedback(r) ? 5.0 : 0.0});
+  for (const Record& r : records) whole.push_back({&r, r.size(), o.horizon_s});
   FitOptions fo;
   // 1. The baseline's own structure on the new records: which of its values moved.
   say("sysid: refitting the baseline's model on the new records");
@@ -45,7 +48,7 @@ ChangeResult what_changed(std::vector<Record>& records, const PlantParams& basel
   // validation parts.
   std::vector<FitSet> sel;
   for (const Record& r : records) {
-    sel.push_back({&r, validation_split(r, 0.6).index, is_feedback(r) ? 5.0 : 0.0});
+    sel.push_back({&r, validation_split(r, 0.6).index, o.horizon_s});
   }
   SysidOptions so;
   so.max_steps = o.max_new_parts;
@@ -56,8 +59,13 @@ ChangeResult what_changed(std::vector<Record>& records, const PlantParams& basel
   const FitResult start = fit_model(refit.params, baseline, sel, start_fo);
   const SearchResult found = search_parts(start, baseline, sel, so, SearchStrategy::kFreeRun);
   out.new_parts = found.parts;
-  // Moved and mattering: the refit predicts the new records better by the margin.
-  const bool matters = out.cost_refit < (1.0 - o.min_gain) * out.cost_baseline;
+  // Moved and mattering: the refit predicts the new records better by the margin, and by more
+  // than the encoders' resolution (the posterior σ of a fit to quantised angles is smaller
+  // than what two records of one rig differ by).
+  std::vector<FitSet> judged = whole;
+  for (FitSet& s : judged) s.est_end = 0;  // quantisation_floor counts the parts judged
+  const bool matters = out.cost_refit < (1.0 - o.min_gain) * out.cost_baseline &&
+                       out.cost_baseline - out.cost_refit > 3.0 * quantisation_floor(judged);
   bool moved = !out.new_parts.empty();
   for (const ValueChange& v : out.values) moved = moved || v.moved;
   out.changed = moved && matters;

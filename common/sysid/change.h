@@ -20,6 +20,7 @@ namespace aero::sysid {
 struct ChangeOptions {
   double k_sigma = 4.0;  // how many combined σ a value must move (a family of ~15 values)
   int max_new_parts = 2;
+  double horizon_s = 5.0;  // the new records are fitted in runs of this length
   // A change must also matter: the refit must predict the new records better than the
   // baseline as it is by this share of the baseline's cost (free-run NRMSE², both axes).
   double min_gain = 0.05;

@@ -1,10 +1,10 @@
 #pragma once
-// The simulated AERO: a plant model integrated with RK4 at 1 kHz or finer, and a sensor model.
+// The simulated AERO: the plant model over each period (RK4 at 1 kHz or finer, with its
+// motors' delay and lag) and a sensor model.
 #include <memory>
 
 #include "aero/estimation/sensor_model.h"
-#include "aero/model/integrator.h"
-#include "aero/sim/closed_loop.h"
+#include "aero/model/plant_simulator.h"
 #include "backend.h"
 
 namespace aero::plant {
@@ -13,29 +13,25 @@ class SimBackend final : public PlantBackend {
  public:
   SimBackend(std::shared_ptr<const PlantModel> model, std::unique_ptr<SensorModel> sensors,
              double period_s, StateVector x0 = StateVector::Zero())
-      : sim_(std::move(model), integration_substeps(period_s)),
-        sensors_(std::move(sensors)),
-        period_s_(period_s),
-        x_(x0) {}
+      : sim_(std::move(model), period_s), sensors_(std::move(sensors)), x_(sim_.at_rest(x0)) {}
 
   void start() override {}
   SensorReading read(std::uint64_t k, std::int64_t t_ns) override {
-    return sensors_->measure(k, t_ns, x_, applied_);
+    return sensors_->measure(k, t_ns, x_.body(), applied_);
   }
   void write(const InputVector& u_v) override {
-    x_ = sim_.advance(x_, u_v, period_s_);
+    sim_.advance(x_, u_v);
     applied_ = u_v;
   }
   void safe() override { applied_.setZero(); }
-  std::optional<StateVector> truth() const override { return x_; }
+  std::optional<StateVector> truth() const override { return x_.body(); }
   std::string name() const override { return "sim:" + sim_.model().name(); }
   bool can_pause() const override { return true; }
 
  private:
   PlantSimulator sim_;
   std::unique_ptr<SensorModel> sensors_;
-  double period_s_;
-  StateVector x_;
+  PlantState x_;  // the body, the rotor speeds and the commands on their way
   InputVector applied_ = InputVector::Zero();
 };
 
