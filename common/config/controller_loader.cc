@@ -12,6 +12,7 @@
 #include "aero/control/lqr.h"
 #include "aero/control/mpc.h"
 #include "aero/control/mrac.h"
+#include "aero/model/linearise.h"
 #include "aero/model/rig.h"
 #include "aero/tuning/self_tuning_controller.h"
 
@@ -66,12 +67,22 @@ CascadeConfig cascade_config(const TextProtoFile& file, const config::CascadeTun
   return c;
 }
 
-// The design model named by a tuning: a linear plant file (Eq. 158).
-config::LoadedPlant linear_design_model(const TextProtoFile& file, const std::string& field,
-                                        const std::string& config_dir, const std::string& path) {
-  config::LoadedPlant plant = config::load_plant(config_dir + "/" + path);
-  if (!plant.a || !plant.b) file.fail(field, "must name a linear plant model (A, B)");
-  return plant;
+// The design model named by a tuning (relative to the config directory), or the plant file
+// that replaces it: a linear model's A and B as they are, a nonlinear one's linear design
+// (aero/model/linearise.h: the regression the thesis made Eq. 145-153 by).
+struct DesignMatrices {
+  SystemMatrix a;
+  InputMatrix b;
+};
+DesignMatrices design_model(const TextProtoFile& file, const std::string& field,
+                            const std::string& config_dir, const std::string& path,
+                            const std::string& replacement) {
+  const config::LoadedPlant plant =
+      config::load_plant(replacement.empty() ? config_dir + "/" + path : replacement);
+  if (plant.a && plant.b) return {*plant.a, *plant.b};
+  if (replacement.empty()) file.fail(field, "must name a linear plant model (A, B)");
+  const LinearDesign d = linear_design(*plant.model);
+  return {d.a, d.b};
 }
 
 // A repeated field of exactly N values, or the defaults when it is empty.
@@ -92,11 +103,12 @@ std::array<T, N> fixed_list(const TextProtoFile& file, const std::string& field,
 }
 
 LqrConfig lqr_config(const TextProtoFile& file, const config::LqrTuning& t,
-                     const std::string& config_dir) {
+                     const std::string& config_dir, const std::string& replacement) {
   LqrConfig c;
-  const auto plant = linear_design_model(file, "lqr.design_model", config_dir, t.design_model());
-  c.a = *plant.a;
-  c.b = *plant.b;
+  const DesignMatrices m =
+      design_model(file, "lqr.design_model", config_dir, t.design_model(), replacement);
+  c.a = m.a;
+  c.b = m.b;
   c.q_diag = fixed_list(file, "lqr.q_diag", t.q_diag(), c.q_diag);
   c.r_diag = fixed_list(file, "lqr.r_diag", t.r_diag(), c.r_diag);
   c.observer_speed_factor = t.observer_speed_factor();
@@ -109,11 +121,12 @@ LqrConfig lqr_config(const TextProtoFile& file, const config::LqrTuning& t,
 }
 
 MpcConfig mpc_config(const TextProtoFile& file, const config::MpcTuning& t,
-                     const std::string& config_dir) {
+                     const std::string& config_dir, const std::string& replacement) {
   MpcConfig c;
-  const auto plant = linear_design_model(file, "mpc.design_model", config_dir, t.design_model());
-  c.a = *plant.a;
-  c.b = *plant.b;
+  const DesignMatrices m =
+      design_model(file, "mpc.design_model", config_dir, t.design_model(), replacement);
+  c.a = m.a;
+  c.b = m.b;
   c.sample_time_s = t.sample_time_s();
   c.prediction_horizon = static_cast<int>(t.prediction_horizon());
   c.laguerre_n = fixed_list(file, "mpc.laguerre_n", t.laguerre_n(), c.laguerre_n);
@@ -239,7 +252,8 @@ Designer redesign(const Config& base, const char* variant, SelfTuningConfig* c) 
 // re-design is that design with the identified B.
 std::unique_ptr<Controller> make_self_tuning(const TextProtoFile& file,
                                              const config::ControllerConfig& proto,
-                                             const std::string& config_dir) {
+                                             const std::string& config_dir,
+                                             const std::string& replacement) {
   if (!proto.has_self_tuning()) file.fail("self_tuning", "is missing (the self_tuning block)");
   if (proto.has_lqr() == proto.has_mpc()) {
     file.fail("self_tuning", "needs exactly one design block beside it: lqr or mpc");
@@ -247,11 +261,12 @@ std::unique_ptr<Controller> make_self_tuning(const TextProtoFile& file,
   SelfTuningConfig c = self_tuning_config(file, proto.self_tuning());
   Designer designer;
   if (proto.has_lqr()) {
-    const LqrConfig base = lqr_config(file, proto.lqr(), config_dir);
+    const LqrConfig base = lqr_config(file, proto.lqr(), config_dir, replacement);
     designer = redesign<LqrController>(base, "lqr", &c);
     c.identifier.period_s = base.control_period_s;
   } else {
-    designer = redesign<MpcController>(mpc_config(file, proto.mpc(), config_dir), "mpc", &c);
+    designer = redesign<MpcController>(mpc_config(file, proto.mpc(), config_dir, replacement),
+                                       "mpc", &c);
   }
   try {
     return std::make_unique<SelfTuningController>(c, designer, c.identifier.b_prior);
@@ -287,7 +302,8 @@ LoadedController load_controller_config(const std::string& path) {
 }
 
 std::unique_ptr<Controller> make_controller(const LoadedController& loaded,
-                                            const std::string& config_dir) {
+                                            const std::string& config_dir,
+                                            const std::string& design_model) {
   config::ControllerConfig proto;
   TextProtoFile file(loaded.path, &proto);
   if (loaded.algorithm == "cascade") {
@@ -301,7 +317,8 @@ std::unique_ptr<Controller> make_controller(const LoadedController& loaded,
   if (loaded.algorithm == "lqr") {
     if (!proto.has_lqr()) file.fail("lqr", "is missing (the lqr tuning block)");
     try {
-      return std::make_unique<LqrController>(lqr_config(file, proto.lqr(), config_dir));
+      return std::make_unique<LqrController>(
+          lqr_config(file, proto.lqr(), config_dir, design_model));
     } catch (const std::invalid_argument& e) {
       rethrow_at(file, "lqr", e);
     }
@@ -309,7 +326,8 @@ std::unique_ptr<Controller> make_controller(const LoadedController& loaded,
   if (loaded.algorithm == "mpc") {
     if (!proto.has_mpc()) file.fail("mpc", "is missing (the mpc tuning block)");
     try {
-      return std::make_unique<MpcController>(mpc_config(file, proto.mpc(), config_dir));
+      return std::make_unique<MpcController>(
+          mpc_config(file, proto.mpc(), config_dir, design_model));
     } catch (const std::invalid_argument& e) {
       rethrow_at(file, "mpc", e);
     }
@@ -322,7 +340,9 @@ std::unique_ptr<Controller> make_controller(const LoadedController& loaded,
       rethrow_at(file, "mrac", e);
     }
   }
-  if (loaded.algorithm == "self_tuning") return make_self_tuning(file, proto, config_dir);
+  if (loaded.algorithm == "self_tuning") {
+    return make_self_tuning(file, proto, config_dir, design_model);
+  }
   throw ConfigError(loaded.path + ": no factory for algorithm '" + loaded.algorithm + "'");
 }
 

@@ -20,9 +20,13 @@ struct LoadedController {
 LoadedController load_controller_config(const std::string& path);
 
 // Builds the controller; `config_dir` resolves model paths named in the tuning (e.g. the
-// design model). Throws config::ConfigError naming the parameter on an impossible design.
+// design model). `design_model`, when given, is a plant file LQR and MPC are designed against
+// instead of the tuning's (a linear model as it is; a nonlinear one, an identified model.pbtxt
+// too, by its linear design, aero/model/linearise.h); the other algorithms have no design
+// model. Throws config::ConfigError naming the parameter on an impossible design.
 std::unique_ptr<Controller> make_controller(const LoadedController& loaded,
-                                            const std::string& config_dir);
+                                            const std::string& config_dir,
+                                            const std::string& design_model = "");
 
 // The algorithms this build knows.
 std::vector<std::string> known_algorithms();

@@ -106,8 +106,15 @@ int main(int argc, char** argv) {
       if (args.check_only()) return (hil::load_hil_config(hil_config), 0);
       backend = plant::make_hil_backend(hil_config, period_s);
     } else if (backend_name == "sim") {
-      backend = std::make_unique<plant::SimBackend>(
-          plant.model, make_sensor_model(args.get("--sensors"), service::config_dir()), period_s);
+      try {
+        backend = std::make_unique<plant::SimBackend>(
+            plant.model, make_sensor_model(args.get("--sensors"), service::config_dir()),
+            period_s);
+      } catch (const std::invalid_argument& e) {
+        // A part the model has but cannot fly at this rate (a delay past its line) is the
+        // model file's error: refused before anything runs.
+        throw config::ConfigError(plant.path + ": " + e.what());
+      }
     } else {
       std::cerr << "aero_plant: --backend '" << backend_name << "' is unknown; valid: sim, hil\n";
       return 2;

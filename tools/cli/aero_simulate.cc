@@ -1,11 +1,8 @@
 // aero_simulate: the whole loop in one process (no DDS), for quick sweeps and as the
 // reference the DDS lockstep run must equal.
-#include <google/protobuf/text_format.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -37,9 +34,10 @@ const char* kUsage =
     "  --sensors NAME     deploy/config/sensors/NAME.pbtxt (default ideal)\n"
     "  --estimator NAME   deploy/config/estimators/NAME.pbtxt (default passthrough)\n"
     "  --json             print {\"pi\":...,\"steps\":...} with 17 significant digits\n"
-    "  --design-model FILE  design an lqr or mpc controller on this linear plant file\n"
-    "                     (e.g. aero_sysid's DIR/design_model.pbtxt) instead of the one\n"
-    "                     its tuning names; everything else of the tuning is kept\n"
+    "  --design-model FILE  design an lqr or mpc controller on this plant file instead of\n"
+    "                     the one its tuning names (a linear model as it is, a nonlinear one,\n"
+    "                     aero_sysid's DIR/model.pbtxt too, by its linear design); the rest\n"
+    "                     of the tuning is kept\n"
     "  --trace-csv FILE   write the run as t,v0,v1,pitch,yaw,pitch_rate,yaw_rate, the CSV\n"
     "                     aero_sysid reads: per period the voltages applied over it, the\n"
     "                     encoder angles the sensor model gave at its start and the\n"
@@ -85,41 +83,6 @@ void write_trace_csv(const std::string& path, const ClosedLoopResult& r,
                     s.x_estimate[kYawRate]});
   }
   write_csv(path, {"t", "v0", "v1", "pitch", "yaw", "pitch_rate", "yaw_rate"}, rows);
-}
-
-// The controller file with its design model replaced, as a temporary file: the factory reads
-// the tuning from the file (its errors name file lines) and resolves the model relative to
-// the config dir. Returns the temporary path; the caller removes it.
-std::string with_design_model(const LoadedController& loaded, const std::string& model_path,
-                              const std::string& config_dir) {
-  namespace fs = std::filesystem;
-  if (!fs::is_regular_file(model_path)) {
-    throw config::ConfigError("--design-model " + model_path + ": cannot open file");
-  }
-  const auto model = config::load_plant(model_path);
-  if (!model.a || !model.b) {
-    throw config::ConfigError("--design-model " + model_path +
-                              ": must name a linear plant model (A, B)");
-  }
-  config::ControllerConfig proto = loaded.proto;
-  const std::string rel =
-      fs::relative(fs::absolute(model_path), fs::absolute(config_dir)).generic_string();
-  if (loaded.algorithm == "lqr") {
-    proto.mutable_lqr()->set_design_model(rel);
-  } else if (loaded.algorithm == "mpc") {
-    proto.mutable_mpc()->set_design_model(rel);
-  } else {
-    throw config::ConfigError("--design-model applies to lqr and mpc; " + loaded.path + " is a '" +
-                              loaded.algorithm + "' controller");
-  }
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(proto, &text);
-  std::string tmp = (fs::temp_directory_path() / "aero_simulate_ctl_XXXXXX.pbtxt").string();
-  const int fd = mkstemps(tmp.data(), 6);
-  if (fd < 0) throw std::runtime_error("cannot create a temporary controller file");
-  close(fd);
-  std::ofstream(tmp) << text;
-  return tmp;
 }
 
 }  // namespace
@@ -168,23 +131,12 @@ int main(int argc, char** argv) {
     const Scenario s = config::load_scenario(resolve(dir, scenario, "scenarios"));
     const auto p = config::load_plant(resolve(dir, plant, "plant"));
     const LoadedController loaded = load_controller_config(resolve(dir, controller, "controllers"));
-    std::unique_ptr<Controller> c;
-    if (design_model.empty()) {
-      c = make_controller(loaded, dir);
-    } else {
-      const std::string tmp = with_design_model(loaded, design_model, dir);
-      try {
-        c = make_controller(load_controller_config(tmp), dir);
-      } catch (const config::ConfigError& e) {
-        std::remove(tmp.c_str());
-        std::string what = e.what();
-        const auto at = what.find(tmp);
-        if (at != std::string::npos)
-          what.replace(at, tmp.size(), loaded.path + " with --design-model");
-        throw config::ConfigError(what);
-      }
-      std::remove(tmp.c_str());
+    if (!design_model.empty() && loaded.algorithm != "lqr" && loaded.algorithm != "mpc" &&
+        loaded.algorithm != "self_tuning") {
+      throw config::ConfigError("--design-model applies to lqr and mpc; " + loaded.path +
+                                " is a '" + loaded.algorithm + "' controller");
     }
+    const std::unique_ptr<Controller> c = make_controller(loaded, dir, design_model);
     PlantSimulator sim(p.model, s.period_s);
     auto sensors = make_sensor_model(sensors_name, dir);
     RecordingSensors recording(*sensors);
