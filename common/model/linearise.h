@@ -15,9 +15,10 @@
 namespace aero {
 
 struct LinearisationBox {
-  double pitch_rad = 0.7;        // ± (Test 1 holds up to 0.52 rad)
+  double pitch_rad = 0.6;        // ± (Test 1 holds up to 0.52 rad)
   double pitch_rate_rad_s = 1.5;  // ±
-  double yaw_rate_rad_s = 2.0;    // ±
+  double yaw_rate_rad_s = 0.5;    // ± (the yaw turns slowly most of the time: the centrifugal
+                                 // moment, θ̇y², would stiffen the pitch of the design)
   double voltage_v = 16.0;       // ± on each motor
   int points_per_axis = 7;       // a grid of this many values on each of the five
 };

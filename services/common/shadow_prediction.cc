@@ -13,8 +13,10 @@ std::shared_ptr<const PlantModel> prediction_model(const std::string& plant_path
 std::unique_ptr<ShadowPredictor> make_shadow_predictor(const std::string& controller_config,
                                                        std::shared_ptr<const PlantModel> model,
                                                        const SetpointSchedule& schedule,
-                                                       double period_s) {
-  auto controller = make_controller(load_controller_config(controller_config), config_dir());
+                                                       double period_s,
+                                                       const std::string& design_model) {
+  auto controller =
+      make_controller(load_controller_config(controller_config), config_dir(), design_model);
   ShadowPredictorConfig pc;
   pc.period_s = period_s;
   return std::make_unique<ShadowPredictor>(std::move(controller), std::move(model), schedule, pc);

@@ -17,9 +17,12 @@ namespace aero::service {
 std::shared_ptr<const PlantModel> prediction_model(const std::string& plant_path);
 
 // Throws naming the file when the controller config cannot be loaded or cannot be cloned.
+// design_model: the run's replacement of the LQR's and MPC's design model ("" none), so the
+// copy is designed as the controller process designed itself.
 std::unique_ptr<ShadowPredictor> make_shadow_predictor(const std::string& controller_config,
                                                        std::shared_ptr<const PlantModel> model,
                                                        const SetpointSchedule& schedule,
-                                                       double period_s);
+                                                       double period_s,
+                                                       const std::string& design_model = "");
 
 }  // namespace aero::service

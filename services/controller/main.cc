@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
        {"--id", "ID", "", "controller id on the wire (default: the file's id)"},
        {"--mode", "MODE", "lockstep", "lockstep or realtime"},
        {"--period", "S", "0.002", "control period"},
+       {"--design-model", "FILE", "",
+        "lqr, mpc: design against this plant file instead of the tuning's design model (a "
+        "nonlinear or identified one by its linear design); other algorithms have none"},
        {"--inject-nan-from", "K", "-1", "fault injection for tests: NaN commands from period K"},
        {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
   service::init_logging("controller", args.get("--log-level"));
@@ -32,7 +35,12 @@ int main(int argc, char** argv) {
       throw config::ConfigError("controller id '" + loaded.id +
                                 "' must be 1 to 32 characters of A-Z a-z 0-9 _ -");
     }
-    auto controller = make_controller(loaded, service::config_dir());
+    const std::string& design_model = args.get("--design-model");
+    if (!design_model.empty() && loaded.algorithm != "lqr" && loaded.algorithm != "mpc" &&
+        loaded.algorithm != "self_tuning") {
+      spdlog::info("{} has no design model: --design-model does not apply to it", loaded.id);
+    }
+    auto controller = make_controller(loaded, service::config_dir(), design_model);
     const auto ids = controller::ControllerNode::wire_ids(loaded.id, *controller);
     for (const auto& id : ids) {
       if (!loop::valid_controller_id(id)) {

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
        {"--estimator", "NAME", "passthrough", "estimator name, for the summary"},
        {"--controllers", "ID,ID,...", "cascade", "controllers of the run"},
        {"--controller-configs", "NAME,NAME,...", "", "their config files, for shadow prediction"},
+       {"--design-model", "FILE", "", "the controllers' replaced design model (aero_controller)"},
        {"--mode", "MODE", "lockstep", "lockstep or realtime"},
        {"--rate", "HZ", "", "loop rate when not the scenario's"},
        {"--drain-timeout", "S", "",
@@ -53,6 +54,7 @@ int main(int argc, char** argv) {
     if (model.empty()) model = cfg.plant_name == "hil" ? "nonlinear" : cfg.plant_name;
     cfg.plant_path = service::resolve_config(model, "plant");
     cfg.config_dir = service::config_dir();
+    cfg.design_model = args.get("--design-model");
     cfg.drain_timeout_s = !args.get("--drain-timeout").empty() ? args.number("--drain-timeout")
                           : cfg.mode == aero::dds::TimingMode::kRealtime ? 1.0
                                                                          : 10.0;

@@ -231,8 +231,9 @@ void RecorderNode::predict_shadows(report::Summary& summary) const {
     auto& cs = (*summary.mutable_controllers())[config_.controllers[i]];
     if (cs.role() != "shadow") continue;
     try {
-      auto predictor = service::make_shadow_predictor(config_.controller_configs[i], model,
-                                                      schedule, config_.scenario.period_s);
+      auto predictor = service::make_shadow_predictor(config_.controller_configs[i], model, schedule,
+                                                      config_.scenario.period_s,
+                                                      config_.design_model);
       InputVector applied_prev = InputVector::Zero();
       for (const auto& [k, m] : measured_) {
         if (!m.has_estimate) continue;  // the shadow had no state that period either

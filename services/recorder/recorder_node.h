@@ -32,6 +32,7 @@ struct RecorderConfig {
   // the plant model to predict on. Empty: no prediction.
   std::vector<std::string> controller_configs;
   std::string plant_path;
+  std::string design_model;  // the controllers' replaced design model, "" none
   std::string config_dir;
   dds::TimingMode mode = dds::TimingMode::kLockstep;
   double drain_timeout_s = 10.0;  // after the plant finished, wait this long for the rest

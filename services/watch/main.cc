@@ -134,6 +134,7 @@ int main(int argc, char** argv) {
        {"--controller-configs", "NAME,NAME,...", "",
         "their config files, for the shadows' predicted index (none: no prediction)"},
        {"--model", "NAME|FILE", "nonlinear", "plant model the shadows are predicted on"},
+       {"--design-model", "FILE", "", "the controllers' replaced design model (aero_controller)"},
        {"--mode", "MODE", "lockstep", "lockstep or realtime (the run's)"},
        {"--period", "S", "0.002", "the run's control period"},
        {"--frames-per-s", "N", "25", "WebSocket frames a second"},
@@ -160,6 +161,7 @@ int main(int argc, char** argv) {
       cfg.controller_configs.push_back(service::resolve_config(c, "controllers"));
     }
     cfg.plant_path = service::resolve_config(args.get("--model"), "plant");
+    cfg.design_model = args.get("--design-model");
     cfg.timing = service::loop_timing(args);
     cfg.period_s = args.number("--period");
     cfg.history_s = args.number("--history");

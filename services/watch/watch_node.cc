@@ -82,7 +82,8 @@ void WatchNode::start_prediction() {
       scores_.set_predictor(
           config_.controllers[i],
           service::make_shadow_predictor(config_.controller_configs[i], model,
-                                         SetpointSchedule(setpoints_.steps()), config_.period_s));
+                                         SetpointSchedule(setpoints_.steps()), config_.period_s,
+                                         config_.design_model));
       predicting_ = true;
     } catch (const std::exception& e) {
       spdlog::warn("no shadow prediction for {}: {}", config_.controllers[i], e.what());

@@ -28,6 +28,7 @@ struct WatchConfig {
   std::vector<std::string> controllers;         // the run's ids, in the launcher's order
   std::vector<std::string> controller_configs;  // their files, for prediction; empty: none
   std::string plant_path;                       // the model to predict on; empty: none
+  std::string design_model;                     // the controllers' replaced design model
   dds::LoopTiming timing;
   double period_s = 0.002;
   double plot_step_s = 0.01;   // plant time between two plot points

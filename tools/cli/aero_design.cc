@@ -1,5 +1,5 @@
 // aero_design: what a controller's design computed, as JSON, to check against MATLAB/Octave.
-//   aero_design NAME [--json] [--config-dir D]
+//   aero_design NAME [--plant FILE] [--json] [--config-dir D]
 // NAME is a file in D/controllers (lqr, mpc, mrac, cascade, ...).
 #include <cmath>
 #include <complex>
@@ -19,9 +19,12 @@ namespace {
 using namespace aero;
 
 const char* kUsage =
-    "usage: aero_design NAME [--json] [--config-dir D]\n"
+    "usage: aero_design NAME [--plant FILE] [--json] [--config-dir D]\n"
     "Builds controller D/controllers/NAME.pbtxt and prints its design as JSON: gains,\n"
-    "observer gains, poles and the matrices used (row-major nested arrays).\n";
+    "observer gains, poles and the matrices used (row-major nested arrays).\n"
+    "  --plant FILE   design LQR or MPC against this plant file instead of the tuning's\n"
+    "                 design model (an identified model.pbtxt of tools/aero sysid: by its\n"
+    "                 linear design, the regression of its accelerations over a box)\n";
 
 std::string num(double v) {
   if (!std::isfinite(v)) return "null";  // JSON has no inf or nan
@@ -135,7 +138,7 @@ std::string mrac_json(const MracController& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string name, config_dir = AERO_CONFIG_DIR;
+  std::string name, config_dir = AERO_CONFIG_DIR, plant;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -145,6 +148,8 @@ int main(int argc, char** argv) {
       // JSON is the only output format.
     } else if (a == "--config-dir" && i + 1 < argc) {
       config_dir = argv[++i];
+    } else if (a == "--plant" && i + 1 < argc) {
+      plant = argv[++i];
     } else if (!a.empty() && a[0] != '-' && name.empty()) {
       name = a;
     } else {
@@ -159,7 +164,12 @@ int main(int argc, char** argv) {
   try {
     const LoadedController loaded =
         load_controller_config(config_dir + "/controllers/" + name + ".pbtxt");
-    const auto controller = make_controller(loaded, config_dir);
+    if (!plant.empty() && loaded.algorithm != "lqr" && loaded.algorithm != "mpc") {
+      std::cerr << "aero_design: --plant applies to lqr and mpc; " << loaded.path << " is a '"
+                << loaded.algorithm << "' controller (its tuning is its design)\n";
+      return 2;
+    }
+    const auto controller = make_controller(loaded, config_dir, plant);
     std::string body;
     if (const auto* lqr = dynamic_cast<const LqrController*>(controller.get())) {
       body = lqr_json(*lqr);
@@ -172,6 +182,7 @@ int main(int argc, char** argv) {
     }
     std::cout << "{\n  \"controller\": \"" << loaded.id << "\",\n  \"algorithm\": \""
               << loaded.algorithm << "\",\n  \"file\": \"" << loaded.path << "\",\n"
+              << "  \"design_model\": \"" << (plant.empty() ? "the tuning's" : plant) << "\",\n"
               << body << "}\n";
   } catch (const std::exception& e) {
     std::cerr << "aero_design: " << e.what() << "\n";

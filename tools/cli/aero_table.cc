@@ -52,12 +52,15 @@ const char* kUsage =
     "                 kalman; 'passthrough' with ideal sensors is the noise-free table)\n"
     "  --seed         sensor noise seed, the same for every cell (default: the sensor file's)\n"
     "  --no-bound     skip the performance bound of each case (tools/aero bound; the\n"
-    "                 nonlinear ones take 1-2 min each), printed beside every PI as a ratio\n";
+    "                 nonlinear ones take 1-2 min each), printed beside every PI as a ratio\n"
+    "  --plant FILE   also the cases identified_test1 and identified_test1_edited on this\n"
+    "                 plant (tools/aero sysid's DIR/model.pbtxt), each LQR and MPC twice: as\n"
+    "                 the thesis designed it, and re-designed on FILE (its linear design)\n";
 
 struct Case {
-  std::string plant;  // linear | nonlinear
+  std::string plant;  // linear | nonlinear | identified
   std::string test;   // test1 | test2 | test1_edited
-  std::string plant_file, scenario_file;
+  std::string plant_file, scenario_file;  // relative to the config dir, or a path
   std::string name() const { return plant + "_" + test; }
 };
 
@@ -65,6 +68,11 @@ struct Case {
 struct CaseBound {
   double pi = NAN;
   bool converged = false;
+};
+
+// A controller of the table: its file, and the plant it is re-designed on ("" as tuned).
+struct Entry {
+  std::string name, file, design_model;
 };
 
 struct Cell {
@@ -156,6 +164,7 @@ int main(int argc, char** argv) {
                                           "lqr_self_tuning",
                                           "mpc_self_tuning"};
   std::vector<std::string> case_filter;
+  std::string identified;  // --plant FILE
   bool plots = true;
   bool with_bound = true;
   for (int i = 1; i < argc; ++i) {
@@ -195,6 +204,8 @@ int main(int argc, char** argv) {
       plots = false;
     } else if (a == "--no-bound") {
       with_bound = false;
+    } else if (a == "--plant") {
+      identified = value();
     } else {
       std::cerr << "aero_table: unknown argument '" << a << "'\n" << kUsage;
       return 2;
@@ -226,6 +237,10 @@ int main(int argc, char** argv) {
     cases.push_back(
         {plant, "test1_edited", "plant/" + plant + ".pbtxt", "scenarios/test1_edited.pbtxt"});
   }
+  if (!identified.empty()) {
+    cases.push_back({"identified", "test1", identified, "scenarios/test1.pbtxt"});
+    cases.push_back({"identified", "test1_edited", identified, "scenarios/test1_edited.pbtxt"});
+  }
   if (!case_filter.empty()) {
     std::vector<Case> kept;
     for (const Case& c : cases) {
@@ -248,18 +263,40 @@ int main(int argc, char** argv) {
     for (const std::string& name : controllers) {
       loaded.push_back(load_controller_config(config_dir + "/controllers/" + name + ".pbtxt"));
     }
-    const std::size_t total = loaded.size() * cases.size();
+    // On an identified plant each LQR and MPC also re-designed on it.
+    const auto entries_for = [&](const Case& cs) {
+      std::vector<std::pair<std::string, std::string>> e;  // (row name, design model)
+      for (std::size_t c = 0; c < loaded.size(); ++c) {
+        e.push_back({controllers[c], ""});
+        const std::string& alg = loaded[c].algorithm;
+        if (cs.plant == "identified" && (alg == "lqr" || alg == "mpc")) {
+          e.push_back({controllers[c] + " re-designed", cs.plant_file});
+        }
+      }
+      return e;
+    };
+    std::size_t total = 0;
+    for (const Case& cs : cases) total += entries_for(cs).size();
     for (const Case& cs : cases) {
-      const auto plant = config::load_plant(config_dir + "/" + cs.plant_file);
+      const auto path_of = [&](const std::string& f) {
+        return f.find('/') == 0 || f.rfind("./", 0) == 0 || std::filesystem::exists(f)
+                   ? f
+                   : config_dir + "/" + f;
+      };
+      const auto plant = config::load_plant(path_of(cs.plant_file));
       const Scenario scenario = config::load_scenario(config_dir + "/" + cs.scenario_file);
       const PlantSimulator sim(plant.model, scenario.period_s);
       if (with_bound) {
         // The bound is on the plant itself: no sensors, no estimator. A nonlinear case starts
         // each segment from the bound of its linear twin.
         BoundSeed seed;
-        if (cs.plant == "nonlinear") {
+        if (cs.plant == "nonlinear" || cs.plant == "identified") {
           std::string twin = cs.plant_file;
-          twin.replace(twin.find("nonlinear"), 9, "linear");
+          if (cs.plant == "identified") {
+            twin = "plant/linear.pbtxt";
+          } else {
+            twin.replace(twin.find("nonlinear"), 9, "linear");
+          }
           const auto seed_plant = config::load_plant(config_dir + "/" + twin);
           seed = bound_seed_from(std::make_shared<PlantSimulator>(seed_plant.model,
                                                                    scenario.period_s),
@@ -267,25 +304,33 @@ int main(int argc, char** argv) {
         }
         std::cerr << "bound on " << cs.name() << " ... " << std::flush;
         const auto start = std::chrono::steady_clock::now();
-        const PerformanceBound b =
-            compute_bound(sim, scenario, BoundOptions{}, StateVector::Zero(), seed);
-        bounds[cs.name()] = {b.performance_index, b.converged};
-        std::cerr
-            << "PI " << fmt(b.performance_index, 3)
-            << (b.converged ? "" : " (not every segment converged)") << " ("
-            << fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
-                   1)
-            << " s)\n";
+        if (sim.has_motor_state()) {
+          std::cerr << "n/a: the bound optimises over the body's state, and this plant has a "
+                       "motor lag or an input delay\n";
+        } else {
+          const PerformanceBound b =
+              compute_bound(sim, scenario, BoundOptions{}, StateVector::Zero(), seed);
+          bounds[cs.name()] = {b.performance_index, b.converged};
+          std::cerr << "PI " << fmt(b.performance_index, 3)
+                    << (b.converged ? "" : " (not every segment converged)") << " ("
+                    << fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                               .count(),
+                           1)
+                    << " s)\n";
+        }
       }
-      for (std::size_t c = 0; c < loaded.size(); ++c) {
+      for (const auto& [row, design_model] : entries_for(cs)) {
+        const std::size_t c = static_cast<std::size_t>(
+            std::find(controllers.begin(), controllers.end(), row.substr(0, row.find(' '))) -
+            controllers.begin());
         Cell cell;
-        cell.controller = controllers[c];
+        cell.controller = row;
         cell.plant = cs.plant;
         cell.test = cs.test;
         std::cerr << "[" << cells.size() + 1 << "/" << total << "] " << cell.controller << " on "
                   << cs.name() << " ... " << std::flush;
         const auto start = std::chrono::steady_clock::now();
-        auto controller = make_controller(loaded[c], config_dir);
+        auto controller = make_controller(loaded[c], config_dir, design_model);
         auto sensors = make_sensor_model(sensors_name, config_dir, seed);
         auto estimator = make_estimator(estimator_name, config_dir);
         ClosedLoopOptions options;
@@ -305,7 +350,9 @@ int main(int argc, char** argv) {
         cell.settled_error_deg = settled_error_deg(r, scenario);
         std::cerr << "PI " << fmt(cell.pi, 2) << " (" << fmt(cell.seconds, 1) << " s)\n";
         if (plots) {
-          plot_cell(out_dir + "/" + cell.controller + "_" + cs.name() + ".png",
+          std::string file = cell.controller;
+          std::replace(file.begin(), file.end(), ' ', '_');
+          plot_cell(out_dir + "/" + file + "_" + cs.name() + ".png",
                     cell.controller + " on the " + cs.plant + " model, " + cs.test + ", PI " +
                         fmt(cell.pi, 2),
                     r);
@@ -353,12 +400,31 @@ int main(int argc, char** argv) {
      << "preview of set-point changes could reach on the plant itself under ±24 V (`tools/aero "
      << "bound`, docs/CONTROLLERS.md); n/a when not computed (`--no-bound`). A nonlinear bound "
      << "is a local optimum, marked * when a segment did not converge.\n\n";
-  const std::vector<std::pair<std::string, std::vector<std::string>>> tables = {
-      {"Test 1 (Table 5)", {"linear_test1", "nonlinear_test1"}},
-      {"Test 2, actuator damage (Table 6)", {"linear_test2", "nonlinear_test2"}},
+  struct Table {
+    std::string title;
+    std::vector<std::string> cols, rows;
+  };
+  std::vector<Table> tables = {
+      {"Test 1 (Table 5)", {"linear_test1", "nonlinear_test1"}, controllers},
+      {"Test 2, actuator damage (Table 6)", {"linear_test2", "nonlinear_test2"}, controllers},
       {"Edited Test 1 (sec. 6.5.4: pitch ±30°, yaw ±90°, together)",
-       {"linear_test1_edited", "nonlinear_test1_edited"}}};
-  for (const auto& [title, cols] : tables) {
+       {"linear_test1_edited", "nonlinear_test1_edited"},
+       controllers}};
+  if (!identified.empty()) {
+    // The thesis' designs beside the same tunings re-designed on the identified plant.
+    std::vector<std::string> rows;
+    for (const Cell& c : cells) {
+      if (c.plant == "identified" &&
+          std::find(rows.begin(), rows.end(), c.controller) == rows.end()) {
+        rows.push_back(c.controller);
+      }
+    }
+    tables.push_back({"On the identified plant (" + identified +
+                          "): the thesis' designs and LQR, MPC re-designed on it",
+                      {"identified_test1", "identified_test1_edited"},
+                      rows});
+  }
+  for (const auto& [title, cols, rows] : tables) {
     md << "## " << title << "\n\n| controller |";
     for (const auto& c : cols) md << " " << c << " |";
     md << "\n|---|";
@@ -370,7 +436,7 @@ int main(int argc, char** argv) {
          << (it != bounds.end() && !it->second.converged ? "*" : "") << " |";
     }
     md << "\n";
-    for (const std::string& ctrl : controllers) {
+    for (const std::string& ctrl : rows) {
       md << "| " << ctrl << " |";
       for (const auto& c : cols) {
         const double ratio = pi_of(ctrl, c) / bound_of(c);

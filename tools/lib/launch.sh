@@ -20,9 +20,13 @@ Prints a short table; writes OUT/summary.json, OUT/run.log and OUT/logs/*.log.
 
 options:
   --scenario NAME     command signal, deploy/config/scenarios/NAME.pbtxt (default: test1)
-  --plant NAME        plant model, deploy/config/plant/NAME.pbtxt (default: nonlinear);
+  --plant NAME        plant model, deploy/config/plant/NAME.pbtxt or a path (an identified
+                      model: tools/aero sysid's DIR/model.pbtxt) (default: nonlinear);
                       hil: the real AERO through the Quanser HIL SDK (README, "Running on
                       a real AERO"), configured by --hil-config
+  --design-model FILE LQR and MPC designed against this plant file instead of their tunings'
+                      design model (an identified model.pbtxt: its linear design); the
+                      shadows' predictions use the same designs
   --hil-config NAME   deploy/config/hil/NAME.pbtxt or a path (default: aero; aero2 for an AERO 2)
   --controller NAME   the controller in charge, deploy/config/controllers/NAME.pbtxt
                       (default: cascade); --active is the same
@@ -57,12 +61,14 @@ USAGE
 list_names() { ls "$CONFIG/$1" 2>/dev/null | sed -n 's/\.pbtxt$//p' | tr '\n' ' '; }
 
 scenario=test1 plant=nonlinear controller=cascade estimator=passthrough out="" netns=1
+design_model=""
 shadow="" mode=lockstep rate="" deadline="" sensors=ideal hil_config=aero
 step_timeout=1 start_timeout=30 secure="${AERO_SECURE_DIR:-}"
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --scenario) scenario="$2"; shift 2 ;;
     --plant) plant="$2"; shift 2 ;;
+    --design-model) design_model="$2"; shift 2 ;;
     --controller|--active) controller="$2"; shift 2 ;;
     --shadow) shadow="$2"; shift 2 ;;
     --realtime) mode=realtime; shift ;;
@@ -153,6 +159,8 @@ period=0.002
 [[ -n "$rate" ]] && period=$(awk -v r="$rate" 'BEGIN { printf "%.9g", 1 / r }')
 plant_model=(--plant "$plant")
 [[ "$plant" == hil ]] && plant_model=()
+redesign=()
+[[ -n "$design_model" ]] && redesign=(--design-model "$design_model")
 
 # Every process of the run, in start order: CALLBACK NAME COMMAND... for each. The same
 # commands are checked (--check) before anything starts and then started.
@@ -160,7 +168,7 @@ procs() {
   local each="$1" i fault late
   "$each" recorder "$BIN/aero_recorder" --out "$out" --scenario "$scenario" --plant "$plant" \
     --estimator "$estimator" --controllers "$order" --controller-configs "$(IFS=,; echo "${wire_names[*]}")" \
-    "${timing[@]}" "${sec[@]}"
+    "${redesign[@]}" "${timing[@]}" "${sec[@]}"
   "$each" setpoint "$BIN/aero_setpoint" --scenario "$scenario" "${sec[@]}"
   "$each" estimator "$BIN/aero_estimator" --estimator "$estimator" --mode "$mode" --period "$period" "${sec[@]}"
   # Fault injection for the tests: AERO_FAULT_NAN=ID:K makes controller ID send NaN from K on;
@@ -171,7 +179,7 @@ procs() {
     [[ $each == start && "${AERO_FAULT_LATE:-}" == "${ids[$i]}:"* ]] &&
       late=(bash -c 'sleep "$0"; exec "$@"' "${AERO_FAULT_LATE#*:}")
     "$each" "controller-${ids[$i]}" "${late[@]}" "$BIN/aero_controller" --controller "${names[$i]}" \
-      --id "${ids[$i]}" --mode "$mode" --period "$period" "${fault[@]}" "${sec[@]}"
+      --id "${ids[$i]}" --mode "$mode" --period "$period" "${redesign[@]}" "${fault[@]}" "${sec[@]}"
   done
   "$each" plant "$BIN/aero_plant" "${plant_model[@]}" "${backend[@]}" --sensors "$sensors" \
     --scenario "$scenario" --controllers "$order" "${timing[@]}" "${plant_timing[@]}" \
@@ -248,7 +256,7 @@ if [[ -n "$secure" ]]; then echo "$secure" > "$out/secure"; else rm -f "$out/sec
 # For `tools/aero watch`: what the run is, as aero_watch's options, one a line.
 model="$plant"; [[ "$plant" == hil ]] && model=nonlinear
 printf '%s\n' --controllers "$order" --controller-configs "$(IFS=,; echo "${wire_names[*]}")" \
-  --model "$model" --mode "$mode" --period "$period" > "$out/watch.args"
+  --model "$model" --mode "$mode" --period "$period" "${redesign[@]}" > "$out/watch.args"
 # out/current: the newest run in the project's own out/ (what `aero ctl` talks to by default);
 # a run written elsewhere (a test's temporary directory) never repoints it.
 if [[ $default_out == 1 || "$out" == "$ROOT/out/"* ]]; then
