@@ -21,12 +21,13 @@ namespace aero {
 class InputDelayLine {
  public:
   static constexpr int kCapacity = 128;  // 0.256 s at 500 Hz, 0.128 s at 1 kHz
+  InputDelayLine() { ring_.fill(InputVector::Zero()); }  // Eigen leaves its vectors unset
   // Pushes u_k and returns v_k = (u0_{k−δ0}, u1_{k−δ1}).
   InputVector push(const InputVector& u_v, int delay0, int delay1);
   void clear() { *this = InputDelayLine(); }
 
  private:
-  std::array<InputVector, kCapacity> ring_{};
+  std::array<InputVector, kCapacity> ring_;
   int head_ = 0;  // where the next command goes
 };
 

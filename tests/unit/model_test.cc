@@ -184,6 +184,16 @@ TEST(PlantModel, InputDelayShiftsTheResponseByWholePeriods) {
     xb.push_back(b.body());
   }
   for (int k = 0; k + 10 < 600; ++k) EXPECT_EQ(xb[k + 10], xa[k]) << "period " << k;
+  // The line starts at 0 V however long it is (0.2 s: 100 periods).
+  PlantParams slow = thesis_params();
+  set_part(slow, "input_delay", 1, {{"delay_s", 0.2}});
+  const PlantSimulator slow_sim(model_of(slow), 0.002);
+  PlantState s = slow_sim.at_rest();
+  for (int k = 0; k < 100; ++k) slow_sim.advance(s, InputVector(0.0, 12.0));
+  EXPECT_TRUE(s.s.allFinite());
+  EXPECT_EQ(s.body(), StateVector::Zero());  // nothing has reached the motor yet
+  for (int k = 0; k < 50; ++k) slow_sim.advance(s, InputVector(0.0, 12.0));
+  EXPECT_GT(s.body()[kYawRate], 0.0);
   EXPECT_GT(xa[300][kPitch], 0.05);
   // A delay the line cannot hold is refused, naming it.
   PlantParams far = thesis_params();

@@ -230,6 +230,7 @@ if [[ $netns == 1 ]]; then
     [[ $mode == realtime ]] && args+=(--realtime)
     [[ -n "$deadline" ]] && args+=(--deadline "$deadline")
     [[ -n "$rate" ]] && args+=(--rate "$rate")
+    [[ -n "$design_model" ]] && args+=(--design-model "$design_model")
     exec unshare -n "$0" "${args[@]}"
   fi
   echo "aero run: cannot make a private network namespace (not root?); running on the host" \
