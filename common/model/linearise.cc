@@ -2,11 +2,15 @@
 
 #include <Eigen/Dense>
 
+#include "aero/model/parts.h"
+
 namespace aero {
 
 LinearDesign linear_design(const PlantModel& model, const LinearisationBox& box) {
   LinearDesign out;
-  if (model.body() == BodyKind::kLinear) {
+  // A linear structure with nothing added is its own design; with parts (a dead zone, a lag,
+  // friction) it is regressed like any other, so the design sees their average effect.
+  if (model.body() == BodyKind::kLinear && parts_on(model.params()).empty()) {
     out.a = model.params().linear.a;
     out.b = model.params().linear.b;
     out.r2[0] = out.r2[1] = 1.0;

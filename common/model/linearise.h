@@ -3,7 +3,8 @@
 // regression of the model's accelerations over a box of states and voltages (the thesis'
 // method for Eq. 145-153: "the nonlinear functions were discarded, and linear regressions was
 // used"). What LQR and MPC are designed against when the plant is a rigid-body model (an
-// identified model.pbtxt); a linear model is returned as it is, its parts left out.
+// identified model.pbtxt) or a linear one with parts; a linear model without any is returned
+// as it is.
 //
 //   θ̈p ≈ a_k θp + a_d θ̇p + b_pp V0 + b_py V1,   θ̈y ≈ a_y θ̇y + b_yp V0 + b_yy V1
 //

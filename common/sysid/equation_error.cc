@@ -6,8 +6,6 @@
 #include <map>
 #include <stdexcept>
 #include <thread>
-#include <cstdio>
-#include <cstdlib>
 
 #include "aero/sysid/metrics.h"
 #include "aero/sysid/simulate.h"
@@ -268,7 +266,6 @@ std::vector<EeScore> EquationError::screen(const PlantParams& current, const Pla
     s.candidate = i;
     s.params = fit(start, declared, 6);
     const Cost c1 = cost(s.params);
-    if (std::getenv("AERO_EE_DEBUG")) std::fprintf(stderr, "EE %s: rss0 %g %g rss1 %g %g n %d\n", cand.label.c_str(), c0.rss[0], c0.rss[1], c1.rss[0], c1.rss[1], c1.n[0]);
     double j0 = 0.0, j1 = 0.0;
     int n = 0;
     for (int a = 0; a < 2; ++a) {

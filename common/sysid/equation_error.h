@@ -15,6 +15,7 @@
 // lag is linear), a(·) the model's derivative (plant_model.h): the one model's physics, not a
 // second copy of it. Windows that touch the pitch stop are left out. Only records that log
 // both angles, with no joint held, take part.
+#include <map>
 #include <string>
 #include <vector>
 

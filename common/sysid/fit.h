@@ -15,6 +15,7 @@
 // residual, fixed within a fit). So no weight is chosen by hand: a channel weighs n_c / mse_c,
 // the prior 1 per σ.
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 

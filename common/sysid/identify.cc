@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "aero/sysid/equation_error.h"
 #include "aero/sysid/search.h"
 #include "aero/sysid/simulate.h"
 
@@ -216,11 +217,23 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
 
   // 1. The declared structure, fitted on the selection sets.
   say(o, "sysid: fitting the declared model (" + declared_name + ", its values as priors)");
+  // A linear structure is a regression: its equation-error fit is the least-squares optimum of
+  // its values, the start the output-error fit refines (from Quanser's values as given, a free
+  // run of a closed-loop record is far off and its fit can stop at a yaw that diverges).
+  PlantParams first = declared;
+  if (declared.body == BodyKind::kLinear) {
+    try {
+      first = EquationError(sel).fit(declared, declared, 8);
+    } catch (const std::invalid_argument&) {
+      // No record logs both angles: the output-error fit alone.
+    }
+  }
   FitOptions converge = quiet;
   converge.max_step_s = o.selection_step_s;
   converge.posterior = false;
   converge.max_iterations = o.selection_max_iterations;
-  const FitResult start = fit_model(declared, declared, sel, converge);
+  const FitResult start = fit_model(first, declared, sel, converge);
+  const SysidOptions& so = o;
 
   // 2. The search over the library.
   SearchStrategy strategy = o.search;
@@ -229,13 +242,13 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
                                                  : SearchStrategy::kEquationError;
   }
   res.search = strategy == SearchStrategy::kFreeRun ? "free run" : "equation error";
-  const SearchResult found = search_parts(start, declared, sel, o, strategy);
+  const SearchResult found = search_parts(start, declared, sel, so, strategy);
   res.decisions = found.decisions;
   res.parts = found.parts;
 
   // 3. The chosen structure on every estimation part, warm-started, with its posterior.
   say(o, "sysid: fitting the chosen structure on all estimation data");
-  FitOptions final_fit = o.fit;
+  FitOptions final_fit = so.fit;
   const FitResult fit = fit_model(found.fit.params, declared, sets, final_fit);
   res.identified = fit.params;
   res.params = param_reports(fit, fit.params);

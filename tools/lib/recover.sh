@@ -18,7 +18,7 @@ For each controller and damaged plant NAME_damaged:
   1. Test 1 on the healthy plant NAME (reference), controller as tuned
   2. Test 2: Test 1 on NAME_damaged, controller as tuned; its run is recorded as CSV
      (t,v0,v1,pitch,yaw,pitch_rate,yaw_rate: encoder angles, estimated rates)
-  3. aero_sysid on that record, declaring the linear model (Eq. 156)
+  3. aero_sysid on that record, declaring the controller's design model (Eq. 158)
   4. Test 2 again with the controller re-designed on DIR/.../sysid/design_model.pbtxt
   5. when NAME_damaged is itself a linear plant: Test 2 with the controller re-designed
      on that true model, the most a change of the design model alone can recover
@@ -98,7 +98,9 @@ for c in "${controller_list[@]}"; do
     echo "aero recover: $cname on $pname: Test 1, Test 2 (recorded), identify, re-design" >&2
     t1="$(pi --controller "$cfile" --plant "$healthy")"
     t2="$(pi --controller "$cfile" --plant "$pfile" --trace-csv "$dir/test2.csv")"
-    "$sysid" --input "$dir/test2.csv" --out "$dir/sysid" --model linear >"$dir/sysid.log" 2>&1 ||
+    # Declared: the model the controller was designed on, so that what identification does not
+    # beat stays that model (model.pbtxt is then it, and so is its design).
+    "$sysid" --input "$dir/test2.csv" --out "$dir/sysid" --model "$AERO_CONFIG_DIR/$design" >"$dir/sysid.log" 2>&1 ||
       { cat "$dir/sysid.log" >&2; echo "aero recover: aero_sysid failed on $dir/test2.csv" >&2; exit 1; }
     t2r="$(pi --controller "$cfile" --plant "$pfile" --design-model "$dir/sysid/design_model.pbtxt")"
     t2true=null b_true=null
