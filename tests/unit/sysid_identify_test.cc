@@ -104,7 +104,9 @@ TEST(SysidIdentify, RealRigFinalModelIsNeverWorseThanTheModelAsGivenAndFlies) {
   }
   // Every part kept was judged on a validation part, never on a held-out one.
   for (const PartDecision& d : r.decisions) {
-    if (d.accepted) EXPECT_NE(d.why.find("validation"), std::string::npos) << d.why;
+    if (d.accepted) {
+      EXPECT_NE(d.why.find("validation"), std::string::npos) << d.why;
+    }
   }
   const std::string dir = ::testing::TempDir() + "/sysid_real";
   ReportOptions ro;

@@ -21,14 +21,16 @@ using namespace aero;
 namespace {
 
 const char* kUsage =
-    "usage: aero_bound --plant NAME --scenario NAME [--json] [--hold-ms T] [--tail-s T]\n"
+    "usage: aero_bound --plant NAME|FILE --scenario NAME [--json] [--hold-ms T] [--tail-s T]\n"
     "                  [--seed-plant NAME|none] [--limit-v V] [--config-dir D]\n\n"
     "The lowest performance index (Eq. 159) any controller without preview of set-point\n"
     "changes could reach: per set-point segment, from the state the bound's own optimum of\n"
     "the previous segment reached, the optimum under the voltage limits (sequential QP with\n"
     "an interior-point LQ solver; docs/CONTROLLERS.md, 'The bound').\n\n"
-    "  --plant NAME       deploy/config/plant/NAME.pbtxt (e.g. linear, nonlinear,\n"
-    "                     linear_damaged, nonlinear_damaged: Test 2)\n"
+    "  --plant NAME|FILE  deploy/config/plant/NAME.pbtxt (e.g. linear, nonlinear,\n"
+    "                     linear_damaged, nonlinear_damaged: Test 2) or a plant file (an\n"
+    "                     identified model.pbtxt; one with a motor lag or an input delay\n"
+    "                     is refused with exit 2: the bound optimises the body's state)\n"
     "  --scenario NAME    deploy/config/scenarios/NAME.pbtxt (e.g. test1, test1_edited)\n"
     "  --json             one JSON object on stdout; progress stays on stderr\n"
     "  --hold-ms T        the input is held T ms (a multiple of the scenario's period;\n"
@@ -53,9 +55,13 @@ std::vector<std::string> names_in(const std::string& dir) {
   return out;
 }
 
-// A name in config_dir/kind; an unknown one lists the valid ones and exits 2.
+// A name in config_dir/kind or a path to a file; an unknown one lists the valid ones and
+// exits 2.
 std::string config_file(const std::string& config_dir, const std::string& kind,
                         const std::string& name, const std::string& option) {
+  const bool is_path = name.find('/') != std::string::npos ||
+                       (name.size() > 6 && name.compare(name.size() - 6, 6, ".pbtxt") == 0);
+  if (is_path && std::filesystem::is_regular_file(name)) return name;
   const std::string path = config_dir + "/" + kind + "/" + name + ".pbtxt";
   if (!name.empty() && std::filesystem::is_regular_file(path)) return path;
   std::cerr << "aero_bound: " << option << " '" << name << "' is not one of:";
@@ -128,7 +134,17 @@ int main(int argc, char** argv) {
   const std::string scenario_file =
       config_file(config_dir, "scenarios", scenario_name, "--scenario");
   if (seed_name == "auto") {
+    // A nonlinear plant's segments start from the bound of its linear twin; a plant file of
+    // another name that is nonlinear (an identified model) from Eq. 158's.
     seed_name = plant_name.rfind("nonlinear", 0) == 0 ? plant_name.substr(3) : "none";
+    if (seed_name == "none" && plant_file.find(".pbtxt") != std::string::npos &&
+        plant_file != config_dir + "/plant/" + plant_name + ".pbtxt") {
+      try {
+        if (config::load_plant(plant_file).rigid()) seed_name = "linear";
+      } catch (const std::exception&) {
+        // Its error is said when it is loaded below.
+      }
+    }
   }
   const std::string seed_file =
       seed_name == "none" ? "" : config_file(config_dir, "plant", seed_name, "--seed-plant");
@@ -153,6 +169,12 @@ int main(int argc, char** argv) {
     }
     options.tail_periods = static_cast<int>(std::round(tail_s / scenario.period_s));
     const PlantSimulator sim(plant.model, scenario.period_s);
+    if (sim.has_motor_state()) {
+      std::cerr << "aero_bound: " << plant_file
+                << " has a motor lag or an input delay; the bound optimises over the body's "
+                   "state and does not take them yet\n";
+      return 2;
+    }
     BoundSeed seed;
     if (!seed_file.empty()) {
       const auto seed_plant = config::load_plant(seed_file);
