@@ -8,6 +8,7 @@
 
 #include "aero/config/plant_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/model/linearise.h"
 #include "aero/model/parts.h"
 #include "aero/model/plant_simulator.h"
 
@@ -373,6 +374,32 @@ TEST(PlantConfig, UnknownOrMisplacedPartIsRefusedAtItsLine) {
           "rotor_reaction v1 needs motor_lag v1");
   refused("effects { name: \"motor_lag\" axis: \"v1\" params { key: \"time_constant_s\" value: -1 } }\n",
           "outside");
+}
+
+// The rigid body's linear design against the thesis' own regression, Eq. 158: the pitch
+// stiffness and the four input gains within 15 % of it, the same signs. The damping is not
+// Eq. 158's: the regression puts the joints' Coulomb friction into it as its average over
+// the box (the yaw's friction, 7 mN m over a rate of ±0.5 rad/s, triples it). A linear model
+// without parts comes back unchanged.
+TEST(LinearDesign, RigidBodyGivesEq158sGainsAndALinearModelItself) {
+  const auto linear = config::load_plant(kPlantDir + "linear.pbtxt");
+  ASSERT_TRUE(linear.a && linear.b);
+  const LinearDesign d = linear_design(*model_of(thesis_params()));
+  const SystemMatrix& a = *linear.a;
+  const InputMatrix& b = *linear.b;
+  EXPECT_NEAR(d.a(2, 0), a(2, 0), 0.15 * std::abs(a(2, 0)));
+  for (int r = 2; r < 4; ++r) {
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_NEAR(d.b(r, c), b(r, c), 0.15 * std::abs(b(r, c))) << "B(" << r << "," << c << ")";
+    }
+  }
+  EXPECT_LT(d.a(2, 2), 0.0);
+  EXPECT_LT(d.a(3, 3), 0.0);
+  EXPECT_GT(d.r2[0], 0.9);
+  EXPECT_GT(d.r2[1], 0.9);
+  const LinearDesign same = linear_design(*model_of(linear.params));
+  EXPECT_EQ(same.a, a);
+  EXPECT_EQ(same.b, b);
 }
 
 }  // namespace
