@@ -31,6 +31,7 @@ auto value_ref(Params& p, const std::string& name, int axis, const std::string& 
     return &f.breakaway;
   }
   if (name == "stribeck_friction" && key == "velocity_rad_s") return &f.stribeck_velocity_rad_s;
+  if (name == "thrust_friction" && key == "gain") return &m.yaw_friction_gain;
   if (name == "gravity_sine" && key == "stiffness_rad_s2") return &p.linear.gravity_sine_rad_s2;
   if (name == "centrifugal" && key == "centrifugal_gain") return &p.linear.centrifugal_gain;
   if (name == "yaw_inertia_pitch" && key == "exponent") {
@@ -46,6 +47,7 @@ auto switch_ref(Params& p, const std::string& name, int axis) -> decltype(&p.mot
   if (name == "motor_lag") return &m.lag;
   if (name == "rotor_reaction") return &m.reaction;
   if (name == "thrust_inflow") return &m.inflow;
+  if (name == "inertia_coupling") return &p.rigid.inertia_coupling;
   return nullptr;
 }
 
@@ -136,6 +138,20 @@ const std::vector<PartSpec>& part_catalogue() {
        "the rotors move closer to the yaw axis when pitched (Eq. 144, n = 1)",
        {},
        {{"exponent", "1", -5.0, 5.0, 0.0}}},
+      {"thrust_friction", kMotors, true, false,
+       "the yaw's dry friction grows with the load on its bearings: M_c + μ |F| D, F D this "
+       "rotor's thrust moment",
+       "a rotor's thrust tilts the yaw shaft in its bearings: the yaw slides harder with the "
+       "rotors running than coasting",
+       {{"gain", "1", 0.0, 2.0, 0.0}},
+       {}},
+      {"inertia_coupling", {"yaw"}, true, false,
+       "the yaw inertia falls as the body pitches, J_y0 − c sin²θp with c the centrifugal "
+       "moment's, and the axes exchange momentum: 2c sin θp cos θp θ̇p θ̇y on the yaw",
+       "the rotors come closer to the yaw axis as the beam pitches: a step in pitch speeds the "
+       "yaw up, a pitch swing during a coast-down brakes and drives it",
+       {},
+       {}},
       {"sensor_offset", {"pitch"}, true, true,
        "the encoder zero is not the equilibrium: gravity pulls towards θ = o",
        "the pitch encoder counts from where the body was at start-up",

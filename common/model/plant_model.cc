@@ -64,6 +64,11 @@ void PlantModel::validate() const {
     require_non_negative(r.centrifugal_kg_m2, "centrifugal_kg_m2");
     require_finite(r.gravity_m_s2, "gravity_m_s2");
     require_finite(r.yaw_inertia_pitch_exponent, "yaw_inertia_pitch_exponent");
+    if (r.inertia_coupling && !(r.centrifugal_kg_m2 < r.j_y0_kg_m2)) {
+      fail(
+          "centrifugal_kg_m2 must be below j_y0_kg_m2 with inertia_coupling (the yaw inertia "
+          "J_y0 - c sin^2 pitch stays positive)");
+    }
   } else {
     const LinearBodyParams& l = p_.linear;
     if (!l.a.allFinite() || !l.b.allFinite()) fail("linear A and B must be finite");
@@ -97,6 +102,10 @@ void PlantModel::validate() const {
     require_non_negative(mp.rotor_inertia_kg_m2, "rotor_reaction " + motor + " inertia_kg_m2");
     require_non_negative(mp.inflow_s_rad, "thrust_inflow " + motor + " inflow_s_rad");
     require_non_negative(mp.dead_zone_v, "dead_zone " + motor + " dead_zone_v");
+    require_non_negative(mp.yaw_friction_gain, "thrust_friction " + motor + " gain");
+    if (!rigid && mp.yaw_friction_gain != 0.0) {
+      fail("thrust_friction " + motor + " needs the rigid body (a thrust)");
+    }
     require_finite(mp.quadratic_gain_1_v, "quadratic_thrust " + motor + " quad_gain_1_v");
     if (rigid && (mp.dead_zone_v != 0.0 || mp.quadratic_gain_1_v != 0.0)) {
       fail("dead_zone and quadratic_thrust " + motor +
@@ -122,7 +131,12 @@ double PlantModel::thrust_n(double voltage_v) const {
 }
 
 double PlantModel::yaw_inertia_kg_m2(double pitch_rad) const {
-  return p_.rigid.j_y0_kg_m2 * std::pow(std::cos(pitch_rad), p_.rigid.yaw_inertia_pitch_exponent);
+  const RigidBodyParams& b = p_.rigid;
+  if (b.inertia_coupling) {
+    const double s = std::sin(pitch_rad);
+    return b.j_y0_kg_m2 - b.centrifugal_kg_m2 * s * s;
+  }
+  return b.j_y0_kg_m2 * std::pow(std::cos(pitch_rad), b.yaw_inertia_pitch_exponent);
 }
 
 double PlantModel::rotor_speed_rad_s(const ModelState& s, int motor, double v_v) const {
@@ -197,7 +211,15 @@ PlantModel::Moments PlantModel::rigid_moments(const ModelState& s, const double 
     mo.pitch -= h * yaw_rate * sn;
     mo.yaw += h * pitch_rate * sn;
   }
+  // −J_y'(θ) θ̇p θ̇y of d(J_y θ̇y)/dt = M_y with J_y = J_y0 − c sin²θ: what the centrifugal
+  // moment takes from the yaw's energy comes back here when the pitch moves.
+  if (b.inertia_coupling) mo.yaw += 2.0 * b.centrifugal_kg_m2 * sn * c * pitch_rate * yaw_rate;
   mo.cos_pitch = c;
+  mo.sin_pitch = sn;
+  if (m0.yaw_friction_gain != 0.0 || m1.yaw_friction_gain != 0.0) {
+    mo.friction_load[1] =
+        (m0.yaw_friction_gain * std::abs(g0 * f0) + m1.yaw_friction_gain * std::abs(g1 * f1)) * d;
+  }
   return mo;
 }
 
@@ -237,24 +259,24 @@ PlantModel::Moments PlantModel::linear_moments(const ModelState& s, const double
   return mo;
 }
 
-double PlantModel::friction_level(int axis, double speed) const {
+double PlantModel::friction_level(int axis, double speed, double load) const {
   const FrictionParams& f = p_.friction[axis];
-  if (!stribeck_[axis]) return f.coulomb;
+  if (!stribeck_[axis]) return f.coulomb + load;
   const double r = speed / f.stribeck_velocity_rad_s;
-  return f.coulomb + (f.breakaway - f.coulomb) * std::exp(-r * r);
+  return f.coulomb + load + (f.breakaway - f.coulomb) * std::exp(-r * r);
 }
 
-double PlantModel::hold_level(int axis) const {
+double PlantModel::hold_level(int axis, double load) const {
   const FrictionParams& f = p_.friction[axis];
-  return stribeck_[axis] ? f.breakaway : f.coulomb;
+  return (stribeck_[axis] ? f.breakaway : f.coulomb) + load;
 }
 
 // The dry friction moment against the motion; while still, it holds up to the breakaway level.
-double PlantModel::dry_friction(int axis, double velocity, double driving) const {
+double PlantModel::dry_friction(int axis, double velocity, double driving, double load) const {
   if (std::abs(velocity) > kStictionVelocity_rad_s) {
-    return std::copysign(friction_level(axis, std::abs(velocity)), velocity);
+    return std::copysign(friction_level(axis, std::abs(velocity), load), velocity);
   }
-  const double hold = hold_level(axis);
+  const double hold = hold_level(axis, load);
   if (std::abs(driving) <= hold) return driving;
   return std::copysign(hold, driving);
 }
@@ -263,16 +285,18 @@ ModelState PlantModel::derivative(const ModelState& s, const InputVector& v_v) c
   const Moments m = moments(s, v_v);
   const bool rigid = p_.body == BodyKind::kRigid;
   const double j_p = rigid ? p_.rigid.j_p_kg_m2 : 1.0;
-  double pitch_acc = (m.pitch - dry_friction(0, s[kPitchRate], m.pitch)) / j_p;
+  double pitch_acc = (m.pitch - dry_friction(0, s[kPitchRate], m.pitch, m.friction_load[0])) / j_p;
   double j_y = 1.0;
-  if (rigid) {
+  if (rigid && p_.rigid.inertia_coupling) {
+    j_y = p_.rigid.j_y0_kg_m2 - p_.rigid.centrifugal_kg_m2 * m.sin_pitch * m.sin_pitch;
+  } else if (rigid) {
     // Eq. 144 has the exponent 1: skip pow (the simulation's cost is in these lines).
     const double n = p_.rigid.yaw_inertia_pitch_exponent;
     j_y = p_.rigid.j_y0_kg_m2 * (n == 1.0 ? m.cos_pitch : std::pow(m.cos_pitch, n));
   } else if (p_.linear.yaw_inertia_pitch_exponent != 0.0) {
     j_y = std::pow(m.cos_pitch, p_.linear.yaw_inertia_pitch_exponent);
   }
-  double yaw_acc = (m.yaw - dry_friction(1, s[kYawRate], m.yaw)) / j_y;
+  double yaw_acc = (m.yaw - dry_friction(1, s[kYawRate], m.yaw, m.friction_load[1])) / j_y;
   const double limit = p_.pitch_limit_rad;
   const double pitch = s[kPitch] - p_.sensor_offset_rad;
   // On a stop, the structure takes whatever pushes further into it.
@@ -305,12 +329,16 @@ void PlantModel::constrain(ModelState& s, const InputVector& v_v) const {
     }
   }
   // Stiction: a joint that has (nearly) stopped stays stopped while friction can hold it.
-  const bool slow_p = std::abs(s[kPitchRate]) <= kStictionVelocity_rad_s && hold_level(0) > 0.0;
-  const bool slow_y = std::abs(s[kYawRate]) <= kStictionVelocity_rad_s && hold_level(1) > 0.0;
+  const auto can_hold = [&](int a) {
+    return hold_level(a, 0.0) > 0.0 ||
+           (a == 1 && (p_.motor[0].yaw_friction_gain > 0.0 || p_.motor[1].yaw_friction_gain > 0.0));
+  };
+  const bool slow_p = std::abs(s[kPitchRate]) <= kStictionVelocity_rad_s && can_hold(0);
+  const bool slow_y = std::abs(s[kYawRate]) <= kStictionVelocity_rad_s && can_hold(1);
   if (!slow_p && !slow_y) return;
   const Moments m = moments(s, v_v);
-  if (slow_p && std::abs(m.pitch) <= hold_level(0)) s[kPitchRate] = 0.0;
-  if (slow_y && std::abs(m.yaw) <= hold_level(1)) s[kYawRate] = 0.0;
+  if (slow_p && std::abs(m.pitch) <= hold_level(0, m.friction_load[0])) s[kPitchRate] = 0.0;
+  if (slow_y && std::abs(m.yaw) <= hold_level(1, m.friction_load[1])) s[kYawRate] = 0.0;
 }
 
 void PlantModel::integrate(ModelState& s, const InputVector& v_v, double dt_s,

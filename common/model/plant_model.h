@@ -15,6 +15,8 @@
 //   (J_r ω̇: rotor_reaction as the rotor spins up and down; J_r0 ω_0 θ̇ sin θ: its gyroscopic
 //   moment as the body turns the main rotor's axis; the tail rotor's axis is the pitch axis)
 //   J_y   = J_y0 cos^n θ                                                            Eq. 144
+//   inertia_coupling: J_y = J_y0 − c sin²θ (the inertia M_s implies) and M_y gains
+//   2c sin θ cos θ θ̇p θ̇y (the momentum the axes exchange: −J_y'(θ) θ̇p θ̇y)
 // Linear body (Eq. 145-158), unit inertia:
 //   ũ_m   = Q_m(A_m(Z_m(e_m)))   dead zone, asymmetry (negative gain), quadratic thrust
 //   (M_p, M_y) = rows 3-4 of A x + B ũ,  + k_g (θp − sin θp) − c_s θ̇y² sin θp cos θp − a_k o
@@ -86,7 +88,8 @@ class PlantModel {
   struct Moments {
     double pitch = 0.0, yaw = 0.0;
     double pitch_velocity = 0.0, yaw_velocity = 0.0;  // θ̇p, θ̇y (the linear body's A rows 1-2)
-    double cos_pitch = 1.0;
+    double cos_pitch = 1.0, sin_pitch = 0.0;          // of θ (rigid body)
+    double friction_load[2] = {0.0, 0.0};             // what thrust_friction scales [N m]
     double rotor_acc[2] = {0.0, 0.0};
   };
   Moments moments(const ModelState& s, const InputVector& v_v) const;
@@ -94,9 +97,9 @@ class PlantModel {
  private:
   Moments rigid_moments(const ModelState& s, const double e[2], const double dw[2]) const;
   Moments linear_moments(const ModelState& s, const double e[2]) const;
-  double dry_friction(int axis, double velocity, double driving) const;
-  double friction_level(int axis, double speed) const;
-  double hold_level(int axis) const;
+  double dry_friction(int axis, double velocity, double driving, double load) const;
+  double friction_level(int axis, double speed, double load) const;
+  double hold_level(int axis, double load) const;
   void validate() const;
 
   PlantParams p_;

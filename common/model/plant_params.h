@@ -36,6 +36,11 @@ struct RigidBodyParams {
   ThrustCurve thrust;
   double centrifugal_kg_m2 = 0.018;         // M_s = c θ̇y² sin θp cos θp
   double yaw_inertia_pitch_exponent = 1.0;  // J_y(θp) = J_y0 cos^n θp, Eq. 144
+  // inertia_coupling: the yaw inertia the centrifugal moment implies, J_y0 − c sin²θp (in
+  // place of Eq. 144), and the yaw's share of the momentum the two axes exchange,
+  // 2c sin θp cos θp θ̇p θ̇y (a beam pitching up turns faster about yaw, as a skater pulling
+  // the arms in). Sec. 5.1.1 leaves it out.
+  bool inertia_coupling = false;
 };
 
 // ẋ = A x + B ũ, and the terms the linear structure lacks (each 0 when absent).
@@ -70,6 +75,9 @@ struct MotorParams {
   // Linear body: ũ = Q(A(Z(e))): dead zone Z, asymmetry A (thrust_gain_negative), Q ũ + q ũ|ũ|.
   double dead_zone_v = 0.0;
   double quadratic_gain_1_v = 0.0;
+  // thrust_friction (rigid): the yaw's dry friction (M_c and M_s) grows by μ |F| D, this
+  // rotor's thrust moment, which tilts the yaw shaft in its bearings.
+  double yaw_friction_gain = 0.0;  // μ
 };
 
 // One joint's friction, moments on a rigid body [N m], accelerations on a linear one [rad/s²]:

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "aero/model/plant_model.h"
+
 namespace aero::sysid {
 namespace {
 
@@ -17,6 +19,10 @@ FitParam param(std::string name, std::string unit, double prior, double sd, doub
   f.prior = std::clamp(f.prior, f.lo, f.hi);
   return f;
 }
+
+// The largest share of J_y0 the pitched beam's inertia may take (the yaw shaft and the base
+// keep the rest).
+constexpr double kCouplingShare = 0.98;
 
 const char* motor_name(int m) { return m == 0 ? "v0" : "v1"; }
 const char* axis_name(int a) { return a == 0 ? "pitch" : "yaw"; }
@@ -102,11 +108,14 @@ void rigid_body_params(const PlantParams& d, std::vector<FitParam>& out, const P
                       "Eq. 143 quadratic term (±100%)",
                       [](const PlantParams& q) { return q.friction[1].quadratic; },
                       [](PlantParams& q, double v) { q.friction[1].quadratic = v; }));
-  out.push_back(param("centrifugal_kg_m2", "kg m2", d.rigid.centrifugal_kg_m2,
-                      std::max(0.5 * d.rigid.centrifugal_kg_m2, 1e-3), 0.0, 0.2, 0.004, 0.04, "",
-                      "sec. 6.2.1, M_s, tuned by hand (±50%; ≈ J_p for a beam: c/J_p ≈ 1)",
-                      [](const PlantParams& q) { return q.rigid.centrifugal_kg_m2; },
-                      [](PlantParams& q, double v) { q.rigid.centrifugal_kg_m2 = v; }));
+  // With inertia_coupling c is also what the yaw inertia loses when pitched: below J_y0.
+  const double c_hi = p.rigid.inertia_coupling ? kCouplingShare * p.rigid.j_y0_kg_m2 : 0.2;
+  out.push_back(param(
+      "centrifugal_kg_m2", "kg m2", d.rigid.centrifugal_kg_m2,
+      std::max(0.5 * d.rigid.centrifugal_kg_m2, 1e-3), 0.0, c_hi, 0.004, 0.04, "",
+      "sec. 6.2.1, M_s, tuned by hand (±50%; ≈ J_p for a beam: c/J_p ≈ 1)",
+      [](const PlantParams& q) { return q.rigid.centrifugal_kg_m2; },
+      [](PlantParams& q, double v) { q.rigid.centrifugal_kg_m2 = v; }));
 }
 
 // The parts' values, on a rigid body.
@@ -143,6 +152,16 @@ void rigid_part_params(const PlantParams& d, const PlantParams& p, std::vector<F
           "rotor at D = 0.158 m, induced velocity ≈ 0.9 m/s: ≈ 0.15 per rad/s",
           [m](const PlantParams& q) { return q.motor[m].inflow_s_rad; },
           [m](PlantParams& q, double v) { q.motor[m].inflow_s_rad = v; }));
+    }
+    if (p.motor[m].yaw_friction_gain != 0.0) {
+      const std::string label = part_label({"thrust_friction", m});
+      const double prior = d.motor[m].yaw_friction_gain;
+      out.push_back(param(
+          label + " gain", "1", prior != 0.0 ? prior : 0.1, 0.1, 0.0, 1.0, 0.0, 0.5, label,
+          "bearing friction per N m of tilt: a lever of 5-15 cm over bearings a few cm apart, "
+          "μ ≈ 0.05-0.2",
+          [m](const PlantParams& q) { return q.motor[m].yaw_friction_gain; },
+          [m](PlantParams& q, double v) { q.motor[m].yaw_friction_gain = v; }));
     }
     if (p.motor[m].thrust_gain_negative != p.motor[m].thrust_gain_positive) {
       const std::string label = part_label({"thrust_asymmetry", m});
@@ -270,6 +289,20 @@ std::vector<Candidate> candidates(BodyKind body) {
       out.push_back(part_candidate("rotor_reaction", m, {{"inertia_kg_m2", 1e-6}}));
       out.push_back(part_candidate("thrust_inflow", m, {{"inflow_s_rad", 0.01}}));
       out.push_back(part_candidate("input_delay", m, {{"delay_s", 0.0}}));
+      // From a gain off neutral, the Coulomb level lowered by what it adds at 10 V (the
+      // records' hover): the yaw slides as before there, less when coasting, more at full
+      // thrust. From a hair off neutral the fit stays in the current valley (the Coulomb level
+      // and the gain trade along a ridge that stick and slip make rough).
+      Candidate tf = part_candidate("thrust_friction", m, {{"gain", 0.1}});
+      tf.turn_on = [m](PlantParams& p) {
+        set_part(p, "thrust_friction", m, {{"gain", 0.1}});
+        const PlantModel model(p);
+        const double added =
+            0.1 * p.motor[m].thrust_gain_positive * model.thrust_n(10.0) * p.rigid.arm_m;
+        p.friction[1].coulomb = std::max(0.0, p.friction[1].coulomb - added);
+      };
+      tf.opt_in = true;
+      out.push_back(tf);
     }
     for (int a = 0; a < 2; ++a) {
       Candidate c;
@@ -299,6 +332,14 @@ std::vector<Candidate> candidates(BodyKind body) {
     quad.turn_on = [](PlantParams& p) { p.friction[0].quadratic = 1e-6; };
     out.push_back(quad);
     out.push_back(part_candidate("sensor_offset", 0, {{"offset_rad", 1e-4}}));
+    Candidate coupling = part_candidate("inertia_coupling", 1);
+    coupling.turn_on = [](PlantParams& p) {
+      RigidBodyParams& b = p.rigid;
+      b.centrifugal_kg_m2 = std::min(b.centrifugal_kg_m2, kCouplingShare * b.j_y0_kg_m2);
+      set_part(p, "inertia_coupling", 1, {});
+    };
+    coupling.opt_in = true;
+    out.push_back(coupling);
     return out;
   }
   for (const char* name : {"coulomb_friction", "quadratic_damping"}) {

@@ -33,13 +33,17 @@ struct Candidate {
   std::function<void(PlantParams&)> turn_on;
   bool delay = false;  // an input delay: whole periods, searched by its profile, not by LM
   int motor = 0;       // the delay's motor
+  // Tried only when asked for by name (SysidOptions::library, --parts): a part of the model
+  // that did not predict the shared AERO records' unseen data better when the search could
+  // add it (docs/SYSID.md).
+  bool opt_in = false;
 };
 
 // The values of `p`'s structure that a fit moves (the body's and those of every part that is
 // on), with priors from `declared`: the model the user declared, as given.
 std::vector<FitParam> fit_params(const PlantParams& p, const PlantParams& declared);
 
-// The library of parts the search tries on this body.
+// The library of parts the search may try on this body (opt-in ones only when named).
 std::vector<Candidate> candidates(BodyKind body);
 const Candidate* find_candidate(const std::vector<Candidate>& library, const std::string& label);
 

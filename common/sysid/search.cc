@@ -210,14 +210,10 @@ SearchResult search_parts(const FitResult& declared_fit, const PlantParams& decl
   s.neff = n_eff_of(channel_errors(out.fit.params, selection, false, s.coarse));
   s.n_total = total(s.neff);
   double cur_ll = s.ll(out.fit.params), cur_val = s.val(out.fit.params);
-  std::vector<Candidate> library = candidates(declared.body);
-  if (!o.library.empty()) {
-    std::vector<Candidate> chosen;
-    for (const Candidate& c : library) {
-      if (std::find(o.library.begin(), o.library.end(), c.label) != o.library.end())
-        chosen.push_back(c);
-    }
-    library = chosen;
+  std::vector<Candidate> library;
+  for (const Candidate& c : candidates(declared.body)) {
+    const bool named = std::find(o.library.begin(), o.library.end(), c.label) != o.library.end();
+    if (o.library.empty() ? !c.opt_in : named) library.push_back(c);
   }
   std::unique_ptr<EquationError> ee;
   if (strategy == SearchStrategy::kEquationError) ee = std::make_unique<EquationError>(selection);

@@ -240,6 +240,87 @@ TEST(PlantModel, RotorReactionActsWhileTheRotorAccelerates) {
   EXPECT_NEAR(ds[kPitchRate], (2e-4 * 1830.0 - p.friction[0].coulomb) / p.rigid.j_p_kg_m2, 1e-9);
 }
 
+// inertia_coupling: with J_y = J_y0 − c sin²θ and the momentum the axes exchange, a
+// frictionless body free of inputs keeps its yaw momentum J_y(θ) θ̇y and its energy while the
+// pitch swings; the thesis' model (Eq. 144, no exchange) keeps neither.
+TEST(PlantModel, InertiaCouplingKeepsYawMomentumAndEnergy) {
+  PlantParams p = thesis_params();
+  for (FrictionParams& f : p.friction) f = FrictionParams{};
+  PlantParams coupled = p;
+  set_part(coupled, "inertia_coupling", 1, {});
+  const auto drift = [](const PlantParams& q) {
+    const PlantModel m(q);
+    const RigidBodyParams& b = q.rigid;
+    const auto momentum = [&](const StateVector& x) {
+      return m.yaw_inertia_kg_m2(x[kPitch]) * x[kYawRate];
+    };
+    const auto energy = [&](const StateVector& x) {
+      return 0.5 * b.j_p_kg_m2 * x[kPitchRate] * x[kPitchRate] +
+             0.5 * m.yaw_inertia_kg_m2(x[kPitch]) * x[kYawRate] * x[kYawRate] +
+             b.mass_moment_kg_m * b.gravity_m_s2 * (1.0 - std::cos(x[kPitch]));
+    };
+    const StateVector x0(0.5, 0.0, 0.0, 2.0);
+    StateVector x = x0;
+    double dl = 0.0, de = 0.0, lowest = x0[kPitch];
+    for (int i = 0; i < 30; ++i) {
+      x = settle(q, x, InputVector::Zero(), 0.1);
+      dl = std::max(dl, std::abs(momentum(x) / momentum(x0) - 1.0));
+      de = std::max(de, std::abs(energy(x) / energy(x0) - 1.0));
+      lowest = std::min(lowest, x[kPitch]);
+    }
+    EXPECT_LT(lowest, 0.0);  // the pitch did swing through level
+    return std::pair<double, double>{dl, de};
+  };
+  const auto [dl, de] = drift(coupled);
+  EXPECT_LT(dl, 1e-6);
+  EXPECT_LT(de, 1e-6);
+  const auto [dl_thesis, de_thesis] = drift(p);
+  EXPECT_GT(dl_thesis, 1e-2);
+  EXPECT_GT(de_thesis, 1e-3);
+  // By hand at θ = 0.3, θ̇p = 0.5, θ̇y = 1: θ̈y = 2c sin θ cos θ θ̇p θ̇y / (J_y0 − c sin²θ).
+  const PlantModel m(coupled);
+  const double s = std::sin(0.3), c = std::cos(0.3), cf = p.rigid.centrifugal_kg_m2;
+  EXPECT_NEAR(m.body_derivative(StateVector(0.3, 0.0, 0.5, 1.0), InputVector::Zero())[kYawRate],
+              2.0 * cf * s * c * 0.5 / (p.rigid.j_y0_kg_m2 - cf * s * s), 1e-12);
+  // The beam cannot hold more yaw inertia than there is.
+  coupled.rigid.centrifugal_kg_m2 = p.rigid.j_y0_kg_m2;
+  EXPECT_THROW(PlantModel{coupled}, std::invalid_argument);
+}
+
+// thrust_friction: the yaw's dry friction grows by μ |F| D with each rotor's thrust moment;
+// coasting, it is the Coulomb level as before.
+TEST(PlantModel, ThrustFrictionGrowsWithTheRotorsThrust) {
+  PlantParams p = thesis_params();
+  set_part(p, "thrust_friction", 1, {{"gain", 0.5}});
+  // 12 V on the tail: F(12)·D = 0.0104 N m moves the thesis' yaw (Coulomb 0.00538) but not
+  // this one, whose friction is 0.00538 + 0.5·0.0104 = 0.0106 N m.
+  EXPECT_EQ(settle(p, StateVector::Zero(), InputVector(0.0, 12.0), 2.0)[kYawRate], 0.0);
+  EXPECT_GT(settle(thesis_params(), StateVector::Zero(), InputVector(0.0, 12.0), 2.0)[kYawRate],
+            0.1);
+  const PlantModel m(p);
+  const FrictionParams& f = p.friction[1];
+  const double d = p.rigid.arm_m, j = p.rigid.j_y0_kg_m2, w = 0.5;
+  const double damping = f.viscous * w + f.quadratic * w * w;
+  const auto acc = [&](const InputVector& v) {
+    return m.body_derivative(StateVector(0.0, 0.0, 0.0, w), v)[kYawRate];
+  };
+  // At 16 V the tail's thrust moment less its own share of the friction.
+  const double f16 = m.thrust_n(16.0) * d;
+  EXPECT_NEAR(acc(InputVector(0.0, 16.0)), (f16 - f.coulomb - 0.5 * f16 - damping) / j, 1e-12);
+  // Coasting: the Coulomb level alone.
+  EXPECT_NEAR(acc(InputVector::Zero()), (-f.coulomb - damping) / j, 1e-12);
+  // The main rotor's own gain: its thrust loads the bearings too, its cross-torque drives.
+  PlantParams q = thesis_params();
+  set_part(q, "thrust_friction", 0, {{"gain", 0.3}});
+  const PlantModel mq(q);
+  const double f10 = mq.thrust_n(10.0) * d;
+  EXPECT_NEAR(mq.body_derivative(StateVector(0.0, 0.0, 0.0, w), InputVector(10.0, 0.0))[kYawRate],
+              (-f10 - f.coulomb - 0.3 * f10 - damping) / j, 1e-12);
+  PlantParams l = linear_params(SystemMatrix::Zero(), InputMatrix::Zero());
+  l.motor[1].yaw_friction_gain = 0.1;
+  EXPECT_THROW(PlantModel{l}, std::invalid_argument);
+}
+
 TEST(PlantModel, LinearPitchOscillatesAtSqrt145) {
   const auto plant = config::load_plant(kPlantDir + "linear.pbtxt");
   const Eigen::Matrix2d pitch_block =
@@ -292,6 +373,8 @@ TEST(PlantConfig, WrittenModelLoadsBackWithEveryPart) {
   set_part(p, "input_delay", 0, {{"delay_s", 0.006}});
   set_part(p, "stribeck_friction", 1, {{"breakaway_n_m", 0.009}, {"velocity_rad_s", 0.4}});
   set_part(p, "sensor_offset", 0, {{"offset_rad", 0.013}});
+  set_part(p, "inertia_coupling", 1, {});
+  set_part(p, "thrust_friction", 0, {{"gain", 0.2}});
   p.friction[0].quadratic = 1.5e-4;
   p.motor[1].thrust_gain_negative = 0.7;
   const std::string path = testing::TempDir() + "/written_plant.pbtxt";
@@ -307,6 +390,9 @@ TEST(PlantConfig, WrittenModelLoadsBackWithEveryPart) {
   EXPECT_EQ(q.friction[1].breakaway, 0.009);
   EXPECT_EQ(q.friction[1].stribeck_velocity_rad_s, 0.4);
   EXPECT_EQ(q.sensor_offset_rad, 0.013);
+  EXPECT_TRUE(q.rigid.inertia_coupling);
+  EXPECT_EQ(q.motor[0].yaw_friction_gain, 0.2);
+  EXPECT_EQ(q.motor[1].yaw_friction_gain, 0.0);
   EXPECT_EQ(q.friction[0].quadratic, 1.5e-4);
   EXPECT_EQ(q.motor[1].thrust_gain_negative, 0.7);
   EXPECT_EQ(parts_on(q).size(), parts_on(p).size());

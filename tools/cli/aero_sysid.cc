@@ -43,7 +43,8 @@ closed-loop records are also left out in turn and their steps scored.
                       quanser.pbtxt) | FILE.pbtxt (any plant model, an identified one too)
   --search S          auto (default: free-run for a nonlinear model, equation-error for a
                       linear one) | free-run | equation-error
-  --parts A,B,...     try only these parts ("motor_lag v1,stribeck_friction yaw")
+  --parts A,B,...     try only these parts ("motor_lag v1,stribeck_friction yaw"); the
+                      opt-in parts (inertia_coupling yaw, thrust_friction v0/v1) only so
   --est-fraction F    estimation share of each record (default 0.6; moved by excitation)
   --closed-loop-horizon S  a closed-loop record is fitted in runs of S s from the measured
                       state (default 5)
