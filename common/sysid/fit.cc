@@ -155,7 +155,30 @@ Eigen::Map<const Eigen::VectorXd> as_vector(const Residuals& r) {
   return Eigen::Map<const Eigen::VectorXd>(r.e.data(), static_cast<Eigen::Index>(r.e.size()));
 }
 
+// The model is for predicting the angles; the rotor speeds only help to pin the rotor's
+// values. Their first-order lag cannot follow the S-shaped spin-up, so their residual is
+// structure, not noise, and at n_c / mse_c it would outweigh all angles together and bend
+// the thrust's timing to the speed curve. So a rotor channel weighs at most as much as the
+// mean angle channel (at the model the errors are of).
+std::vector<double> capped(const std::vector<ChannelError>& e, std::vector<double> n_eff) {
+  double angle_w = 0.0;
+  int angles = 0;
+  for (std::size_t c = 0; c < e.size(); ++c) {
+    if (e[c].kind < 2) angle_w += n_eff[c] / e[c].mse, ++angles;
+  }
+  if (angles == 0) return n_eff;
+  angle_w /= angles;
+  for (std::size_t c = 0; c < e.size(); ++c) {
+    if (e[c].kind >= 2) n_eff[c] = std::min(n_eff[c], angle_w * e[c].mse);
+  }
+  return n_eff;
+}
+
 }  // namespace
+
+std::vector<double> fit_weights(const std::vector<ChannelError>& e) {
+  return capped(e, n_eff_of(e));
+}
 
 std::vector<ChannelError> channel_errors(const PlantParams& p, const std::vector<FitSet>& sets,
                                          bool validation, const FitOptions& o) {
@@ -230,22 +253,7 @@ FitResult fit_model(const PlantParams& start, const PlantParams& declared,
   std::vector<double> n_eff = n_eff_in;
   if (n_eff.empty()) n_eff = n_eff_of(cur.err);
   if (n_eff.size() != nc) throw std::invalid_argument("fit_model: n_eff per channel differs");
-  // The model is for predicting the angles; the rotor speeds only help to pin the rotor's
-  // values. Their first-order lag cannot follow the S-shaped spin-up, so their residual is
-  // structure, not noise, and at n_c / mse_c it would outweigh all angles together and bend
-  // the thrust's timing to the speed curve. So a rotor channel weighs at most as much as the
-  // mean angle channel (at the start of the fit).
-  double angle_w = 0.0;
-  int angles = 0;
-  for (std::size_t c = 0; c < nc; ++c) {
-    if (cur.err[c].kind < 2) angle_w += n_eff[c] / cur.err[c].mse, ++angles;
-  }
-  if (angles > 0) {
-    angle_w /= angles;
-    for (std::size_t c = 0; c < nc; ++c) {
-      if (cur.err[c].kind >= 2) n_eff[c] = std::min(n_eff[c], angle_w * cur.err[c].mse);
-    }
-  }
+  if (!o.weights_given) n_eff = capped(cur.err, n_eff);
   const auto objective = [&](const Residuals& r, const Eigen::VectorXd& zz) {
     return 0.5 * neg2ll(r.err, n_eff) + 0.5 * zz.squaredNorm();
   };

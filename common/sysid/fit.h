@@ -37,6 +37,9 @@ struct FitOptions {
   int max_iterations = 12;
   std::vector<std::string> fixed;  // names of values held at their start
   bool posterior = true;           // the Laplace σ (np more simulations; candidates skip it)
+  // The n_eff given to fit_model are its weights as they are (fit_weights made them), not
+  // capped again at the start: fits from several starts then minimise one cost.
+  bool weights_given = false;
   std::function<void(const std::string&)> progress;  // one line per iteration (stderr)
 };
 
@@ -79,5 +82,8 @@ double quantisation_floor(const std::vector<FitSet>& sets);
 // Σ n_c ln mse_c with the given n_c (twice L's data term).
 double neg2ll(const std::vector<ChannelError>& e, const std::vector<double>& n_eff);
 std::vector<double> n_eff_of(const std::vector<ChannelError>& e);
+// The n_c a fit weighs its channels by: n_eff_of(e), each rotor channel capped at the mean
+// angle channel's weight n_c / mse_c (fit_model, below).
+std::vector<double> fit_weights(const std::vector<ChannelError>& e);
 
 }  // namespace aero::sysid

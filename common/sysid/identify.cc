@@ -151,6 +151,23 @@ std::vector<std::string> verdicts(const RecordReport& rep, const SysidOptions& o
   return out;
 }
 
+// The chosen structure at its priors: the declared values, each part the search added turned
+// on and set to its prior (a delay as the search found it: it has no prior).
+PlantParams prior_start(const PlantParams& declared, const SearchResult& found) {
+  PlantParams p = declared;
+  const std::vector<Candidate> library = candidates(declared.body);
+  for (const std::string& label : found.parts) {
+    const Candidate* c = find_candidate(library, label);
+    if (!c) continue;
+    c->turn_on(p);
+    if (c->delay) p.motor[c->motor].delay_s = found.fit.params.motor[c->motor].delay_s;
+  }
+  for (const FitParam& q : fit_params(p, declared)) {
+    if (!q.part.empty()) q.set(p, q.prior);
+  }
+  return p;
+}
+
 }  // namespace
 
 bool is_feedback(const Record& r) {
@@ -233,19 +250,46 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
   res.decisions = found.decisions;
   res.parts = found.parts;
 
-  // 3. The chosen structure on every estimation part, warm-started, with its posterior.
+  // 3. The chosen structure on every estimation part, with its posterior. One cost for every
+  // fit from here on: the channels weighed as the declared structure's residual says, fixed
+  // (a fit's own start would otherwise set them, and fits from different starts would
+  // minimise different costs). Two starts, the lower cost kept: stick and slip make the cost
+  // rough, and the search's fit (warm) and the priors (cold) end in different valleys.
   say(o, "sysid: fitting the chosen structure on all estimation data");
+  const std::vector<ChannelError> weigh_at = channel_errors(start.params, sets, false, quiet);
+  const std::vector<double> weights = fit_weights(weigh_at);
   FitOptions final_fit = o.fit;
-  const FitResult fit = fit_model(found.fit.params, declared, sets, final_fit);
+  final_fit.weights_given = true;
+  final_fit.posterior = false;
+  FitResult fit = fit_model(found.fit.params, declared, sets, final_fit, weights);
+  {
+    FitOptions cold_fit = final_fit;
+    cold_fit.progress = nullptr;
+    const FitResult cold =
+        fit_model(prior_start(declared, found), declared, sets, cold_fit, weights);
+    std::ostringstream line;
+    line << "sysid: from the search's values cost " << fmt(fit.cost) << ", from the priors "
+         << fmt(cold.cost) << ": " << (cold.cost < fit.cost ? "the priors'" : "the search's")
+         << " kept";
+    say(o, line.str());
+    if (cold.cost < fit.cost) fit = cold;
+  }
+  if (o.fit.posterior) {
+    FitOptions at = final_fit;
+    at.max_iterations = 0;
+    at.posterior = true;
+    at.progress = nullptr;
+    fit = fit_model(fit.params, declared, sets, at, weights);
+  }
   res.identified = fit.params;
   res.params = param_reports(fit, fit.params);
   // The declared structure on the same data, for the error before the parts were added.
+  FitOptions quiet_final = final_fit;
+  quiet_final.progress = nullptr;
   if (res.parts.empty()) {
     res.refitted = res.identified;
   } else {
-    FitOptions before = quiet;
-    before.posterior = false;
-    res.refitted = fit_model(start.params, declared, sets, before).params;
+    res.refitted = fit_model(start.params, declared, sets, quiet_final, weights).params;
   }
 
   // 4. Closed-loop records left out in turn: the chosen structure refitted on the others.
@@ -258,9 +302,11 @@ SysidResult identify(std::vector<Record>& records, const PlantParams& declared,
       for (std::size_t j = 0; j < sets.size(); ++j) {
         if (j != k) others.push_back(sets[j]);
       }
-      FitOptions lo = quiet;
-      lo.posterior = false;
-      left_out.push_back({k, fit_model(res.identified, declared, others, lo).params});
+      std::vector<double> w;
+      for (std::size_t c = 0; c < weigh_at.size(); ++c) {
+        if (weigh_at[c].record != &records[k]) w.push_back(weights[c]);
+      }
+      left_out.push_back({k, fit_model(res.identified, declared, others, quiet_final, w).params});
     }
   }
   const auto left_out_model = [&](std::size_t k) -> const PlantParams* {
