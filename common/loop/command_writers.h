@@ -10,9 +10,13 @@
 // kTakeOverAfter_ns: a period after its newest command opened that long ago and it has not
 // answered. That is a controller restarted after kill -9, which answers within a second
 // (compose restarts it at once), before the dead writer's 3 s lease ends: it is no second
-// writer. Two writers that both write are one too many, whichever came first; silence alone
-// does not make one give way, since the whole loop is silent while the plant waits (for the
-// recorder, in lockstep), and neither owes anything then.
+// writer. Two writers that both write are one too many, whichever came first: a writer that
+// wrote while the id's writer still answered (a period the id's writer answered at or after
+// the other's first sample) takes over only once the id's writer has left, never because it
+// owes an answer: on a loaded machine the id's own controller can owe one for 100 ms and more,
+// and the second would then take the id from it. Silence alone does not make one give way
+// either, since the whole loop is silent while the plant waits (for the recorder, in lockstep),
+// and neither owes anything then.
 //
 // Pure logic: writers are opaque 16-byte ids (a DDS GUID); the time, when each period opened
 // (its sensors went out, or came in) and whether a writer is still in the domain come from
@@ -60,10 +64,13 @@ class CommandWriters {
       s.newest_k = std::max(s.newest_k, k);
       return Verdict::kTaken;
     }
-    if (!s.has_writer || !present(s.writer) || owes_since_long(s, now_ns)) {
+    const auto first = first_ignored_k_.find({id, writer});
+    const bool wrote_beside = first != first_ignored_k_.end() && s.newest_k >= first->second;
+    if (!s.has_writer || !present(s.writer) || (!wrote_beside && owes_since_long(s, now_ns))) {
       s = Slot{true, writer, k};
       return Verdict::kNewWriter;
     }
+    first_ignored_k_.emplace(std::make_pair(id, writer), k);
     return ignored_[{id, writer}]++ == 0 ? Verdict::kIgnoredFirst : Verdict::kIgnored;
   }
 
@@ -97,6 +104,8 @@ class CommandWriters {
 
   std::map<std::string, Slot> slots_;
   std::map<std::pair<std::string, WriterId>, std::uint64_t> ignored_;
+  // The period of each ignored writer's first sample.
+  std::map<std::pair<std::string, WriterId>, std::uint64_t> first_ignored_k_;
   std::array<Opened, kPeriodsKept> opened_{};
   std::uint64_t newest_opened_ = 0;
 };

@@ -76,6 +76,23 @@ TEST(CommandWriters, ARestartedControllerTakesOverFromOneThatOwesAnAnswer) {
   EXPECT_EQ(w.admit("cascade", writer(2), 11, opened + 600 * kMs, kThere), V::kNewWriter);
 }
 
+// A second writer that wrote while the id's writer answered (a second lab machine running
+// "cascade"): the id's writer then owes an answer for 600 ms (a stall of a loaded machine) and
+// the second answers first; it is still the second, until the id's writer leaves.
+TEST(CommandWriters, ASecondWriterTakesNoIdFromAWriterThatIsSlowOnlyFromOneThatLeft) {
+  CommandWriters w;
+  for (std::uint64_t k = 0; k <= 10; ++k) {
+    w.opened(k, static_cast<std::int64_t>(k) * kMs);
+    w.admit("cascade", writer(1), k, static_cast<std::int64_t>(k) * kMs, kThere);
+    if (k >= 5) w.admit("cascade", writer(2), k, static_cast<std::int64_t>(k) * kMs, kThere);
+  }
+  w.opened(11, 11 * kMs);
+  EXPECT_EQ(w.admit("cascade", writer(2), 11, 611 * kMs, kThere), V::kIgnored);
+  EXPECT_EQ(w.admit("cascade", writer(1), 11, 612 * kMs, kThere), V::kTaken);
+  w.opened(12, 613 * kMs);
+  EXPECT_EQ(w.admit("cascade", writer(2), 12, 614 * kMs, kGone), V::kNewWriter);
+}
+
 // Real time: the dead writer owes every period since its last; the first was long ago.
 TEST(CommandWriters, InRealTimeADeadWriterGivesWayToTheNewOne) {
   CommandWriters w;
