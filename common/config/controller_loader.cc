@@ -265,8 +265,8 @@ std::unique_ptr<Controller> make_self_tuning(const TextProtoFile& file,
     designer = redesign<LqrController>(base, "lqr", &c);
     c.identifier.period_s = base.control_period_s;
   } else {
-    designer = redesign<MpcController>(mpc_config(file, proto.mpc(), config_dir, replacement),
-                                       "mpc", &c);
+    designer =
+        redesign<MpcController>(mpc_config(file, proto.mpc(), config_dir, replacement), "mpc", &c);
   }
   try {
     return std::make_unique<SelfTuningController>(c, designer, c.identifier.b_prior);
@@ -286,9 +286,14 @@ std::vector<std::string> known_algorithms() {
 }
 
 LoadedController load_controller_config(const std::string& path) {
+  return load_controller_text(path, config::read_file(path));
+}
+
+LoadedController load_controller_text(const std::string& path, const std::string& text) {
   LoadedController out;
   out.path = path;
-  TextProtoFile file(path, &out.proto);
+  out.text = text;
+  TextProtoFile file(path, text, &out.proto);
   out.algorithm = out.proto.algorithm();
   const auto known = known_algorithms();
   if (std::find(known.begin(), known.end(), out.algorithm) == known.end()) {
@@ -305,7 +310,9 @@ std::unique_ptr<Controller> make_controller(const LoadedController& loaded,
                                             const std::string& config_dir,
                                             const std::string& design_model) {
   config::ControllerConfig proto;
-  TextProtoFile file(loaded.path, &proto);
+  // From the text loaded (a LoadedController filled by hand has none: then from its file).
+  const TextProtoFile file = loaded.text.empty() ? TextProtoFile(loaded.path, &proto)
+                                                 : TextProtoFile(loaded.path, loaded.text, &proto);
   if (loaded.algorithm == "cascade") {
     if (!proto.has_cascade()) file.fail("cascade", "is missing (the cascade tuning block)");
     try {

@@ -14,10 +14,14 @@ struct LoadedController {
   std::string algorithm;  // "cascade", ...
   std::string path;
   aero::config::ControllerConfig proto;
+  std::string text;  // the file's text: make_controller designs from it
 };
 
 // Reads and validates a controller file. Throws config::ConfigError (file, line, field).
 LoadedController load_controller_config(const std::string& path);
+// The same for a tuning's text that is not a file (a candidate of the tuner); `path` names it
+// in messages and resolves nothing.
+LoadedController load_controller_text(const std::string& path, const std::string& text);
 
 // Builds the controller; `config_dir` resolves model paths named in the tuning (e.g. the
 // design model). `design_model`, when given, is a plant file LQR and MPC are designed against

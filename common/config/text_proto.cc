@@ -48,10 +48,13 @@ std::string read_file(const std::string& path) {
 }
 
 TextProtoFile::TextProtoFile(const std::string& path, google::protobuf::Message* message)
+    : TextProtoFile(path, read_file(path), message) {}
+
+TextProtoFile::TextProtoFile(const std::string& path, const std::string& text,
+                             google::protobuf::Message* message)
     : path_(path),
       message_(message),
       tree_(std::make_unique<google::protobuf::TextFormat::ParseInfoTree>()) {
-  const std::string text = read_file(path);
   Collector collector(path);
   google::protobuf::TextFormat::Parser parser;
   parser.RecordErrorsTo(&collector);

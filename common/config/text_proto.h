@@ -20,6 +20,9 @@ class TextProtoFile {
   // Parses `path` into `message`. Throws ConfigError "path:line:column: what" on a missing
   // file, a syntax error or an unknown field.
   TextProtoFile(const std::string& path, google::protobuf::Message* message);
+  // The same for text that is not (yet) a file; `path` names it in messages.
+  TextProtoFile(const std::string& path, const std::string& text,
+                google::protobuf::Message* message);
 
   const std::string& path() const { return path_; }
 
