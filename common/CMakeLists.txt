@@ -7,7 +7,8 @@
 #   control ← tuning (the self-tuning controller) ← config
 #   log (the run log), util (CSV, plots)          dds (in ../common/dds: wire ↔ core)
 #   secure (DDS-Security files and their checks) ← dds
-#   model, scenario ← bound (the performance bound of issue 15: an optimiser, no controller)
+#   model, scenario ← bound (the performance bound: an optimiser, no controller)
+#   config, sim, bound ← tuner (cases, anchored bounds, the offline tuner)
 
 # aero_layer(NAME DIR SOURCES... DEPENDS targets...): library aero_<NAME> from DIR's files,
 # its headers reachable as "aero/<NAME>/x.h" by whoever links it.
@@ -60,7 +61,7 @@ target_link_libraries(aero_proto PUBLIC protobuf::libprotobuf)
 target_compile_options(aero_proto PRIVATE -w)
 set_target_properties(aero_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-foreach(layer model scenario bound control tuning estimation loop scoring sim log util config studies sysid)
+foreach(layer model scenario bound control tuning estimation loop scoring sim log util config studies sysid tuner)
   aero_sources(${layer}_SRCS ${layer})
 endforeach()
 aero_layer(model SOURCES ${model_SRCS} DEPENDS Eigen3::Eigen)
@@ -87,6 +88,9 @@ aero_layer(config SOURCES ${config_SRCS}
            DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation)
 aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)
 aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
+# The offline tuner and what the table, the bound and the tuner share: cases, runs, anchored
+# bounds, the search over a controller family's weights.
+aero_layer(tuner SOURCES ${tuner_SRCS} DEPENDS aero_config aero_sim aero_bound Threads::Threads)
 
 # Foxglove's live protocol and the rig's 3D scene in Foxglove's schemas: pure, JSON by Debian's
 # nlohmann-json (header-only), no socket (services/watch serves them).

@@ -4,7 +4,9 @@
 //
 //   minimise   Σ_{k=0}^{N-1} ½ z_kᵀ H_k z_k + g_kᵀ z_k  +  ½ x_Nᵀ H_N x_N + g_Nᵀ x_N
 //   subject to x_{k+1} = A_k x_k + B_k u_k,   x_0 given,   lo_k ≤ u_k ≤ hi_k,
-//   z_k = (x_k, u_k) ∈ R⁶,  x ∈ R⁴,  u ∈ R²,  H_k ⪰ 0 (6×6),  H_N ⪰ 0 (4×4).
+//   z_k = (x_k, u_k) ∈ R^(n+2),  x ∈ Rⁿ,  u ∈ R²,  H_k ⪰ 0,  H_N ⪰ 0.
+//
+// n = 4 for the body (θp, θy, θ̇p, θ̇y), 6 with the rotor speeds of a motor lag.
 //
 // Method: primal-dual interior point (Mehrotra predictor-corrector) in the inputs only: x is
 // always the rollout of u, u stays strictly inside its box (slacks s_hi = hi − u,
@@ -22,36 +24,41 @@
 
 namespace aero {
 
-using LqState = Eigen::Matrix<double, 4, 1>;
-using LqInput = Eigen::Matrix<double, 2, 1>;
-
-struct BoxLqStage {
-  Eigen::Matrix4d a = Eigen::Matrix4d::Identity();
-  Eigen::Matrix<double, 4, 2> b = Eigen::Matrix<double, 4, 2>::Zero();
-  Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();  // on z = (x, u)
-  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
-  LqInput lo = LqInput::Constant(-1.0);  // lo < hi, elementwise
-  LqInput hi = LqInput::Constant(1.0);
-};
-
-struct BoxLqProblem {
-  std::vector<BoxLqStage> stages;
-  Eigen::Matrix4d h_terminal = Eigen::Matrix4d::Zero();
-  LqState g_terminal = LqState::Zero();
-  LqState x0 = LqState::Zero();
-};
-
 enum class BoxLqStatus { kOptimal, kIterationLimit };
 
-struct BoxLqResult {
-  std::vector<LqInput> u;  // N inputs, strictly inside their boxes
-  std::vector<LqState> x;  // N + 1 states, the rollout of u
-  double cost = 0.0;
-  double duality_gap = 0.0;     // Σ s λ at the end
-  double stationarity = 0.0;    // ‖∇_u J + λ_hi − λ_lo‖∞ at the end
-  double gradient_scale = 0.0;  // ‖∇_u J‖∞ at the start, the scale stationarity is judged on
-  int iterations = 0;
-  BoxLqStatus status = BoxLqStatus::kOptimal;
+template <int NX>
+struct BoxLq {
+  using State = Eigen::Matrix<double, NX, 1>;
+  using Input = Eigen::Matrix<double, 2, 1>;
+  using Z = Eigen::Matrix<double, NX + 2, 1>;
+
+  struct Stage {
+    Eigen::Matrix<double, NX, NX> a = Eigen::Matrix<double, NX, NX>::Identity();
+    Eigen::Matrix<double, NX, 2> b = Eigen::Matrix<double, NX, 2>::Zero();
+    Eigen::Matrix<double, NX + 2, NX + 2> h =
+        Eigen::Matrix<double, NX + 2, NX + 2>::Zero();  // on z = (x, u)
+    Z g = Z::Zero();
+    Input lo = Input::Constant(-1.0);  // lo < hi, elementwise
+    Input hi = Input::Constant(1.0);
+  };
+
+  struct Problem {
+    std::vector<Stage> stages;
+    Eigen::Matrix<double, NX, NX> h_terminal = Eigen::Matrix<double, NX, NX>::Zero();
+    State g_terminal = State::Zero();
+    State x0 = State::Zero();
+  };
+
+  struct Result {
+    std::vector<Input> u;  // N inputs, strictly inside their boxes
+    std::vector<State> x;  // N + 1 states, the rollout of u
+    double cost = 0.0;
+    double duality_gap = 0.0;   // Σ s λ at the end
+    double stationarity = 0.0;  // ‖∇_u J + λ_hi − λ_lo‖∞ at the end
+    double gradient_scale = 0.0;  // ‖∇_u J‖∞ at the start, the scale stationarity is judged on
+    int iterations = 0;
+    BoxLqStatus status = BoxLqStatus::kOptimal;
+  };
 };
 
 struct BoxLqOptions {
@@ -64,10 +71,29 @@ struct BoxLqOptions {
 
 // Throws std::invalid_argument when a box is empty or not finite, or there are no stages.
 // `u_start` (optional, N inputs) is a first guess; it is moved strictly inside the boxes.
-BoxLqResult solve_box_lq(const BoxLqProblem& problem, const BoxLqOptions& options = {},
-                         const std::vector<LqInput>* u_start = nullptr);
+// Defined for NX = 4 and 6.
+template <int NX>
+typename BoxLq<NX>::Result solve_box_lq(
+    const typename BoxLq<NX>::Problem& problem, const BoxLqOptions& options = {},
+    const std::vector<typename BoxLq<NX>::Input>* u_start = nullptr);
 
 // Cost of an input sequence (with its rollout from x0).
-double box_lq_cost(const BoxLqProblem& problem, const std::vector<LqInput>& u);
+template <int NX>
+double box_lq_cost(const typename BoxLq<NX>::Problem& problem,
+                   const std::vector<typename BoxLq<NX>::Input>& u);
+
+// The body's problem (n = 4), by its old names.
+using LqState = BoxLq<4>::State;
+using LqInput = BoxLq<4>::Input;
+using BoxLqStage = BoxLq<4>::Stage;
+using BoxLqProblem = BoxLq<4>::Problem;
+using BoxLqResult = BoxLq<4>::Result;
+inline BoxLqResult solve_box_lq(const BoxLqProblem& problem, const BoxLqOptions& options = {},
+                                const std::vector<LqInput>* u_start = nullptr) {
+  return solve_box_lq<4>(problem, options, u_start);
+}
+inline double box_lq_cost(const BoxLqProblem& problem, const std::vector<LqInput>& u) {
+  return box_lq_cost<4>(problem, u);
+}
 
 }  // namespace aero

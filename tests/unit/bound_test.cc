@@ -125,8 +125,8 @@ TEST(PerformanceBound, IntegratorGivesTheAnalyticMinimumTimeIndex) {
   // Bang-bang: the first input is at the limits, of the sign of each error.
   EXPECT_NEAR(s.u_per_period[0][0], limit_v, 1e-4);
   EXPECT_NEAR(s.u_per_period[0][1], -limit_v, 1e-4);
-  EXPECT_NEAR(s.x_end[kPitch], r.pitch_rad, 1e-6);
-  EXPECT_NEAR(s.x_end[kYaw], r.yaw_rad, 1e-6);
+  EXPECT_NEAR(s.x_end()[kPitch], r.pitch_rad, 1e-6);
+  EXPECT_NEAR(s.x_end()[kYaw], r.yaw_rad, 1e-6);
 }
 
 // On a linear plant the Gauss-Newton QP is the problem itself: one QP solves it and the second
@@ -140,10 +140,10 @@ TEST(PerformanceBound, LinearPlantConvergesInOneQpAndItsInputsReproduceTheIndex)
   EXPECT_TRUE(s.converged) << s.status;
   EXPECT_EQ(s.sqp_iterations, 2);
   EXPECT_LT(s.last_predicted_decrease, 1e-9);
-  StateVector x_end;
-  EXPECT_NEAR(segment_index(sim, 0.002, r, StateVector::Zero(), s.u_per_period, 1500, &x_end),
+  PlantState x_end;
+  EXPECT_NEAR(segment_index(sim, 0.002, r, sim.at_rest(), s.u_per_period, 1500, &x_end),
               s.performance_index, 1e-12);
-  EXPECT_LT((x_end - s.x_end).norm(), 1e-12);
+  EXPECT_LT((x_end.body() - s.x_end()).norm(), 1e-12);
   for (const InputVector& u : s.u_per_period) EXPECT_LE(u.cwiseAbs().maxCoeff(), 24.0);
   // Holding the input over 10 periods can only cost more.
   o.hold_periods = 10;
@@ -170,7 +170,7 @@ TEST(PerformanceBound, IsBelowTheLqrOnTheLinearPlant) {
   EXPECT_GT(bound.performance_index, 0.0);
   EXPECT_LT(bound.performance_index, lqr);
   // Segments chain: each starts where the previous one ended.
-  EXPECT_EQ(bound.segments[2].x_start, bound.segments[1].x_end);
+  EXPECT_EQ(bound.segments[2].x_start(), bound.segments[1].x_end());
 }
 
 // On the nonlinear plant the SQP descends from its seed and stays within the limits.
