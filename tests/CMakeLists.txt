@@ -21,8 +21,9 @@ endforeach()
 target_link_libraries(setpoint_collector_test PRIVATE aero_service)
 # A process ends when its DDS teardown hangs (the service layer's run_main).
 target_link_libraries(bounded_teardown_test PRIVATE aero_service)
-# The performance bound's layer is linked by no other layer.
-target_link_libraries(bound_test PRIVATE aero_bound)
+# The performance bound's layer, and the tuner's cases and anchored bounds over it.
+target_link_libraries(bound_test PRIVATE aero_tuner)
+target_link_libraries(tuner_test PRIVATE aero_tuner)
 # The self-tuning controller is checked against the bound of its case.
 target_link_libraries(self_tuning_test PRIVATE aero_bound)
 # The security files' checks (OpenSSL), linked by the DDS layer only.

@@ -14,9 +14,7 @@
 #include "aero/control/mpc.h"
 
 namespace aero::tuner {
-namespace {
 
-// Runs task(i) for i in [0, n), `jobs` at a time; the first exception is rethrown.
 void parallel_for(int n, int jobs, const std::function<void(int)>& task) {
   std::atomic<int> next{0};
   std::exception_ptr failure;
@@ -38,6 +36,8 @@ void parallel_for(int n, int jobs, const std::function<void(int)>& task) {
   for (std::thread& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
 }
+
+namespace {
 
 // The nominal LQR loop at the observer's period with the plant's input gain scaled by g:
 // ξ = (x, x̂, z), u = −K_x x̂ − K_z z (r = 0, as the loop is linear), the observer fed the
@@ -190,31 +190,6 @@ TuneResult tune(const LoadedController& start, const std::vector<TuneCase>& case
   }
   for (int i = 0; i < n; ++i) r.tuned_values.push_back(r.space[i].get(r.tuned));
   return r;
-}
-
-void bound_cases(std::vector<TuneCase>& cases, const std::vector<LoadedController>& anchors,
-                 const RunSetup& setup, BoundOptions options,
-                 const std::function<void(const std::string&)>& say) {
-  const int jobs = std::max(1, options.jobs);
-  for (TuneCase& c : cases) {
-    std::vector<ClosedLoopResult> runs(anchors.size());
-    parallel_for(static_cast<int>(anchors.size()), jobs,
-                 [&](int i) { runs[i] = run_case(c.loaded, anchors[i], setup, true); });
-    std::vector<NamedRun> named;
-    for (std::size_t i = 0; i < anchors.size(); ++i) named.push_back({anchors[i].id, &runs[i]});
-    const PerformanceBound b = anchored_bound(c.loaded, named, options);
-    c.bound = b.performance_index;
-    c.bound_converged = b.converged;
-    c.bound_exact = bound_is_exact(c.loaded.plant.params);
-    c.bound_relative_gap = b.relative_gap();
-    c.anchor = b.anchor;
-    if (say) {
-      say("bound on " + c.loaded.spec.name + ": " + fmt(b.performance_index, 5) +
-          (c.bound_exact ? "" : " (upper estimate)") +
-          (b.converged ? "" : ", not converged, gap " + fmt(100.0 * b.relative_gap(), 2) + " %") +
-          ", anchored on " + b.anchor + " " + fmt(b.anchor_index, 5));
-    }
-  }
 }
 
 }  // namespace aero::tuner

@@ -79,9 +79,7 @@ TuneResult tune(const LoadedController& start, const std::vector<TuneCase>& case
 std::string tuning_text(const config::ControllerConfig& proto);
 LoadedController candidate(const std::string& name, const config::ControllerConfig& proto);
 
-// Each case's bound, anchored on the best run of `anchors` on it, `jobs` segments at once.
-void bound_cases(std::vector<TuneCase>& cases, const std::vector<LoadedController>& anchors,
-                 const RunSetup& setup, BoundOptions options,
-                 const std::function<void(const std::string&)>& say = {});
+// Runs task(i) for i in [0, n), `jobs` at a time; the first exception is rethrown.
+void parallel_for(int n, int jobs, const std::function<void(int)>& task);
 
 }  // namespace aero::tuner

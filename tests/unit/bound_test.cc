@@ -1,9 +1,11 @@
-// The performance bound (issue 15): its LQ solver against the project's dense active-set QP and
-// an analytic minimum-time optimum, and the bound against a real controller.
+// The performance bound: its LQ solver against the project's dense active-set QP and an
+// analytic minimum-time optimum, and the bound against real controllers, anchored on them.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 
 #include "aero/bound/box_lq.h"
@@ -13,10 +15,12 @@
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
+#include "aero/config/text_proto.h"
 #include "aero/control/design.h"
 #include "aero/control/qp.h"
 #include "aero/model/plant_model.h"
 #include "aero/sim/closed_loop.h"
+#include "aero/tuner/cases.h"
 
 namespace aero {
 namespace {
@@ -188,6 +192,133 @@ TEST(PerformanceBound, NonlinearSqpImprovesOnItsSeedWithinTheLimits) {
   EXPECT_LT(s.performance_index, 0.5 * s.seed_performance_index);
   EXPECT_GE(s.sqp_iterations, 2);
   for (const InputVector& u : s.u_per_period) EXPECT_LE(u.cwiseAbs().maxCoeff(), 24.0);
+}
+
+// The four families' runs of a case, as the table runs them (or with ideal sensors).
+struct Runs {
+  std::vector<std::string> names = {"cascade", "lqr", "mpc", "mrac"};
+  std::vector<ClosedLoopResult> results;
+  std::vector<tuner::NamedRun> named() const {
+    std::vector<tuner::NamedRun> out;
+    for (std::size_t i = 0; i < results.size(); ++i) out.push_back({names[i], &results[i]});
+    return out;
+  }
+};
+Runs run_families(const tuner::LoadedCase& c, const std::string& sensors,
+                  const std::string& estimator) {
+  const std::string dir = AERO_CONFIG_DIR;
+  tuner::RunSetup setup{dir, sensors, estimator, std::nullopt};
+  Runs r;
+  for (const std::string& n : r.names) {
+    r.results.push_back(tuner::run_case(
+        c, load_controller_config(dir + "/controllers/" + n + ".pbtxt"), setup, true));
+  }
+  return r;
+}
+
+// Anchored on the best run, the bound is below every run on every plant the table has, each
+// segment below the anchor's own part of it (the optimiser starts at the anchor's voltages and
+// only descends), and the anchor's replay gives back its index.
+TEST(AnchoredBound, IsBelowEveryControllerOnEveryPlant) {
+  const std::string dir = AERO_CONFIG_DIR;
+  for (const std::string plant : {"linear", "linear_damaged", "nonlinear", "nonlinear_damaged"}) {
+    const tuner::LoadedCase c = tuner::load_case(
+        {plant, dir + "/plant/" + plant + ".pbtxt", dir + "/scenarios/short.pbtxt"});
+    const Runs runs = run_families(c, "ideal", "passthrough");
+    BoundOptions o;
+    o.jobs = 2;
+    const PerformanceBound b = tuner::anchored_bound(c, runs.named(), o);
+    double best = INFINITY;
+    for (std::size_t i = 0; i < runs.results.size(); ++i) {
+      EXPECT_LT(b.performance_index, runs.results[i].performance_index)
+          << plant << ": " << runs.names[i];
+      best = std::min(best, runs.results[i].performance_index);
+    }
+    EXPECT_NEAR(b.anchor_index, best, 1e-12 * best) << plant;
+    EXPECT_LE(b.anchored_index, best) << plant;
+    for (const SegmentBound& s : b.segments) {
+      if (!std::isfinite(s.anchor_performance_index)) continue;  // the chained one won
+      EXPECT_LE(s.performance_index, s.anchor_performance_index + 1e-15) << plant;
+      for (const InputVector& u : s.u_per_period) EXPECT_LE(u.cwiseAbs().maxCoeff(), 24.0);
+    }
+    // The descent does something: a nonlinear bound is well below its anchor.
+    if (plant.rfind("nonlinear", 0) == 0) EXPECT_LT(b.performance_index, 0.97 * best) << plant;
+  }
+}
+
+// On the linear plant (convex: the optimum is the optimum) the bound is the linear bound,
+// chained from its own optimum, to 0.5 %, and so is the anchored one to 1 %: the table's
+// controllers end each segment near enough to rest on its set-point.
+TEST(AnchoredBound, OnTheLinearPlantIsTheLinearBound) {
+  const std::string dir = AERO_CONFIG_DIR;
+  for (const tuner::CaseSpec& spec : tuner::cases_by_name(dir, {"linear_test1", "linear_test2"})) {
+    const tuner::LoadedCase c = tuner::load_case(spec);
+    ASSERT_TRUE(tuner::bound_is_exact(c.plant.params));
+    const Runs runs = run_families(c, "aero", "kalman");
+    BoundOptions o;
+    o.jobs = 2;
+    const PerformanceBound b = tuner::anchored_bound(c, runs.named(), o);
+    const PerformanceBound chained = compute_bound(*c.sim, c.scenario, BoundOptions{});
+    EXPECT_TRUE(chained.converged);
+    EXPECT_TRUE(b.converged) << spec.name;
+    EXPECT_NEAR(b.performance_index, chained.performance_index, 0.005 * chained.performance_index)
+        << spec.name;
+    EXPECT_NEAR(b.anchored_index, chained.performance_index, 0.01 * chained.performance_index)
+        << spec.name;
+    EXPECT_LE(b.performance_index, b.anchored_index);
+    for (const ClosedLoopResult& r : runs.results)
+      EXPECT_LT(b.performance_index, r.performance_index);
+  }
+}
+
+// A motor lag (the rotor speeds in the optimiser's state) and an input delay (what is in the
+// line at each change is fixed): the bound takes both, stays below its anchor, and its
+// voltages reproduce its index from each segment's start, the delayed ones as the line held.
+TEST(AnchoredBound, TakesAMotorLagAndAnInputDelay) {
+  const std::string dir = AERO_CONFIG_DIR;
+  const std::string path = ::testing::TempDir() + "/aero_bound_lagged.pbtxt";
+  {
+    std::ofstream f(path);
+    f << config::read_file(dir + "/plant/nonlinear.pbtxt")
+      << "effects { name: \"motor_lag\" axis: \"v0\" params { key: \"time_constant_s\" value: "
+         "0.05 } }\n"
+      << "effects { name: \"motor_lag\" axis: \"v1\" params { key: \"time_constant_s\" value: "
+         "0.08 } }\n"
+      << "effects { name: \"input_delay\" axis: \"v0\" params { key: \"delay_s\" value: 0.01 } "
+         "}\n";
+  }
+  const tuner::LoadedCase c = tuner::load_case({"lagged", path, dir + "/scenarios/short.pbtxt"});
+  ASSERT_TRUE(c.sim->has_motor_state());
+  const int delay = c.plant.model->delay_periods(0, c.scenario.period_s);
+  ASSERT_EQ(delay, 5);
+  const Runs runs = run_families(c, "ideal", "passthrough");
+  BoundOptions o;
+  o.jobs = 2;
+  const PerformanceBound b = tuner::anchored_bound(c, runs.named(), o);
+  EXPECT_LT(b.performance_index, 0.97 * b.anchor_index);
+  const ClosedLoopResult* anchor = nullptr;
+  for (std::size_t i = 0; i < runs.names.size(); ++i) {
+    if (runs.names[i] == b.anchor) anchor = &runs.results[i];
+  }
+  ASSERT_NE(anchor, nullptr);
+  int spinning = 0;
+  for (const SegmentBound& s : b.segments) {
+    if (s.periods <= delay) continue;
+    EXPECT_NEAR(
+        segment_index(*c.sim, c.scenario.period_s, s.reference, s.start, s.u_per_period, s.periods),
+        s.performance_index, 1e-12 * (1.0 + s.performance_index));
+    // The first delayed voltages at the pitch motor are the anchor's commands before the change.
+    const int k0 = static_cast<int>(std::lround(s.t_start_s / c.scenario.period_s));
+    for (int j = 0; j < delay; ++j) {
+      const double held = k0 - delay + j >= 0 ? anchor->trace[k0 - delay + j].u[kV0] : 0.0;
+      EXPECT_EQ(s.u_per_period[j][kV0], held) << "segment at " << s.t_start_s << " s, " << j;
+    }
+    spinning += s.start.s[kRotor0] != 0.0;
+  }
+  // The rotor speeds at a change are the anchor's (the lag is in the state): at 3 s the pitch
+  // motor holds 20°.
+  EXPECT_GE(spinning, 1);
+  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -19,9 +19,9 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
-#include "aero/bound/performance_bound.h"
 #include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
@@ -31,6 +31,7 @@
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"
 #include "aero/sim/closed_loop.h"
+#include "aero/tuner/bound_cache.h"
 #include "aero/util/plot.h"
 
 namespace {
@@ -43,7 +44,8 @@ const char* kUsage =
     "Runs every controller in-process on {linear, nonlinear} x {test1, test2, test1_edited}\n"
     "and writes DIR/table.md (thesis Tables 5-6 form), DIR/table.json and one PNG per cell.\n"
     "  --controllers  controller files in D/controllers (default: cascade,lqr,mpc,mrac,\n"
-    "                 mrac_mit,mrac_normalized,mrac_fixed,lqr_self_tuning,mpc_self_tuning)\n"
+    "                 mrac_mit,mrac_normalized,mrac_fixed,lqr_self_tuning,mpc_self_tuning\n"
+    "                 and each of cascade_tuned,lqr_tuned,mpc_tuned,mrac_tuned there is)\n"
     "  --cases        subset of linear_test1,nonlinear_test1,linear_test2,nonlinear_test2,\n"
     "                 linear_test1_edited,nonlinear_test1_edited\n"
     "  --sensors      the simulated sensors: a name in D/sensors or a .pbtxt (default: aero,\n"
@@ -51,15 +53,18 @@ const char* kUsage =
     "  --estimator    the state estimator: a name in D/estimators or a .pbtxt (default:\n"
     "                 kalman; 'passthrough' with ideal sensors is the noise-free table)\n"
     "  --seed         sensor noise seed, the same for every cell (default: the sensor file's)\n"
-    "  --no-bound     skip the performance bound of each case (tools/aero bound; the\n"
-    "                 nonlinear ones take 1-2 min each), printed beside every PI as a ratio\n"
+    "  --no-bound     skip the performance bound of each case (tools/aero bound, anchored on\n"
+    "                 the case's best row; a nonlinear one takes about a minute), printed\n"
+    "                 beside every PI as a ratio\n"
+    "  --cache DIR    bounds kept by what they depend on (default $AERO_CACHE_DIR or\n"
+    "                 ~/.cache/aero, /bounds; 'none')\n"
     "  --plant FILE   also the cases identified_test1 and identified_test1_edited on this\n"
     "                 plant (tools/aero sysid's DIR/model.pbtxt), each LQR and MPC twice: as\n"
     "                 the thesis designed it, and re-designed on FILE (its linear design)\n";
 
 struct Case {
-  std::string plant;  // linear | nonlinear | identified
-  std::string test;   // test1 | test2 | test1_edited
+  std::string plant;                      // linear | nonlinear | identified
+  std::string test;                       // test1 | test2 | test1_edited
   std::string plant_file, scenario_file;  // relative to the config dir, or a path
   std::string name() const { return plant + "_" + test; }
 };
@@ -68,7 +73,13 @@ struct Case {
 struct CaseBound {
   double pi = NAN;
   bool converged = false;
+  bool exact = false;  // convex: the optimum; else a local one, an upper estimate
+  double relative_gap = 0.0;
+  std::string anchor;
 };
+
+// "5.34", "4.56*" (an upper estimate), "5.23*†" (not converged either).
+std::string bound_text(const CaseBound& b, int digits);
 
 // A controller of the table: its file, and the plant it is re-designed on ("" as tuned).
 struct Entry {
@@ -148,6 +159,11 @@ std::string fmt(double v, int digits = 1) {
   return buf;
 }
 
+std::string bound_text(const CaseBound& b, int digits) {
+  if (!std::isfinite(b.pi)) return "n/a";
+  return fmt(b.pi, digits) + (b.exact ? "" : "*") + (b.converged ? "" : "†");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -163,6 +179,12 @@ int main(int argc, char** argv) {
                                           "mrac_fixed",
                                           "lqr_self_tuning",
                                           "mpc_self_tuning"};
+  for (const std::string family : {"cascade", "lqr", "mpc", "mrac"}) {
+    // Found in the default config directory; a --config-dir is looked in below.
+    controllers.push_back(family + "_tuned");
+  }
+  bool default_controllers = true;
+  std::string cache = tuner::default_bound_cache();
   std::vector<std::string> case_filter;
   std::string identified;  // --plant FILE
   bool plots = true;
@@ -185,6 +207,10 @@ int main(int argc, char** argv) {
       config_dir = value();
     } else if (a == "--controllers") {
       controllers = split(value());
+      default_controllers = false;
+    } else if (a == "--cache") {
+      cache = value();
+      if (cache == "none") cache.clear();
     } else if (a == "--cases") {
       case_filter = split(value());
     } else if (a == "--estimator") {
@@ -214,6 +240,17 @@ int main(int argc, char** argv) {
   if (out_dir.empty()) {
     std::cerr << "aero_table: --out DIR is required\n" << kUsage;
     return 2;
+  }
+  if (default_controllers) {
+    // A tuned tuning is a row when it is there (tools/aero tune writes them).
+    std::vector<std::string> present;
+    for (const std::string& c : controllers) {
+      if (c.size() < 6 || c.compare(c.size() - 6, 6, "_tuned") != 0 ||
+          std::filesystem::is_regular_file(config_dir + "/controllers/" + c + ".pbtxt")) {
+        present.push_back(c);
+      }
+    }
+    controllers = present;
   }
   // Both are built once here so that a bad name fails before any run.
   std::uint64_t seed_used = 0;
@@ -286,39 +323,7 @@ int main(int argc, char** argv) {
       const auto plant = config::load_plant(path_of(cs.plant_file));
       const Scenario scenario = config::load_scenario(config_dir + "/" + cs.scenario_file);
       const PlantSimulator sim(plant.model, scenario.period_s);
-      if (with_bound) {
-        // The bound is on the plant itself: no sensors, no estimator. A nonlinear case starts
-        // each segment from the bound of its linear twin.
-        BoundSeed seed;
-        if (cs.plant == "nonlinear" || cs.plant == "identified") {
-          std::string twin = cs.plant_file;
-          if (cs.plant == "identified") {
-            twin = "plant/linear.pbtxt";
-          } else {
-            twin.replace(twin.find("nonlinear"), 9, "linear");
-          }
-          const auto seed_plant = config::load_plant(config_dir + "/" + twin);
-          seed = bound_seed_from(std::make_shared<PlantSimulator>(seed_plant.model,
-                                                                   scenario.period_s),
-                                 scenario.period_s, BoundOptions{});
-        }
-        std::cerr << "bound on " << cs.name() << " ... " << std::flush;
-        const auto start = std::chrono::steady_clock::now();
-        if (sim.has_motor_state()) {
-          std::cerr << "n/a: the bound optimises over the body's state, and this plant has a "
-                       "motor lag or an input delay\n";
-        } else {
-          const PerformanceBound b =
-              compute_bound(sim, scenario, BoundOptions{}, StateVector::Zero(), seed);
-          bounds[cs.name()] = {b.performance_index, b.converged};
-          std::cerr << "PI " << fmt(b.performance_index, 3)
-                    << (b.converged ? "" : " (not every segment converged)") << " ("
-                    << fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-                               .count(),
-                           1)
-                    << " s)\n";
-        }
-      }
+      std::vector<ClosedLoopResult> runs;  // every row's, to anchor the bound on the best
       for (const auto& [row, design_model] : entries_for(cs)) {
         const std::size_t c = static_cast<std::size_t>(
             std::find(controllers.begin(), controllers.end(), row.substr(0, row.find(' '))) -
@@ -358,6 +363,38 @@ int main(int argc, char** argv) {
                     r);
         }
         cells.push_back(cell);
+        runs.push_back(r);
+        runs.back().trace.shrink_to_fit();
+      }
+      if (with_bound) {
+        // On the plant itself (no sensors, no estimator), each segment from where the best row
+        // of the case stood: no row is below it.
+        std::vector<tuner::NamedRun> named;
+        for (std::size_t i = 0; i < runs.size(); ++i) {
+          named.push_back({cells[cells.size() - runs.size() + i].controller, &runs[i]});
+        }
+        std::cerr << "bound on " << cs.name() << " ... " << std::flush;
+        const auto start = std::chrono::steady_clock::now();
+        const tuner::LoadedCase lc{
+            {cs.name(), path_of(cs.plant_file), config_dir + "/" + cs.scenario_file},
+            plant,
+            scenario,
+            std::make_shared<PlantSimulator>(plant.model, scenario.period_s)};
+        BoundOptions bo;
+        bo.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+        bool cached = false;
+        const PerformanceBound b = tuner::cached_anchored_bound(lc, named, bo, cache, &cached);
+        CaseBound& cb = bounds[cs.name()];
+        cb = {b.performance_index, b.converged, tuner::bound_is_exact(plant.params),
+              b.relative_gap(), b.anchor};
+        std::cerr << "PI " << bound_text(cb, 3) << ", anchored on " << b.anchor << " ("
+                  << (cached ? "from " + cache
+                             : fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                                 start)
+                                       .count(),
+                                   1) +
+                                   " s")
+                  << ")\n";
       }
     }
   } catch (const std::exception& e) {
@@ -398,8 +435,12 @@ int main(int argc, char** argv) {
      << "re-tuned.\n\n"
      << "Beside each PI: its ratio to the bound of that case, the best a controller without "
      << "preview of set-point changes could reach on the plant itself under ±24 V (`tools/aero "
-     << "bound`, docs/CONTROLLERS.md); n/a when not computed (`--no-bound`). A nonlinear bound "
-     << "is a local optimum, marked * when a segment did not converge.\n\n";
+     << "bound`, docs/CONTROLLERS.md): each segment from where the case's best row stood at "
+     << "the change, so no row is below it; n/a when not computed (`--no-bound`). * marks an "
+     << "upper estimate: on a nonlinear plant the optimiser finds a local optimum, the true "
+     << "one may be lower, and then every ratio beside it would be higher. † marks one whose "
+     << "optimiser did not converge (table.json: its relative gap, the decrease it still "
+     << "predicted).\n\n";
   struct Table {
     std::string title;
     std::vector<std::string> cols, rows;
@@ -432,8 +473,7 @@ int main(int argc, char** argv) {
     md << "\n| **bound** |";
     for (const auto& c : cols) {
       const auto it = bounds.find(c);
-      md << " " << (it == bounds.end() ? "n/a" : fmt(it->second.pi, 2))
-         << (it != bounds.end() && !it->second.converged ? "*" : "") << " |";
+      md << " " << (it == bounds.end() ? "n/a" : bound_text(it->second, 2)) << " |";
     }
     md << "\n";
     for (const std::string& ctrl : rows) {
@@ -441,7 +481,7 @@ int main(int argc, char** argv) {
       for (const auto& c : cols) {
         const double ratio = pi_of(ctrl, c) / bound_of(c);
         md << " " << fmt(pi_of(ctrl, c), 2) << " ("
-           << (std::isfinite(ratio) ? fmt(ratio, 2) + "×" : std::string("n/a")) << ")";
+           << (std::isfinite(ratio) ? fmt(ratio, 3) + "×" : std::string("n/a")) << ")";
         const double t = thesis_of(ctrl, c);
         if (std::isfinite(t)) md << " (" << fmt(t, 0) << ")";
         md << " |";
@@ -517,6 +557,12 @@ int main(int argc, char** argv) {
          << (it == bounds.end()     ? "null"
              : it->second.converged ? "true"
                                     : "false")
+         << ", \"exact\": "
+         << (it == bounds.end() ? "null"
+             : it->second.exact ? "true"
+                                : "false")
+         << ", \"relative_gap\": " << (it == bounds.end() ? "null" : num(it->second.relative_gap))
+         << ", \"anchor\": " << (it == bounds.end() ? "null" : "\"" + it->second.anchor + "\"")
          << "}";
       first = false;
     }

@@ -229,8 +229,8 @@ int main(int argc, char** argv) {
     }
     BoundOptions bo;
     bo.jobs = o.jobs;
-    bound_cases_cached(cases, anchors, o.setup, bo, cache,
-                       [](const std::string& line) { std::cerr << "aero_tune: " << line << "\n"; });
+    bound_cases(cases, anchors, o.setup, bo, cache,
+                [](const std::string& line) { std::cerr << "aero_tune: " << line << "\n"; });
     const double bound_s = elapsed();
     const bool tty = isatty(STDERR_FILENO);
     const char* objective_name = o.objective == Objective::kMaxRatio ? "max-ratio" : "sum";
