@@ -95,7 +95,10 @@ std::string check_design(const LoadedController& c, const std::string& config_di
     double lo = 1.0, hi = 1.0;
     while (lo > 0.1 && lqr_spectral_radius(lqr->design(), lo * 0.95) < 1.0) lo *= 0.95;
     while (hi < 10.0 && lqr_spectral_radius(lqr->design(), hi * 1.05) < 1.0) hi *= 1.05;
-    if (what) *what = "input gain margin " + fmt(lo) + "-" + fmt(hi);
+    if (what) {
+      *what = "input gain margin " + (lo <= 0.1 ? std::string("<0.1") : fmt(lo)) + " to " +
+              (hi >= 10.0 ? std::string(">10") : fmt(hi));
+    }
     if (lqr_spectral_radius(lqr->design(), 1.0) >= 1.0) return "the nominal loop is unstable";
     if (lo > 0.5 || hi < 2.0) {
       return "gain margin " + fmt(lo) + "-" + fmt(hi) + " does not hold [0.5, 2]";

@@ -247,8 +247,10 @@ int main(int argc, char** argv) {
     config::ControllerConfig tuned = r.tuned;
     tuned.set_id(tuned_id);
     std::ostringstream file;
-    file << "# " << tuned_id << ": " << start.id << " (" << start.path
-         << ") tuned by tools/aero tune, docs/CONTROLLERS.md \"The tuner\".\n"
+    std::string command = "tools/aero tune";
+    for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+    file << "# " << tuned_id << ": " << start.id << " (" << input.filename().string()
+         << ") tuned by `" << command << "`, docs/CONTROLLERS.md \"The tuner\".\n"
          << "# Objective " << objective_name << " over";
     for (const CaseSpec& s : tuned_specs) file << " " << s.name;
     file << "; seed " << o.search.seed << ", " << r.search.evaluations << " candidates, "

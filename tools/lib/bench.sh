@@ -45,7 +45,10 @@ Writes DIR/bench.json:
   foxglove  the live Foxglove server's cost: loop latency (1 kHz, 4 controllers) without a
             watch, with a client that never reads and with one that reads everything, and the
             ratios (tools/aero bench_foxglove)
---quick runs the loop at 500 Hz only and lockstep with 1 controller (for a smoke check).
+  tune      tools/aero tune lqr over the table's six cases, cold (bounds computed) and warm
+            (bounds kept): wall seconds against the 600 s target (tools/aero bench_tune)
+--quick runs the loop at 500 Hz only and lockstep with 1 controller (for a smoke check), and
+no security, foxglove or tune part.
 USAGE
       exit 0 ;;
     *) echo "aero bench: unknown option '$1'" >&2; exit 2 ;;
@@ -174,6 +177,12 @@ fi
 if ((quick == 0)); then
   "$ROOT/tools/lib/bench_foxglove.sh" --out "$out/foxglove" >/dev/null
   jq --slurpfile f "$out/foxglove/foxglove.json" '.foxglove = $f[0]' "$out/bench.json" \
+    > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
+fi
+# How long a tune of one family over six cases takes (tools/lib/bench_tune.sh).
+if ((quick == 0)); then
+  "$ROOT/tools/lib/bench_tune.sh" --out "$out/tune" >/dev/null
+  jq --slurpfile t "$out/tune/tune.json" '.tune = $t[0]' "$out/bench.json" \
     > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
 fi
 cat "$out/bench.json"
