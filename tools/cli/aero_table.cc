@@ -546,6 +546,11 @@ int main(int argc, char** argv) {
 
   std::ofstream js(out_dir + "/table.json");
   const auto num = [](double v) { return std::isfinite(v) ? fmt(v, 6) : std::string("null"); };
+  const auto gnum = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3g", v);
+    return std::isfinite(v) ? std::string(buf) : std::string("null");
+  };
   js << "{\n  \"bounds\": {";
   {
     bool first = true;
@@ -561,7 +566,7 @@ int main(int argc, char** argv) {
          << (it == bounds.end() ? "null"
              : it->second.exact ? "true"
                                 : "false")
-         << ", \"relative_gap\": " << (it == bounds.end() ? "null" : num(it->second.relative_gap))
+         << ", \"relative_gap\": " << (it == bounds.end() ? "null" : gnum(it->second.relative_gap))
          << ", \"anchor\": " << (it == bounds.end() ? "null" : "\"" + it->second.anchor + "\"")
          << "}";
       first = false;
