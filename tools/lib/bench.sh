@@ -53,8 +53,11 @@ Writes DIR/bench.json:
             (nobody to blame) and the longest, their causes, the periods on the safe output,
             auto-returns, and the PI beside lockstep's (lockstep_4); targets: 0 periods on the
             safe output, 0 failovers, PI within 2 % of lockstep's (targets_met)
+  tune      tools/aero tune lqr over the table's six cases, cold (bounds computed) and warm
+            (bounds kept): wall seconds against the 600 s target (tools/aero bench_tune)
 --quick runs the loop at 500 Hz only and lockstep with 1 controller (for a smoke check), and
-no real-time runs; --only realtime runs lockstep_4 and the real-time runs only.
+no security, foxglove, tune or real-time part; --only realtime runs lockstep_4 and the
+real-time runs only.
 USAGE
       exit 0 ;;
     *) echo "aero bench: unknown option '$1'" >&2; exit 2 ;;
@@ -242,6 +245,12 @@ fi
 if ((quick == 0)); then
   "$ROOT/tools/lib/bench_foxglove.sh" --out "$out/foxglove" >/dev/null
   jq --slurpfile f "$out/foxglove/foxglove.json" '.foxglove = $f[0]' "$out/bench.json" \
+    > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
+fi
+# How long a tune of one family over six cases takes (tools/lib/bench_tune.sh).
+if ((quick == 0)); then
+  "$ROOT/tools/lib/bench_tune.sh" --out "$out/tune" >/dev/null
+  jq --slurpfile t "$out/tune/tune.json" '.tune = $t[0]' "$out/bench.json" \
     > "$out/bench.tmp" && mv "$out/bench.tmp" "$out/bench.json"
 fi
 cat "$out/bench.json"
