@@ -8,6 +8,14 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# CI builds with every warning an error (tools/aero build with AERO_WERROR=1): a warning
+# that lands is one a new user sees on the first build's screen.
+option(AERO_WARNINGS_AS_ERRORS "every compiler warning is an error" OFF)
+if(AERO_WARNINGS_AS_ERRORS)
+  add_compile_options(-Werror)
+endif()
+# Every program a run and the tools use, without the tests: what `tools/aero run` builds.
+add_custom_target(programs)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Protobuf REQUIRED)

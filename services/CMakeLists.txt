@@ -26,6 +26,7 @@ function(aero_service name)
   target_link_libraries(aero_${name} PRIVATE aero_service ${ARGN})
   set_target_properties(aero_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
   install(TARGETS aero_${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  add_dependencies(programs aero_${name})
 endfunction()
 
 aero_service(plant aero_config aero_loop aero_sim aero_hil_backend)

@@ -8,6 +8,7 @@ foreach(src ${CLI_SRCS})
   set_target_properties(${target} PROPERTIES OUTPUT_NAME ${name})
   target_link_libraries(${target} PRIVATE aero_config)
   target_compile_definitions(${target} PRIVATE AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
+  add_dependencies(programs ${target})
 endforeach()
 # What each tool uses beyond the configuration.
 target_link_libraries(tool_bound PRIVATE aero_bound aero_sim)
