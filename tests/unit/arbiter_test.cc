@@ -845,7 +845,9 @@ TEST(ArbiterHandOver, IsRefusedTowardsAControllerNotInStepOrUnknown) {
   for (std::uint64_t k = 0; k < 3; ++k) {
     a.begin_period(k);
     ASSERT_EQ(a.offer("st-a", k, volts(1.0, 1.0)), Offer::kAccepted);
-    if (k != 2) ASSERT_EQ(a.offer("st-b", k, volts(2.0, 2.0)), Offer::kAccepted);
+    if (k != 2) {
+      ASSERT_EQ(a.offer("st-b", k, volts(2.0, 2.0)), Offer::kAccepted);
+    }
     a.decide(k, true);
   }
   // st-b missed period 2: on its first answer again it is not warm, so not in step.

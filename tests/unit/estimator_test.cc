@@ -87,7 +87,9 @@ void expect_skips_repeats(StateEstimator& est) {
       EXPECT_FALSE(dup.valid);
       EXPECT_EQ(dup.mode, EstimatorMode::kInvalid);
     }
-    if (k == 6) EXPECT_FALSE(est.update(r(3)).valid);
+    if (k == 6) {
+      EXPECT_FALSE(est.update(r(3)).valid);
+    }
   }
   SensorReading same_time = r(11);
   same_time.t_ns = r(9).t_ns;  // a new k at an old time: not a new sample either

@@ -151,7 +151,9 @@ TEST(ShadowPredictor, SegmentsStartAtEverySetpointChangeAndCoverGaps) {
       EXPECT_EQ(segments[i].k_from,
                 static_cast<std::uint64_t>(steps[i].t_from_ns / f.test1.period_ns()));
       // From rest at the zero command the first segment has no error; every step after does.
-      if (i > 0) EXPECT_GT(segments[i].performance_index, 1e-3) << i;
+      if (i > 0) {
+        EXPECT_GT(segments[i].performance_index, 1e-3) << i;
+      }
       periods += segments[i].periods;
     }
     EXPECT_EQ(periods, f.test1.steps());
