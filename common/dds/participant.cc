@@ -76,6 +76,15 @@ std::string profile_path() {
   return path == "loopback" ? "" : path;
 }
 
+}  // namespace
+
+std::string profile_label() {
+  const std::string path = profile_path();
+  return path.empty() ? "loopback" : path;
+}
+
+namespace {
+
 // Loaded once per process: Fast DDS keeps the profiles of a file it has loaded.
 const fdds::DomainParticipantQos& profile_qos() {
   static const fdds::DomainParticipantQos qos = [] {

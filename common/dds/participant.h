@@ -60,6 +60,8 @@ double handshake_timeout_s_from_env();
 // The participant profile named by AERO_DDS_PROFILE ("" or "loopback": the built-in
 // loopback-only one), loaded once; throws DdsError naming the file and what is wrong with it.
 void check_profile();
+// What a process says of the profile it uses: "loopback" or the file AERO_DDS_PROFILE names.
+std::string profile_label();
 
 inline eprosima::fastrtps::Duration_t to_duration(double seconds) {
   if (!(seconds > 0)) return eprosima::fastrtps::Duration_t(0, 0);
@@ -121,6 +123,7 @@ class Participant {
   fdds::Publisher* publisher(const std::string& partition);
   fdds::Subscriber* subscriber(const std::string& partition);
   const std::string& name() const { return name_; }
+  int domain_id() const { return participant_->get_domain_id(); }
 
   // What discovery said of a remote writer; none when it never was discovered.
   std::optional<RemoteWriter> remote_writer(const loop::WriterId& id) const;

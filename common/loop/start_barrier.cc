@@ -43,6 +43,17 @@ StartBarrier StartBarrier::for_loop(const std::vector<std::string>& controller_i
   return b;
 }
 
+std::vector<std::string> StartBarrier::counterparts(const std::string& topic, bool is_writer) {
+  static const std::string kAny = "\x01";  // a controller id no run can have
+  const StartBarrier loop = for_loop({kAny});
+  std::vector<std::string> out;
+  for (const auto& [key, peers] : loop.expected_) {
+    if (key.topic != topic || key.is_writer == is_writer) continue;
+    out.push_back(key.process == controller_process(kAny) ? "a controller" : "the " + key.process);
+  }
+  return out;
+}
+
 void StartBarrier::expect(const EndpointKey& endpoint, std::uint32_t peers) {
   expected_[endpoint] = peers;
 }

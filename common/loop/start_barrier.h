@@ -34,6 +34,10 @@ class StartBarrier {
   void report(const std::string& process, const std::map<EndpointKey, std::uint32_t>& matched);
   void report_one(const EndpointKey& endpoint, std::uint32_t matched);
 
+  // The processes on the other end of `topic` from a writer (its readers) or a reader (its
+  // writers), from the standard loop's links: "the plant", "the recorder", "a controller".
+  static std::vector<std::string> counterparts(const std::string& topic, bool is_writer);
+
   bool ready() const { return missing().empty(); }
   // What is still missing, in words: "recorder reads aero/state: 0 of 1 writers".
   std::vector<std::string> missing() const;

@@ -126,6 +126,25 @@ std::string Args::usage() const {
   return os.str();
 }
 
+Option start_timeout_option() {
+  return {"--start-timeout", "S", "",
+          "give up after S s without a peer on some link (0: wait forever; default: forever "
+          "under systemd or with a log for stderr, 60 s on a terminal)"};
+}
+
+double start_timeout_s(const Args& args) {
+  if (args.get("--start-timeout").empty()) {
+    const bool systemd = std::getenv("NOTIFY_SOCKET") != nullptr;
+    return systemd || isatty(STDERR_FILENO) == 0 ? 0.0 : 60.0;
+  }
+  const double s = args.number("--start-timeout");
+  if (!(s >= 0.0)) {
+    std::cerr << "option --start-timeout must be >= 0 s (0: forever), got " << s << "\n";
+    std::exit(2);
+  }
+  return s;
+}
+
 // SIGINT and SIGTERM are blocked in every thread and taken by one thread with sigwait, so
 // the stop can safely wake the waitset (a signal handler could not lock its mutex).
 StopSignal::StopSignal() {

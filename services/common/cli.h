@@ -43,6 +43,12 @@ class Args {
   std::map<std::string, std::string> values_;
 };
 
+// --start-timeout S of a process that waits for the loop's peers (peer_reporter.h). Not given:
+// forever under systemd, or when stderr is not a terminal (the launcher's log: the plant's own
+// start timeout ends the run), else 60 s. Exits 2 naming the option on a negative value.
+Option start_timeout_option();
+double start_timeout_s(const Args& args);
+
 // SIGINT/SIGTERM set the stop flag and wake the waitset through the guard condition.
 // Call instance() first thing in main(), before any DDS thread exists.
 class StopSignal {

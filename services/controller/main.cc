@@ -7,6 +7,7 @@
 #include "aero/loop/command_authority.h"
 #include "aero/secure/security_files.h"
 #include "aero/service/cli.h"
+#include "aero/service/peer_reporter.h"
 #include "controller_node.h"
 
 using namespace aero;
@@ -21,7 +22,8 @@ int main(int argc, char** argv) {
        {"--mode", "MODE", "lockstep", "lockstep or realtime"},
        {"--period", "S", "0.002", "control period"},
        {"--inject-nan-from", "K", "-1", "fault injection for tests: NaN commands from period K"},
-       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
+       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"},
+       service::start_timeout_option()});
   service::init_logging("controller", args.get("--log-level"));
   return service::run_main([&] {
     auto loaded =
@@ -49,6 +51,7 @@ int main(int argc, char** argv) {
                                 "allow: run it without --secure");
     }
     if (args.check_only()) return 0;
+    service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
     controller::ControllerNode node(loaded.id, std::move(controller), service::loop_timing(args));
     node.inject_nan_from(args.integer("--inject-nan-from"));
     return service::bounded_teardown(node.run());

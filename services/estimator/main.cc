@@ -137,12 +137,14 @@ int main(int argc, char** argv) {
                        "deploy/config/estimators/NAME.pbtxt (passthrough, kalman, ...)"},
                       {"--mode", "MODE", "lockstep", "lockstep or realtime"},
                       {"--period", "S", "0.002", "control period (for deadlines)"},
-                      {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
+                      {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"},
+                      service::start_timeout_option()});
   service::init_logging("estimator", args.get("--log-level"));
   return service::run_main([&] {
     service::secure_as(args, "estimator");
     auto estimator = make_estimator(args.get("--estimator"), service::config_dir());
     if (args.check_only()) return 0;
+    service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
     EstimatorNode node(std::move(estimator), service::loop_timing(args));
     return service::bounded_teardown(node.run());
   });

@@ -6,6 +6,7 @@
 #include "aero/config/scenario_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/service/cli.h"
+#include "aero/service/peer_reporter.h"
 #include "recorder_node.h"
 
 using namespace aero;
@@ -29,7 +30,8 @@ int main(int argc, char** argv) {
        {"--drain-timeout", "S", "",
         "wait this long after the end for missing samples (default: 10 s lockstep, 1 s real "
         "time, where a lost sample never comes)"},
-       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
+       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"},
+       service::start_timeout_option()});
   service::init_logging("recorder", args.get("--log-level"));
   return service::run_main([&] {
     recorder::RecorderConfig cfg;
@@ -38,6 +40,7 @@ int main(int argc, char** argv) {
     cfg.scenario =
         config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
     if (args.check_only()) return 0;
+    service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
     std::filesystem::create_directories(cfg.out_dir);
     if (!args.get("--rate").empty()) cfg.scenario = at_rate(cfg.scenario, args.number("--rate"));
     cfg.mode = args.get("--mode") == "realtime" ? aero::dds::TimingMode::kRealtime

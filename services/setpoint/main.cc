@@ -21,7 +21,8 @@ int main(int argc, char** argv) {
   service::Args args(argc, argv, "aero_setpoint",
                      "The command-signal generator: the steps of a scenario on aero/setpoint.",
                      {{"--scenario", "NAME|FILE", "test1", "deploy/config/scenarios/NAME.pbtxt"},
-                      {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
+                      {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"},
+                      service::start_timeout_option()});
   service::init_logging("setpoint", args.get("--log-level"));
   return service::run_main([&] {
     service::secure_as(args, "setpoint");
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     if (args.check_only()) return 0;
+    service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
     aero::dds::Participant participant("aero_setpoint");
     aero::dds::Writer<aero::dds::SetpointTopic> writer(participant);
     service::RunWatch watch(participant);

@@ -175,3 +175,17 @@ TEST(StartBarrier, OneControllerLoopNeedsOnePeerPerControllerLink) {
 
 }  // namespace
 }  // namespace aero::loop
+
+// What a process with no peer on a link says it waits for (peer_reporter.h).
+TEST(StartBarrier, CounterpartsAreTheOtherEndsOfALink) {
+  using V = std::vector<std::string>;
+  EXPECT_EQ(StartBarrier::counterparts("aero/state", false), V{"the estimator"});
+  EXPECT_EQ(StartBarrier::counterparts("aero/sensors", false), V{"the plant"});
+  EXPECT_EQ(StartBarrier::counterparts("aero/command", true), (V{"the plant", "the recorder"}));
+  EXPECT_EQ(StartBarrier::counterparts("aero/command", false), V{"a controller"});
+  const V state_readers = StartBarrier::counterparts("aero/state", true);
+  EXPECT_EQ(state_readers.size(), 2u);
+  EXPECT_NE(std::find(state_readers.begin(), state_readers.end(), "a controller"),
+            state_readers.end());
+  EXPECT_TRUE(StartBarrier::counterparts("aero/nothing", false).empty());
+}
