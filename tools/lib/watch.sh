@@ -25,7 +25,7 @@ each shadow's predicted index, command rms difference, deadline misses, failover
   --operator   the page gets select buttons, and Foxglove clients may publish on aero/select;
                each select goes through aero ctl select (the plant's answer is shown); in a
                secured run as the lab's operator identity
-  --listen ADDR  listen on ADDR instead of 127.0.0.1 (no authentication: README says what
+  --listen ADDR  listen on ADDR instead of 127.0.0.1 (no authentication: docs/WATCH.md says what
                that exposes)
 Read-only without --operator. Every option of build/bin/aero_watch --help is taken.
 USAGE
