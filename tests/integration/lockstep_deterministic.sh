@@ -15,5 +15,9 @@ for topic in sensors state command applied; do
 done
 [[ $(json "$TMP/a/summary.json" .lost_samples) == 0 ]] || fail "lost samples"
 [[ $(json "$TMP/a/summary.json" .ok) == true ]] || fail "run not ok"
+# Counts are JSON numbers, so a script's `.lost_samples == 0` holds (not the string "0").
+jq -e '.lost_samples == 0 and .steps == 3000 and .repeats == 0 and .lost_in_transit == 0
+       and ([.streams[].missing] | all(. == 0))' "$TMP/a/summary.json" >/dev/null ||
+  fail "summary.json's counts are not numbers: $(jq -c '{lost_samples, steps, repeats}' "$TMP/a/summary.json")"
 [[ -s "$TMP/a/run.log" ]] || fail "no run log"
 pass "two lockstep runs, digest $da, 3000 periods each"
