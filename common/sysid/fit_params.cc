@@ -25,7 +25,6 @@ FitParam param(std::string name, std::string unit, double prior, double sd, doub
 constexpr double kCouplingShare = 0.98;
 
 const char* motor_name(int m) { return m == 0 ? "v0" : "v1"; }
-const char* axis_name(int a) { return a == 0 ? "pitch" : "yaw"; }
 
 // An on/off part of the catalogue, turned on at the given values.
 Candidate part_candidate(const std::string& name, int axis,

@@ -242,7 +242,9 @@ TEST(AnchoredBound, IsBelowEveryControllerOnEveryPlant) {
       for (const InputVector& u : s.u_per_period) EXPECT_LE(u.cwiseAbs().maxCoeff(), 24.0);
     }
     // The descent does something: a nonlinear bound is well below its anchor.
-    if (plant.rfind("nonlinear", 0) == 0) EXPECT_LT(b.performance_index, 0.97 * best) << plant;
+    if (plant.rfind("nonlinear", 0) == 0) {
+      EXPECT_LT(b.performance_index, 0.97 * best) << plant;
+    }
   }
 }
 

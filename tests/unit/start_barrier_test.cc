@@ -173,9 +173,6 @@ TEST(StartBarrier, OneControllerLoopNeedsOnePeerPerControllerLink) {
   EXPECT_TRUE(mentions(missing, "controller/lqr writes aero/command")) << joined(missing);
 }
 
-}  // namespace
-}  // namespace aero::loop
-
 // What a process with no peer on a link says it waits for (peer_reporter.h).
 TEST(StartBarrier, CounterpartsAreTheOtherEndsOfALink) {
   using V = std::vector<std::string>;
@@ -189,3 +186,6 @@ TEST(StartBarrier, CounterpartsAreTheOtherEndsOfALink) {
             state_readers.end());
   EXPECT_TRUE(StartBarrier::counterparts("aero/nothing", false).empty());
 }
+
+}  // namespace
+}  // namespace aero::loop
