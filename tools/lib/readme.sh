@@ -40,6 +40,7 @@ done
 # The machine's part of a line, the same on every machine once masked.
 mask() { sed -E 's/wall [0-9.]+ s \([0-9.]+x real time\)/wall (this machine)/g'; }
 
+picture_line='^!\[[^]]*\]\(([^)]*)\)'  # ![what](PATH)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 out="$tmp/readme" differs=0 blocks=0 lineno=0
@@ -52,6 +53,10 @@ run_block() {
     tail -n 20 "$tmp/err" >&2
     exit 1
   fi
+  # As a reader of README sees it: paths under the clone relative to it (the command ran
+  # there), no blank lines around the output.
+  sed -e "s#$ROOT/##g" "$tmp/new" | sed -e '/./,$!d' | sed -e ':a' -e '/^\n*$/{$d;N;ba' -e '}' >"$tmp/shown"
+  mv "$tmp/shown" "$tmp/new"
   { echo '```'; cat "$tmp/new"; echo '```'; } >>"$out"
 }
 
@@ -81,7 +86,7 @@ while IFS= read -r line <&3; do
     IFS= read -r line <&3 || line=""
     lineno=$((lineno + 1))
     printf '%s\n' "$line" >>"$out"
-    [[ "$line" =~ ^'!['[^]]*']('([^\)]*)')' ]] ||
+    [[ "$line" =~ $picture_line ]] ||
       { echo "aero readme: $readme:$start: a figure marker must be followed by ![...](PATH)" >&2; exit 2; }
     picture="${BASH_REMATCH[1]}"
     if ((check)); then
