@@ -8,7 +8,7 @@ lab="$TMP/lab"
 make_lab "$lab" --controller extra_1
 
 # Every role, every controller of deploy/config, and the one asked for.
-want="controller.cascade controller.extra_1 controller.lqr controller.lqr_thesis controller.mpc controller.mrac controller.mrac_fixed controller.mrac_mit controller.mrac_normalized estimator operator plant recorder setpoint"
+want="controller.cascade controller.cascade_tuned controller.extra_1 controller.lqr controller.lqr_thesis controller.lqr_tuned controller.mpc controller.mpc_tuned controller.mrac controller.mrac_fixed controller.mrac_mit controller.mrac_normalized controller.mrac_tuned estimator operator plant recorder setpoint"
 have=$(ls "$lab/identities" | tr '\n' ' ' | sed 's/ $//')
 [[ "$have" == "$want" ]] || fail "identities: $have"
 for id in $want; do

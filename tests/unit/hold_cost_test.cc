@@ -65,7 +65,7 @@ enum class When { kEveryHalfSecond, kAtEveryStep };
 Cost cost_of_holds(const std::string& name, When when, Told told) {
   const auto plant = config::load_plant(kConfig + "/plant/nonlinear.pbtxt");
   const Scenario test1 = config::load_scenario(kConfig + "/scenarios/test1.pbtxt");
-  const PlantSimulator sim(plant.model, integration_substeps(test1.period_s));
+  const PlantSimulator sim(plant.model, test1.period_s);
   const auto make = [&] {
     return make_controller(load_controller_config(kConfig + "/controllers/" + name + ".pbtxt"),
                            kConfig);
