@@ -83,7 +83,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 configure_file(log/aero_idl_text.cc.in ${CMAKE_CURRENT_BINARY_DIR}/aero_idl_text.cc @ONLY)
 aero_layer(log SOURCES ${log_SRCS} ${CMAKE_CURRENT_BINARY_DIR}/aero_idl_text.cc
            DEPENDS aero_proto aero_util ZLIB::ZLIB)
-aero_layer(util SOURCES ${util_SRCS} DEPENDS aero_model)  # the rig's ranges for data checks
+aero_layer(util SOURCES ${util_SRCS} DEPENDS aero_model Threads::Threads)  # the rig's ranges for data checks
 aero_layer(config SOURCES ${config_SRCS}
            DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation)
 aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)

@@ -10,6 +10,7 @@
 #include "aero/sysid/metrics.h"
 #include "aero/sysid/simulate.h"
 #include "aero/sysid/statistics.h"
+#include "aero/util/parallel.h"
 
 namespace aero::sysid {
 namespace {
@@ -30,8 +31,10 @@ struct ShapeGrid {
 };
 const ShapeGrid* shape_grid(const std::string& label) {
   static const std::map<std::string, ShapeGrid> kGrids = {
-      {"dead_zone", {0.05, 6.0, false, 21}},     {"quadratic_thrust", {-0.02, 0.1, false, 21}},
-      {"thrust_asymmetry", {0.1, 2.5, false, 21}}, {"motor_lag", {0.004, 0.4, true, 21}},
+      {"dead_zone", {0.05, 6.0, false, 21}},
+      {"quadratic_thrust", {-0.02, 0.1, false, 21}},
+      {"thrust_asymmetry", {0.1, 2.5, false, 21}},
+      {"motor_lag", {0.004, 0.4, true, 21}},
       {"yaw_inertia_pitch", {-2.0, 4.0, false, 21}}};
   const auto it = kGrids.find(label.substr(0, label.find(' ')));
   return it == kGrids.end() ? nullptr : &it->second;
@@ -50,8 +53,9 @@ EquationError::EquationError(const std::vector<FitSet>& sets, double window_s) {
     d.m = std::max(3, static_cast<int>(std::lround(0.5 * window_s / T)));
     const std::size_t n = r.size(), w = 2 * static_cast<std::size_t>(d.m) + 1;
     if (n < 40 * w) {
-      throw std::invalid_argument(r.name + ": " + std::to_string(n) + " samples are too few for a " +
-                                  fmt(window_s) + " s window (need at least 40 windows)");
+      throw std::invalid_argument(r.name + ": " + std::to_string(n) +
+                                  " samples are too few for a " + fmt(window_s) +
+                                  " s window (need at least 40 windows)");
     }
     // Windows that touch the pitch stop are left out: the stop is not a part to fit.
     const double stop_rad = 0.95 * 60.0 * kPi / 180.0;
@@ -96,7 +100,8 @@ void EquationError::model_acc(const Prepared& d, const PlantParams& p,
   const Record& r = *d.record;
   const PlantModel model = record_model(p, r);
   const std::size_t n = r.size();
-  const std::size_t last = d.centres.empty() ? 0 : *std::max_element(d.centres.begin(), d.centres.end()) + d.m + 1;
+  const std::size_t last =
+      d.centres.empty() ? 0 : *std::max_element(d.centres.begin(), d.centres.end()) + d.m + 1;
   std::vector<double> a[2] = {std::vector<double>(std::min(n, last + 1), 0.0),
                               std::vector<double>(std::min(n, last + 1), 0.0)};
   double w[2] = {0.0, 0.0};
@@ -169,7 +174,8 @@ PlantParams EquationError::fit(const PlantParams& start, const PlantParams& decl
   };
   const auto res = [&](const Eigen::VectorXd& zz) {
     const std::vector<double> e = residual(params_of(zz), true);
-    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(e.data(), static_cast<Eigen::Index>(e.size())));
+    return Eigen::VectorXd(
+        Eigen::Map<const Eigen::VectorXd>(e.data(), static_cast<Eigen::Index>(e.size())));
   };
   Eigen::VectorXd r = res(z);
   double cost = r.squaredNorm(), lambda = 1e-3;
@@ -181,15 +187,7 @@ PlantParams EquationError::fit(const PlantParams& start, const PlantParams& decl
       zp[i] += (zp[i] + h > hi[i]) ? -h : h;
       jac.col(i) = (res(zp) - r) / (zp[i] - z[i]);
     };
-    const int threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, np);
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) {
-      pool.emplace_back([&, t] {
-        for (int i = t; i < np; i += threads) column(i);
-      });
-    }
-    for (int i = 0; i < np; i += threads) column(i);
-    for (std::thread& th : pool) th.join();
+    util::parallel_for(np, util::cores(), column);
     const Eigen::MatrixXd jtj = jac.transpose() * jac;
     const Eigen::VectorXd g = jac.transpose() * r;
     bool improved = false;
@@ -251,7 +249,8 @@ std::vector<EeScore> EquationError::screen(const PlantParams& current, const Pla
         double best = INFINITY, best_v = f.get(start);
         for (int k = 0; k < g->points; ++k) {
           const double u = static_cast<double>(k) / (g->points - 1);
-          const double v = g->log ? g->lo * std::pow(g->hi / g->lo, u) : g->lo + u * (g->hi - g->lo);
+          const double v =
+              g->log ? g->lo * std::pow(g->hi / g->lo, u) : g->lo + u * (g->hi - g->lo);
           PlantParams t = start;
           f.set(t, v);
           const Cost c = cost(t);
@@ -279,7 +278,8 @@ std::vector<EeScore> EquationError::screen(const PlantParams& current, const Pla
     s.delta_j = j0 - j1;
     s.f = j1 > 0.0 ? ((j0 - j1) / q) / (j1 / std::max(1, n - k - q)) : 0.0;
     s.p = s.f > 0.0 ? f_test_p_value(s.f, q, std::max(1, n - k - q)) : 1.0;
-    s.delta_bic = j0 > 0.0 && j1 > 0.0 ? n * std::log(j1 / j0) + q * std::log(static_cast<double>(n)) : 0.0;
+    s.delta_bic =
+        j0 > 0.0 && j1 > 0.0 ? n * std::log(j1 / j0) + q * std::log(static_cast<double>(n)) : 0.0;
     s.significant = s.p < alpha / std::max(1, n_candidates) && s.delta_bic < 0.0 && j1 < j0;
     s.why = "explains " + fmt(100.0 * s.explained) + "% (F = " + fmt(s.f) + ", p = " + fmt(s.p) +
             ", ΔBIC " + fmt(s.delta_bic) + ")" + (s.significant ? "" : ": not significant");

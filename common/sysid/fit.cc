@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "aero/sysid/simulate.h"
+#include "aero/util/parallel.h"
 
 namespace aero::sysid {
 namespace {
@@ -284,15 +285,7 @@ FitResult fit_model(const PlantParams& start, const PlantParams& declared,
       jac.col(i) = (as_vector(rp) - e0) / h;
     };
     // The columns are independent runs: one per thread (the same numbers either way).
-    const int threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, np);
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) {
-      pool.emplace_back([&, t] {
-        for (int i = t; i < np; i += threads) column(i);
-      });
-    }
-    for (int i = 0; i < np; i += threads) column(i);
-    for (std::thread& th : pool) th.join();
+    util::parallel_for(np, util::cores(), column);
   };
   for (int it = 0; it < o.max_iterations && np > 0; ++it) {
     jacobian(z, cur);

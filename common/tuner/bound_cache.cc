@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "aero/config/text_proto.h"
+#include "aero/util/parallel.h"
 
 namespace aero::tuner {
 namespace {
@@ -97,8 +98,8 @@ void bound_cases(std::vector<TuneCase>& cases, const std::vector<LoadedControlle
                  const std::function<void(const std::string&)>& say) {
   for (TuneCase& c : cases) {
     std::vector<ClosedLoopResult> runs(anchors.size());
-    parallel_for(static_cast<int>(anchors.size()), std::max(1, options.jobs),
-                 [&](int i) { runs[i] = run_case(c.loaded, anchors[i], setup, true); });
+    util::parallel_for(static_cast<int>(anchors.size()), std::max(1, options.jobs),
+                       [&](int i) { runs[i] = run_case(c.loaded, anchors[i], setup, true); });
     std::vector<NamedRun> named;
     for (std::size_t i = 0; i < anchors.size(); ++i) named.push_back({anchors[i].id, &runs[i]});
     bool cached = false;

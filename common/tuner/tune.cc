@@ -12,30 +12,9 @@
 
 #include "aero/control/lqr.h"
 #include "aero/control/mpc.h"
+#include "aero/util/parallel.h"
 
 namespace aero::tuner {
-
-void parallel_for(int n, int jobs, const std::function<void(int)>& task) {
-  std::atomic<int> next{0};
-  std::exception_ptr failure;
-  std::mutex lock;
-  const auto work = [&]() {
-    for (int i = next++; i < n; i = next++) {
-      try {
-        task(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> guard(lock);
-        if (!failure) failure = std::current_exception();
-        next = n;
-      }
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int j = 1; j < std::min(jobs, n); ++j) threads.emplace_back(work);
-  work();
-  for (std::thread& t : threads) t.join();
-  if (failure) std::rethrow_exception(failure);
-}
 
 namespace {
 
@@ -126,7 +105,7 @@ std::vector<Evaluation> evaluate(const std::vector<LoadedController>& candidates
       if (all_cases || cases[j].tuned_on) runs.push_back({int(i), int(j)});
     }
   }
-  parallel_for(static_cast<int>(runs.size()), o.jobs, [&](int r) {
+  util::parallel_for(static_cast<int>(runs.size()), o.jobs, [&](int r) {
     const auto [i, j] = runs[r];
     const ClosedLoopResult run = run_case(cases[j].loaded, candidates[i], o.setup, false);
     CaseScore& s = out[i].cases[j];

@@ -79,7 +79,4 @@ TuneResult tune(const LoadedController& start, const std::vector<TuneCase>& case
 std::string tuning_text(const config::ControllerConfig& proto);
 LoadedController candidate(const std::string& name, const config::ControllerConfig& proto);
 
-// Runs task(i) for i in [0, n), `jobs` at a time; the first exception is rethrown.
-void parallel_for(int n, int jobs, const std::function<void(int)>& task);
-
 }  // namespace aero::tuner
