@@ -90,7 +90,7 @@ aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_uti
 aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
 # The offline tuner and what the table, the bound and the tuner share: cases, runs, anchored
 # bounds, the search over a controller family's weights.
-aero_layer(tuner SOURCES ${tuner_SRCS} DEPENDS aero_config aero_sim aero_bound Threads::Threads)
+aero_layer(tuner SOURCES ${tuner_SRCS} DEPENDS aero_config aero_sim aero_bound aero_util)
 
 # Foxglove's live protocol and the rig's 3D scene in Foxglove's schemas: pure, JSON by Debian's
 # nlohmann-json (header-only), no socket (services/watch serves them).
