@@ -169,6 +169,7 @@ class Arbiter {
                 const CommonCause& ledger) const;
   Decision& hold(std::uint64_t k, std::int64_t now_ns, const CommonCause& ledger, Decision& d);
   void end_hold(std::uint64_t k, const CommonCause& ledger, Decision& d);
+  LoopEvent& said_hold(std::uint64_t k, const CommonCause& ledger, Decision& d);
   bool auto_return(std::uint64_t k, std::int64_t now_ns, const CommonCause& ledger, bool may_return,
                    Decision& d);
 

@@ -92,16 +92,7 @@ Decision& Arbiter::hold(std::uint64_t k, std::int64_t now_ns, const CommonCause&
     return d;
   }
   // Nobody of the order answers: the safe output. Nobody is failed over either.
-  d.stall = ledger.cause(hold_->stalled_k, k);
-  LoopEvent e;
-  e.kind = EventKind::kHold;
-  e.reason = d.stall->reason;
-  e.k = hold_->first_k;
-  e.newest_k = k - 1;
-  e.controller = hold_->controller;
-  d.events.push_back(e);
-  ++holds_;
-  longest_hold_periods_ = std::max(longest_hold_periods_, k - hold_->first_k);
+  said_hold(k, ledger, d);
   safe_stalled_k_ = hold_->stalled_k;
   hold_.reset();
   order_.clear();
@@ -112,20 +103,23 @@ Decision& Arbiter::hold(std::uint64_t k, std::int64_t now_ns, const CommonCause&
 // over meanwhile (its own miss explained it).
 void Arbiter::end_hold(std::uint64_t k, const CommonCause& ledger, Decision& d) {
   if (!hold_) return;
-  if (!hold_->blamed) {
-    d.stall = ledger.cause(hold_->stalled_k, k);
-    LoopEvent e;
-    e.kind = EventKind::kHold;
-    e.reason = d.stall->reason;
-    e.k = hold_->first_k;
-    e.newest_k = k - 1;
-    e.controller = hold_->controller;
-    e.next = active();
-    d.events.push_back(e);
-    ++holds_;
-    longest_hold_periods_ = std::max(longest_hold_periods_, k - hold_->first_k);
-  }
+  if (!hold_->blamed) said_hold(k, ledger, d).next = active();
   hold_.reset();
+}
+
+// The hold that ends at k, with its cause, as an event; counted.
+LoopEvent& Arbiter::said_hold(std::uint64_t k, const CommonCause& ledger, Decision& d) {
+  d.stall = ledger.cause(hold_->stalled_k, k);
+  LoopEvent e;
+  e.kind = EventKind::kHold;
+  e.reason = d.stall->reason;
+  e.k = hold_->first_k;
+  e.newest_k = k - 1;
+  e.controller = hold_->controller;
+  d.events.push_back(e);
+  ++holds_;
+  longest_hold_periods_ = std::max(longest_hold_periods_, k - hold_->first_k);
+  return d.events.back();
 }
 
 // The safe output: the first controller of the order as last set that answers in step, with
