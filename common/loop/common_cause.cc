@@ -89,12 +89,14 @@ StallCause CommonCause::cause(std::uint64_t stalled, std::uint64_t through) cons
                             const char* part) {
     if (took_ns > worst.late_ns) worst = {why, took_ns, k, part};
   };
+  // The plant's own lateness up to the first answered period: after it the loop ran again, and
+  // a later wake-up of the plant's explains nothing of the stall.
   const Record* first = nullptr;
-  for (std::uint64_t j = from; j <= through; ++j) {
+  for (std::uint64_t j = from; j <= through && !first; ++j) {
     const Record* r = find(j);
     if (!r) continue;
     consider(EventReason::kPlantLate, plant_lateness_ns(*r), j, "the plant's own wake-up");
-    if (!first && r->answered && complete(r->first)) first = r;
+    if (r->answered && complete(r->first)) first = r;
   }
   if (first) {
     const HopTimes& t = first->first;

@@ -12,7 +12,8 @@
 //     blamed, the plant holds the last applied command.
 //   - Why did nobody answer from period s on?  cause(s, k) names the part of the loop that took
 //     the longest, when it took more than T/2 (T: the period):
-//       the plant's own wake-up (it opened or checked a period of s..k late), or its taking of
+//       the plant's own wake-up (it opened or checked a period of s..k late, up to the first
+//       answered one: after it the loop ran again), or its taking of
 //       the first answer (command written to taken): plant late;
 //       the first answer's sensors waiting for the estimator: for a period or more, or behind
 //       periods nobody answered, the estimator was not running (the next sample was due

@@ -19,7 +19,7 @@ pass "installed: programs, configs, DDS profiles, units, IDL, docs"
 named=$(grep -rlF -e "$ROOT" -e "$AERO_BUILD_DIR" "$PREFIX" || true)
 [[ -z "$named" ]] || fail "installed files name the source or build tree: $named"
 for exe in "$PREFIX"/bin/*; do
-  ! readelf -d "$exe" | grep -qE 'RPATH|RUNPATH' || fail "$exe has a run path: $(readelf -d "$exe" | grep -E 'RPATH|RUNPATH')"
+  ! grep -qE 'RPATH|RUNPATH' <<<"$(readelf -d "$exe")" || fail "$exe has a run path: $(readelf -d "$exe" | grep -E 'RPATH|RUNPATH')"
 done
 pass "no installed file names $ROOT or $AERO_BUILD_DIR; no run paths"
 

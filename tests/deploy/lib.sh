@@ -99,7 +99,7 @@ wait_for() {
   fail "no '$2' in $1 within $3 s"
 }
 
-json() { jq -r "$2" "$1"; }
+source "$ROOT/tests/integration/summary.sh"
 
 # Hosts (the multi-host and compose tests): each a network namespace of its own, held by a
 # process of the test, joined by a veth pair to a bridge in the test's own namespace. The

@@ -89,7 +89,7 @@ echo "real time, lab-pc cut for 300 ms: $(summary_line "$s")"
 echo "  events: $(json "$s" '.events | join("; ")')"
 echo "  problems: $(json "$s" '.problems | join("; ")')"
 echo "  notes: $(json "$s" '.notes | join("; ")')"
-json "$s" '.events[]' | grep -q "failover: lqr missed" || fail "lqr did not fail over"
+has_event "$s" "failover: lqr missed" || fail "lqr did not fail over"
 [[ $(json "$s" .controllers.cascade.role) == active ]] || fail "cascade on rig is not in charge: $(summary_line "$s")"
 steps=$(json "$s" '.streams[] | select(.topic == "aero/applied") | .expected')
 for c in lqr mpc; do

@@ -67,7 +67,7 @@ pass "WATCHDOG=1 from every loop (plant: $(grep -o 'WATCHDOG=1' "$TMP/notify/pla
 
 s="$TMP/out/summary.json"
 [[ -f "$s" ]] || fail "no summary: $(tail -3 "$TMP/logs/recorder.log")"
-jq -r '.events[]' "$s" | grep -q "failover: cascade missed period" || fail "no failover: $(jq -r '.events | join("; ")' "$s")"
+has_event "$s" "failover: cascade missed period" || fail "no failover: $(jq -r '.events | join("; ")' "$s")"
 [[ $(json "$s" .controllers.lqr.role) == active ]] || fail "lqr did not take over"
 [[ $(json "$s" .controllers.cascade.role) == shadow ]] || fail "the restarted cascade is not a shadow"
 [[ $(json "$s" .problems[]) == *"aero/command samples from cascade"* && $(json "$s" '.problems | length') == 1 ]] ||

@@ -11,3 +11,8 @@ foreach(t ${AERO_FAULT_TESTS})
     ENVIRONMENT "AERO_BUILD_DIR=${PROJECT_BINARY_DIR};AERO_DOMAIN_ID=${domain}")
   math(EXPR domain "${domain} + 1")
 endforeach()
+# The real-time ones judge deadlines of a period or two: they run alone, never beside the unit
+# tests that take both cores: beside them, a CI run once had two holds past the limit that the
+# test did not make. A test still asserts only what holds whatever the machine adds.
+set_tests_properties(fault.kill_estimator fault.late_controller fault.stall_active
+  fault.stall_estimator fault.stall_past_hold_limit fault.stop_and_rejoin PROPERTIES RUN_SERIAL TRUE)

@@ -16,7 +16,7 @@ s="$run/summary.json"
 [[ $(json "$s" .ok) == false ]] || fail "an interrupted run says ok"
 steps=$(json "$s" .steps)
 ((steps >= 2000 && steps < 30000)) || fail "steps $steps: not what ran before the interrupt"
-problems "$s" | grep -q "the plant did not finish the run" || fail "problems: $(problems "$s" | tr '\n' ';')"
+has_problem "$s" "the plant did not finish the run" || fail "problems: $(problems "$s" | tr '\n' ';')"
 [[ $(json "$s" .controllers.cascade.pi) == null ]] || fail "a PI of a run cut short: $(json "$s" .controllers.cascade.pi)"
 [[ $(json "$s" .controllers.lqr.predicted_pi) == null ]] || fail "a shadow PI of a run cut short"
 left=$(pgrep -f -- "--out $run" || true)

@@ -14,7 +14,7 @@ s="$TMP/run/summary.json"
 [[ $RC == 1 ]] || fail "a run that lost a controller must exit 1 (got $RC)"
 [[ $(json "$s" .ok) == false ]] || fail "ok must be false: a controller died"
 [[ $(json "$s" .failovers) == 1 ]] || fail "failovers: $(json "$s" .failovers): $(events "$s")"
-json "$s" '.events[]' | grep -q "failover: cascade missed period" || fail "no failover: $(events "$s")"
+has_event "$s" "failover: cascade missed period" || fail "no failover: $(events "$s")"
 [[ $(json "$s" .controllers.lqr.role) == active ]] || fail "lqr is not in charge"
 steps=$(json "$s" .steps)
 [[ $steps == 30000 ]] || fail "the run stopped at $steps of 30000 periods"
@@ -27,7 +27,7 @@ done
 gaps=$(jq -r '.streams[] | select(.writer == "cascade") | .gaps | join(",")' "$s")
 [[ $gaps =~ ^([0-9]+)-29999$ ]] || fail "cascade's commands: gaps '$gaps', expected one gap to the end"
 k_gap=${BASH_REMATCH[1]}
-[[ $(problems "$s" | wc -l) == 1 ]] && problems "$s" | grep -q "aero/command samples from cascade" ||
+[[ $(problems "$s" | wc -l) == 1 ]] && has_problem "$s" "aero/command samples from cascade" ||
   fail "the problems must name cascade's commands only: $(problems "$s" | tr '\n' ';')"
 export_applied "$TMP/run" "$TMP/applied.csv"
 safe=$(awk -F, 'NR > 1 && $6 == 1' "$TMP/applied.csv" | wc -l)

@@ -9,7 +9,7 @@ kill -9 "$(pid_of "$TMP/run" aero_estimator)"
 wait_run; rc=$RC
 [[ $rc != 0 ]] || fail "a run that went safe must not exit 0"
 s="$TMP/run/summary.json"
-json "$s" '.events[]' | grep -q "no controller of the order answered within the hold limit .*: safe output 0 V" ||
+has_event "$s" "no controller of the order answered within the hold limit .*: safe output 0 V" ||
   fail "no safe output at the hold limit: $(events "$s")"
 [[ $(json "$s" .failovers) == 0 && $(json "$s" .auto_returns) == 0 ]] ||
   fail "failovers $(json "$s" .failovers), auto-returns $(json "$s" .auto_returns): $(events "$s")"

@@ -5,7 +5,7 @@ source "$(dirname "$0")/lib.sh"
 AERO_FAULT_NAN=cascade:1000 aero_run --scenario short --active cascade --shadow lqr \
   --out "$TMP/run" >/dev/null 2>&1 || true
 s="$TMP/run/summary.json"
-json "$s" '.events[]' | grep -q "k=1000: failover: cascade sent a non-finite command" \
+has_event "$s" "k=1000: failover: cascade sent a non-finite command" \
   || fail "no failover at period 1000: $(json "$s" '.events')"
 [[ $(json "$s" .controllers.lqr.role) == active ]] || fail "lqr not in charge"
 export_applied "$TMP/run" "$TMP/applied.csv"

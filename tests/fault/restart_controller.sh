@@ -26,11 +26,11 @@ s="$run/summary.json"
 ((sel == 0)) || fail "select exit $sel: $(cat "$TMP/select.txt"); events: $(events "$s")"
 grep -q "select (request [0-9]*): in charge cascade" "$TMP/select.txt" ||
   fail "aero ctl did not print the plant's answer: $(cat "$TMP/select.txt")"
-json "$s" '.events[]' | grep -q "failover: cascade missed period" || fail "no failover: $(events "$s")"
+has_event "$s" "failover: cascade missed period" || fail "no failover: $(events "$s")"
 [[ $(json "$s" .failovers) == 1 ]] || fail "a failover after the select: $(events "$s")"
 [[ $(json "$s" .controllers.cascade.role) == active ]] || fail "cascade not back in charge: $(events "$s")"
 [[ $(json "$s" .ok) == false ]] || fail "ok must be false: cascade's commands are missing while it was dead"
-problems "$s" | grep -q "aero/command samples from cascade" || fail "problems: $(problems "$s")"
+has_problem "$s" "aero/command samples from cascade" || fail "problems: $(problems "$s")"
 [[ $(problems "$s" | wc -l) == 1 ]] || fail "more lost than cascade's commands: $(problems "$s" | tr '\n' ';')"
 # Only while it was dead: one gap, and the restarted one answered through the end.
 gaps=$(jq -r '.streams[] | select(.writer == "cascade") | .gaps | length' "$s")

@@ -11,7 +11,7 @@ wait_run
 kill "$rogue" 2>/dev/null || true
 wait "$rogue" 2>/dev/null || true
 s="$TMP/run/summary.json"
-json "$s" '.events[]' | grep -q "commands of 'rogue' rejected: is not a controller of this run" \
+has_event "$s" "commands of 'rogue' rejected: is not a controller of this run" \
   || fail "rogue not reported: $(events "$s")"
 [[ $(json "$s" '.unknown_writers.rogue > 0') == true ]] || fail "rogue commands not counted"
 [[ $(json "$s" .controllers.cascade.periods_in_charge) == 30000 ]] ||

@@ -21,11 +21,11 @@ wait "$second" 2>/dev/null || true
 s="$TMP/run/summary.json"
 grep -q "answering from" "$TMP/second.log" || fail "the second cascade never answered: $(tail -n 3 "$TMP/second.log")"
 [[ $RC == 1 && $(json "$s" .ok) == false ]] || fail "a second writer must make the run not ok (exit $RC)"
-json "$s" '.events[]' | grep -q "commands for 'cascade' from a second writer ([0-9a-f]\{32\}) ignored" ||
+has_event "$s" "commands for 'cascade' from a second writer ([0-9a-f]\{32\}) ignored" ||
   fail "the second writer was not said: $(events "$s")"
 n=$(json "$s" '[.second_writers | to_entries[] | select(.key | test("^cascade <- [0-9a-f]{32} \\(aero_controller_cascade\\)$")) | .value] | add // 0')
 ((n > 0)) || fail "the second writer was not counted and named: $(json "$s" .second_writers)"
-problems "$s" | grep -q "ignored $n commands for cascade <- " || fail "problems: $(problems "$s" | tr '\n' ';')"
+has_problem "$s" "ignored $n commands for cascade <- " || fail "problems: $(problems "$s" | tr '\n' ';')"
 [[ $(problems "$s" | wc -l) == 1 ]] || fail "more than the second writer is wrong: $(problems "$s" | tr '\n' ';')"
 [[ $(json "$s" .controllers.cascade.periods_in_charge) == 30000 ]] || fail "cascade lost the motors: $(events "$s")"
 export_applied "$TMP/run" "$TMP/run.csv"

@@ -18,20 +18,27 @@ stall() {  # out, launcher options...
 stall "$TMP/back"
 s="$TMP/back/summary.json"
 [[ $RC == 1 ]] || fail "periods on the safe output: the run must exit 1 (got $RC)"
-json "$s" '.events[]' | grep -q "held cascade's last applied command for 10 periods .*: no controller of the order answered within the hold limit .*: safe output 0 V" ||
-  fail "no hold that ran out: $(events "$s")"
-back=$(json "$s" '.events[]' | grep "auto-return: cascade answered in step after the safe output: in charge (the stall: the estimator stalled)") ||
-  fail "no auto-return to cascade: $(events "$s")"
-[[ $(json "$s" .failovers) == 0 && $(json "$s" .auto_returns) == 1 ]] ||
-  fail "failovers $(json "$s" .failovers), auto-returns $(json "$s" .auto_returns): $(events "$s")"
+# The machine is shared: a stall of its own past the hold limit gives the safe output too, and
+# comes back the same way. What the test asserts holds for each: no hold longer than the limit,
+# nobody failed over, every safe output returned (but one that began too near the end to), and
+# the estimator's stop among them.
+trips=$(json "$s" '[.events[] | select(test("held cascade.s last applied command for 10 periods .*: no controller of the order answered within the hold limit .*: safe output 0 V"))] | length')
+((trips >= 1)) || fail "no hold that ran out: $(events "$s")"
+has_event "$s" "auto-return: cascade answered in step after the safe output: in charge (the stall: the estimator stalled)" ||
+  fail "no auto-return to cascade after the estimator's stall: $(events "$s")"
+returns=$(json "$s" .auto_returns)
+[[ $(json "$s" .failovers) == 0 ]] && ((returns == trips || returns == trips - 1)) ||
+  fail "failovers $(json "$s" .failovers), auto-returns $returns of $trips safe outputs: $(events "$s")"
 awk -v ms="$(json "$s" .longest_hold_ms)" 'BEGIN { exit !(ms == 20) }' ||
   fail "longest hold $(json "$s" .longest_hold_ms) ms, the limit is 20"
 safe=$(json "$s" .safe_periods)
-# 100 ms stopped: 20 held, about 40 periods with nothing to hand over, then 50 answers in a row.
-((safe >= 60 && safe <= 400)) || fail "$safe periods on the safe output"
-[[ $(json "$s" .controllers.cascade.role) == active ]] || fail "cascade not in charge at the end: $(events "$s")"
-problems "$s" | grep -q "periods on the safe output" || fail "problems: $(problems "$s")"
-pass "estimator stopped 100 ms: 20 ms held, $safe periods safe, then $back"
+# 100 ms stopped: 20 held, about 40 periods with nothing to hand over, then 50 answers in a
+# row; each other safe output at least the 50 answers.
+((safe >= 60 + 50 * (returns - 1) && safe <= 400 * trips)) || fail "$safe periods on the safe output in $trips"
+role=active; ((returns == trips)) || role=shadow
+[[ $(json "$s" .controllers.cascade.role) == "$role" ]] || fail "cascade not $role at the end: $(events "$s")"
+has_problem "$s" "periods on the safe output" || fail "problems: $(problems "$s")"
+pass "estimator stopped 100 ms: 20 ms held, $safe periods safe, then cascade back in charge ($trips safe outputs in the run, $((trips - 1)) of the machine's own)"
 
 stall "$TMP/stay" --no-auto-return
 s="$TMP/stay/summary.json"

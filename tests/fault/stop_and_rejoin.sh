@@ -17,8 +17,8 @@ in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl
 wait_run
 s="$run/summary.json"
 ((sel == 0)) || fail "select exit $sel: $(cat "$TMP/select.txt"); events: $(events "$s")"
-json "$s" '.events[]' | grep -q "failover: cascade missed its deadline" || fail "no failover: $(events "$s")"
-json "$s" '.events[]' | grep -q "select (request [0-9]*): in charge cascade" || fail "no select event: $(events "$s")"
+has_event "$s" "failover: cascade missed its deadline" || fail "no failover: $(events "$s")"
+has_event "$s" "select (request [0-9]*): in charge cascade" || fail "no select event: $(events "$s")"
 [[ $(json "$s" .failovers) == 1 ]] || fail "failovers $(json "$s" .failovers): $(events "$s")"
 [[ $(json "$s" .controllers.cascade.role) == active ]] || fail "cascade not in charge at the end: $(events "$s")"
 [[ $(json "$s" '.controllers.lqr.periods_in_charge > 0') == true ]] || fail "lqr never took over"

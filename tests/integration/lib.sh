@@ -20,19 +20,7 @@ pass() { echo "ok: $*"; }
 
 aero_run() { "$ROOT/tools/lib/launch.sh" "$@"; }
 
-# json FILE EXPR: one value with jq.
-json() { jq -r "$2" "$1"; }
-
 # The processes of the project still alive.
 aero_processes() { pgrep -f "$AERO_BUILD_DIR/bin/aero_" || true; }
 
-# problems SUMMARY: why the run is not ok, one per line.
-problems() { json "$1" '.problems[]'; }
-
-# stream_missing SUMMARY TOPIC WRITER: how many periods that stream lost.
-stream_missing() {
-  jq -r --arg t "$2" --arg w "$3" '.streams[] | select(.topic == $t and .writer == $w) | .missing' "$1"
-}
-
-# events SUMMARY: the plant's decisions, joined, for messages.
-events() { json "$1" '.events | join("; ")'; }
+source "$ROOT/tests/integration/summary.sh"

@@ -76,16 +76,16 @@ done
 # mpc's certificate commanding as cascade: refused by the plant and the recorder, said.
 [[ $(rogue "$out" impostor '.matched["writer aero/command"]') == 2 ]] ||
   fail "the impostor did not reach the plant and recorder: $(tail -n1 "$out/impostor.json")"
-json "$s" '.events[]' | grep -q "commands claiming 'cascade' rejected: sent by a writer bound to 'mpc'" ||
+has_event "$s" "commands claiming 'cascade' rejected: sent by a writer bound to 'mpc'" ||
   fail "the impostor was not said: $(events "$s")"
 [[ $(json "$s" '.refused_commands["cascade <- mpc"] // 0') -gt 0 ]] || fail "the impostor's commands were not counted"
 # k = 2^62 from lqr's own certificate: a future period, rejected and said.
-json "$s" '.events[]' | grep -q "commands of 'lqr' rejected: answers a period the plant has not reached" ||
+has_event "$s" "commands of 'lqr' rejected: answers a period the plant has not reached" ||
   fail "the 2^62 command was not said: $(events "$s")"
 # A select without the permission: not matched, never answered; the operator's is.
 [[ $(rogue "$out" noselect '.matched["writer aero/select"]') == 0 &&
    $(rogue "$out" noselect '.answers | length') == 0 ]] || fail "a select without permission: $(tail -n1 "$out/noselect.json")"
-json "$s" '.events[]' | grep -q "request 32343" && fail "the plant answered the select without permission"
+has_event "$s" "request 32343" && fail "the plant answered the select without permission"
 [[ $ctl_rc == 0 ]] && grep -q "in charge cascade" "$TMP/ctl.out" || fail "the operator's select: exit $ctl_rc, $(cat "$TMP/ctl.out")"
 
 rejoins="impostor $(rogue "$out" impostor .rejoined), future $(rogue "$out" future .rejoined)"
@@ -107,25 +107,30 @@ hijacked=$(awk -F, 'NR > 1 && $3 == 24 { n++ } END { print n + 0 }' "$TMP/plain.
 second=$(json "$s" '.second_writers | keys | join(";")')
 [[ $(json "$s" '.second_writers | length') == 1 && $second == "cascade <- "* ]] ||
   fail "the second writer of cascade was not named: '$second'"
-problems "$s" | grep -q "a second writer under that controller's id" || fail "problems: $(problems "$s" | tr '\n' ';')"
+has_problem "$s" "a second writer under that controller's id" || fail "problems: $(problems "$s" | tr '\n' ';')"
 if [[ $second == *"(rogue)" ]]; then
   cmp -s "$TMP/clean.csv" "$TMP/plain.csv" ||
     fail "the ignored hijack changed the voltages: $(diff "$TMP/clean.csv" "$TMP/plain.csv" | head -n 4 | tr '\n' ';')"
   took="cascade first: the hijack ignored, the voltages of a clean run"
+  theirs=none
 else
   [[ $second == *"(aero_controller_cascade)" ]] || fail "a second writer that is neither: '$second'"
   ((hijacked > 0)) || fail "the hijack, first, did not reach the motors"
   took="the hijack first: it drove $hijacked of $steps periods at 24 V, cascade ignored"
+  # cascade's id's stream is then the hijack's, and it answers only the newest period it
+  # has read: it misses periods, its own affair.
+  theirs=cascade
 fi
 # What holds without security: the fake finish is ignored, the empty select refused and
 # answered, the 2^62 command rejected without hiding the real ones.
-[[ $(json "$s" .steps) == $steps && $(json "$s" .lost_samples) == 0 ]] ||
-  fail "the fake finish stopped the unsecured run: $(problems "$s" | tr '\n' ';')"
+ours_lost=$(jq --arg theirs "$theirs" '[.streams[] | select(.topic != "aero/command" or .writer != $theirs) | .missing] | add' "$s")
+[[ $(json "$s" .steps) == $steps && $ours_lost == 0 ]] ||
+  fail "the fake finish stopped the unsecured run (our streams lost $ours_lost): $(problems "$s" | tr '\n' ';')"
 [[ $(json "$s" '.ignored_samples["aero/status from the plant"] // 0') -gt 0 ]] || fail "the fake status was not counted"
 [[ $(rogue "$out" hijack '.answers | join(",")') == "refused: empty order" ]] ||
   fail "the empty select was not refused to its sender: $(tail -n1 "$out/hijack.json")"
-json "$s" '.events[]' | grep -q "select refused (request 32343): names no controller" || fail "the empty select was not said"
-json "$s" '.events[]' | grep -q "commands of 'cascade' rejected: answers a period the plant has not reached" ||
+has_event "$s" "select refused (request 32343): names no controller" || fail "the empty select was not said"
+has_event "$s" "commands of 'cascade' rejected: answers a period the plant has not reached" ||
   fail "the 2^62 command was not rejected: $(events "$s")"
 [[ $(json "$s" .failovers) == 0 ]] || fail "the 2^62 command failed cascade over: $(events "$s")"
 pass "secured: 6 attackers (joined $(awk -v a="$joined" -v b="$ended" 'BEGIN { printf "%.0f", b - a }') s before the end; rejoined: $rejoins), the voltages of a clean run bit for bit; unsecured: two writers of cascade, $took, the run not ok; the fake finish, the empty select and k = 2^62 failed"

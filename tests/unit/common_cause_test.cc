@@ -89,6 +89,19 @@ TEST(CommonCause, SensorsThatWaitedBehindPeriodsNobodyAnsweredMeanTheEstimatorSt
   EXPECT_EQ(c.cause(14, 16).reason, EventReason::kSensorsLate);
 }
 
+// The estimator stopped 10..13, the controllers answered only the newest of its backlog, taken
+// at once: no part of that answer was late. The plant waking late at 18, after the loop ran
+// again, is not why nobody answered 10..13.
+TEST(CommonCause, ThePlantLateAfterTheFirstAnswerIsNotTheCause) {
+  CommonCause c = on_time(20);
+  c.answered(14, answer_of(14, Parts{}));
+  c.opened(18, tick(18), tick(18) + 2 * kT);
+  EXPECT_EQ(c.cause(10, 19).reason, EventReason::kNone);
+  c.opened(12, tick(12), tick(12) + 2 * kT);
+  EXPECT_EQ(c.cause(10, 19).reason, EventReason::kPlantLate) << "late before the answer";
+  EXPECT_EQ(c.cause(10, 19).k, 12u);
+}
+
 TEST(CommonCause, AnEstimatorUpdateLongerThanHalfAPeriodIsAStall) {
   CommonCause c = on_time(20);
   Parts p;

@@ -98,6 +98,6 @@ for topic in sensors state applied; do
   ((got > k_last)) || fail "the recorder got $got aero/$topic samples, the client saw period $k_last"
 done
 # The plant's own record: the select from the Foxglove client was applied.
-events "$summary" | grep -q "select (request [0-9]*): in charge lqr" || fail "no applied select in the plant's events: $(events "$summary")"
+has_event "$summary" "select (request [0-9]*): in charge lqr" || fail "no applied select in the plant's events: $(events "$summary")"
 grep -q "select lqr from a Foxglove client" "$TMP/watch_op.log" || fail "the operator watch did not log the select"
 pass "Foxglove: every channel decoded, >= 95 % of each stream in order at plant time, unsubscribe stops it, a stalled client dropped for and said, publish refused read-only and a select answered with --operator"

@@ -33,7 +33,7 @@ wait_run
 summary="$run/summary.json"
 ((RC == 0)) || fail "the run was not ok (exit $RC): $(problems "$summary" | head -n 3)"
 # The plant's own record: the select came, and lqr ended in charge.
-events "$summary" | grep -q "select (request [0-9]*): in charge lqr" || fail "no applied select in the plant's events: $(events "$summary")"
+has_event "$summary" "select (request [0-9]*): in charge lqr" || fail "no applied select in the plant's events: $(events "$summary")"
 [[ $(json "$summary" '.controllers.lqr.role') == active ]] || fail "lqr is not in charge at the end"
 grep -q "select lqr: exit 0" "$TMP/watch.log" || fail "the watch did not log aero_ctl's answer"
 pass "the page listed cascade and lqr, their numbers moved, its select put lqr in charge (the plant's answer); screenshot $artefacts/watch_page.png"
