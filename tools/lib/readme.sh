@@ -18,10 +18,10 @@ usage() {
   cat <<'USAGE'
 usage: tools/aero readme [--check] [--file README.md]
 
-Runs every command whose output or picture README shows and writes it in (the file is
-replaced only once every command has succeeded). --check writes nothing: it exits 1 and shows
-the difference when a block differs from what its command prints now (the wall time and the
-real-time factor excepted), or a picture is missing.
+Runs every command whose output or picture README (or --file's: docs/DESIGN.md's layer
+diagram) shows and writes it in (the file is replaced only once every command has succeeded).
+--check writes nothing: it exits 1 and shows the difference when a block differs from what its
+command prints now (the wall time and the real-time factor excepted), or a picture is missing.
 USAGE
 }
 
@@ -36,6 +36,13 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 [[ -f "$readme" ]] || { echo "aero readme: no file $readme" >&2; exit 2; }
+# What regenerates this file, for the message of a failed check.
+regenerate="tools/aero readme"
+case "$(realpath "$readme")" in
+  "$(realpath "$ROOT/README.md")") ;;
+  "$(realpath "$ROOT")"/*) regenerate+=" --file $(realpath --relative-to="$ROOT" "$readme")" ;;
+  *) regenerate+=" --file $readme" ;;
+esac
 
 # The machine's part of a line, the same on every machine once masked.
 mask() { sed -E 's/wall [0-9.]+ s \([0-9.]+x real time\)/wall (this machine)/g'; }
@@ -76,7 +83,7 @@ while IFS= read -r line <&3; do
     ((closed)) || { echo "aero readme: $readme:$start: no <!-- /output --> after it" >&2; exit 2; }
     run_block "$start" "$cmd"
     printf '%s\n' "$line" >>"$out"
-    if ! diff -u --label "README ($readme:$start)" --label "now: $cmd" \
+    if ! diff -u --label "$readme:$start" --label "now: $cmd" \
         <(mask <"$tmp/old") <(mask <"$tmp/new") >"$tmp/diff"; then
       differs=$((differs + 1))
       ((check)) && cat "$tmp/diff"
@@ -105,7 +112,7 @@ exec 3<&-
 
 if ((check)); then
   if ((differs > 0)); then
-    echo "aero readme: $differs of $blocks shown outputs differ from what their commands print (tools/aero readme regenerates them)" >&2
+    echo "aero readme: $differs of $blocks shown outputs differ from what their commands print ($regenerate regenerates them)" >&2
     exit 1
   fi
   echo "aero readme: $blocks shown outputs are what their commands print"
