@@ -11,3 +11,8 @@ foreach(t ${AERO_INTEGRATION_TESTS})
     ENVIRONMENT "AERO_BUILD_DIR=${PROJECT_BINARY_DIR};AERO_DOMAIN_ID=${domain}")
   math(EXPR domain "${domain} + 1")
 endforeach()
+# DESIGN.md's layer diagram against the build's graph: configures of its own in scratch
+# directories, no DDS.
+add_test(NAME integration.layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers.sh)
+set_tests_properties(integration.layers PROPERTIES LABELS integration TIMEOUT 300
+  ENVIRONMENT "AERO_BUILD_DIR=${PROJECT_BINARY_DIR}")
