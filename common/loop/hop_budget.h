@@ -1,5 +1,5 @@
 #pragma once
-// The budget of one period of the loop (issue 16): where the time goes between the plant
+// The budget of one period of the loop: where the time goes between the plant
 // writing the sensors sample of period k and taking the command of the controller in charge
 // for it, from the diagnostic times the samples carry (service/hop_clock.h):
 //

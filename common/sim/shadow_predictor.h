@@ -1,5 +1,5 @@
 #pragma once
-// Shadow scoring, issue 5 item 5: the performance index (Eq. 159) a controller that is NOT
+// Shadow scoring: the performance index (Eq. 159) a controller that is NOT
 // in charge would have reached, predicted by running it in closed loop against the plant
 // model from the measured state, re-synchronised at every setpoint change:
 //

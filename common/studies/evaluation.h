@@ -1,7 +1,7 @@
 #pragma once
-// Estimation error against the simulator's truth (issue 4 metrics): record one closed-loop
-// run's sensor stream with its truth, replay it through any estimator, and summarise the
-// errors per state component. Also the synthetic sensor stream `tools/aero bench` times.
+// Estimation error against the simulator's truth: record one closed-loop run's sensor stream
+// with its truth, replay it through any estimator, and summarise the errors per state
+// component. Also the synthetic sensor stream `tools/aero bench` times.
 #include <array>
 #include <vector>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The estimator comparison of issue 4 over a scenario (Test 1) in closed loop with a
+// The estimator comparison (docs/ESTIMATION.md) over a scenario (Test 1) in closed loop with a
 // controller: for each estimator, (a) its own closed-loop run, the controller acting on its
 // estimate, and (b) a shadow run on the sensor stream of the reference estimator's run, so
 // that all estimators are compared on the very same readings against the same truth.

@@ -1,7 +1,7 @@
 #pragma once
-// Measured records of one rig, each with the columns that were logged and nothing else
-// (issue 14): t, v0, v1 and any of pitch, yaw, pitch_rate, yaw_rate, rotor0_speed,
-// rotor1_speed (s, V, rad, rad/s). A column that was not logged is empty, never zeros. A
+// Measured records of one rig, each with the columns that were logged and nothing else: t,
+// v0, v1 and any of pitch, yaw, pitch_rate, yaw_rate, rotor0_speed, rotor1_speed (s, V,
+// rad, rad/s). A column that was not logged is empty, never zeros. A
 // file with t and rotor speeds only (a companion log) is merged into the record with the
 // same time base.
 #include <optional>

@@ -1,5 +1,5 @@
 #pragma once
-// A controller that re-tunes itself (issue 15): it identifies the plant's input matrix B
+// A controller that re-tunes itself: it identifies the plant's input matrix B
 // online (input_matrix_identifier.h), re-designs its LQR or MPC on the identified model in
 // the background, runs the new design as a shadow, and hands it the motors only when its
 // predicted performance index beats the design in charge.
