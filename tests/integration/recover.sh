@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Closing the loop after Test 2 (issue 6, tools/lib/recover.sh): LQR on the linear damaged
+# Closing the loop after Test 2 (tools/lib/recover.sh): LQR on the linear damaged
 # plant, realistic sensors and Kalman. The damaged plant identified from the recorded Test 2
 # run must be Eq. 160's replacement B (not Eq. 158's), and the LQR re-designed on it must do
 # better on Test 2 than the original design, about as well as on the true damaged model.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The self-tuning LQR over DDS (issue 15) on linear Test 2 (the damaged B of Eq. 160), in
+# The self-tuning LQR over DDS on linear Test 2 (the damaged B of Eq. 160), in
 # lockstep with the AERO's sensors and the Kalman filter: it answers as two ids from one
 # process, identifies B, hands the motors from its first slot to its re-designed second one
 # exactly once through the plant's select path (an event in the summary), and the run is the

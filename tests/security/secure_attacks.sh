@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The attacks of issue 11, by participants that are not ours, against a secured lockstep run;
-# and the same without security, to show each would have worked.
+# The attacks DDS-Security is there to stop (docs/SECURITY.md), by participants that are not
+# ours, against a secured lockstep run; and the same without security, to show each would have
+# worked.
 #
 # Secured, each of these fails, and the voltages applied are bit for bit those of a run with
 # no attacker at all:

@@ -1,4 +1,4 @@
-// Bumpless transfer, issue 5 item 4: every ordered pair (A, B) of {cascade, lqr, mpc, mrac}
+// Bumpless transfer: every ordered pair (A, B) of {cascade, lqr, mpc, mrac}
 // in a hover at pitch 20° on the nonlinear model. A is in charge until the hover has
 // settled, B computes in shadow with the applied input; then B takes charge. Asserted:
 //   - the voltage changes by less than 0.5 V in the first period after the swap;

@@ -1,7 +1,7 @@
 // Every controller of deploy/config/controllers on the nonlinear model, in-process: Test 1
-// is tracked without instability, within the ±60° stop, none more than 1.5x the best PI
-// (issue 3); shadow mode makes a swap bumpless; impossible tunings fail at start-up naming
-// the pbtxt field.
+// is tracked without instability, within the ±60° stop, none more than 1.5x the best PI;
+// shadow mode makes a swap bumpless; impossible tunings fail at start-up naming the pbtxt
+// field.
 #include <gtest/gtest.h>
 
 #include <cmath>

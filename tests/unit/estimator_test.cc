@@ -1,5 +1,4 @@
-// Estimators by config, their input rules, and the offline mode over a real AERO log
-// (issue 4, items 2-5).
+// Estimators by config, their input rules, and the offline mode over a real AERO log.
 #include "aero/estimation/estimator.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// The Kalman filter (issue 4): discretisation, the Test 1 goals against the simulator's
+// The Kalman filter: discretisation, the Test 1 goals against the simulator's
 // truth, an honest covariance, gyro dropout, determinism, and an allocation-free update.
 #include "aero/estimation/kalman.h"
 

@@ -1,4 +1,4 @@
-// The self-tuning controller (issue 15): recursive least squares and its guards, the online
+// The self-tuning controller: recursive least squares and its guards, the online
 // identification of B, and the whole re-tuning on Test 1 and Test 2 in closed loop with the
 // AERO's sensors and the Kalman filter (as tools/aero table runs them).
 #include <gtest/gtest.h>
@@ -185,8 +185,9 @@ int count(const std::vector<TunerEvent>& events, TunerEvent::Kind kind) {
   return n;
 }
 
-// Issue 15's target on linear Test 2 (the damaged B of Eq. 160): the fixed LQR is at 1.075x
-// the bound; the self-tuning one identifies B, promotes one design and ends within 1.03x.
+// What the self-tuning controller is for, on linear Test 2 (the damaged B of Eq. 160): the
+// fixed LQR is at 1.075x the bound; the self-tuning one identifies B, promotes one design
+// and ends within 1.03x.
 TEST(SelfTuning, LqrOnLinearTest2PromotesOneDesignAndEndsWithin1_03xOfTheBound) {
   const double bound = bound_of("plant/linear_damaged.pbtxt");
   const CaseRun fixed = run_case("lqr", "plant/linear_damaged.pbtxt");

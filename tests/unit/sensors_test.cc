@@ -1,4 +1,4 @@
-// The AERO's sensors (issue 4, item 1): quantised encoders, a body-frame gyro with white
+// The AERO's sensors: quantised encoders, a body-frame gyro with white
 // noise and a random-walk bias, seeded and reproducible bit for bit.
 #include <gtest/gtest.h>
 

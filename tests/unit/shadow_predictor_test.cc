@@ -1,4 +1,4 @@
-// Shadow prediction (issue 5 item 5) on nonlinear Test 1, in-process: a controller in shadow
+// Shadow prediction on nonlinear Test 1, in-process: a controller in shadow
 // is scored by the PI the predictor says it would have reached; then it runs in charge, and
 // the prediction must be within 15 % of what it really reaches. Also: predicting the
 // controller that IS in charge reproduces its PI to rounding (the fork machinery adds no
