@@ -26,8 +26,8 @@ Writes DIR/bench.json:
             samples, failovers (deadline 50 periods, so the VM's stalls do not end the
             measurement), CPU per process, and the ratio to a bare DDS hop
   bare_hop  a bare Fast DDS ping-pong of the sensors sample over the same transport, each end
-            taking it after a waitset hand-off (bare_hop_us: the yardstick of issue 16's
-            ratios) and where it lands, on the receive thread, as the loop's processes do
+            taking it after a waitset hand-off (bare_hop_us: what the loop's hops are
+            measured against) and where it lands, on the receive thread, as the loop's processes do
             (bare_hop_listener_us: the floor of a hop as the loop takes it)
   lockstep  Test 1 (80 s) in lockstep with 1 and 4 controllers: wall time, real-time factor,
             the period (period_us) against its floor, three listener hops in a row
@@ -196,7 +196,7 @@ if ((quick == 0)); then
   loop_case loop_500hz_4 500 "${four[@]}"
   loop_case loop_1khz_1 1000
   loop_case loop_1khz_4 1000 "${four[@]}"
-  # What each shadow costs the one in charge (issue 16, item 4): 1 kHz with 2 and 8 too.
+  # What each shadow costs the one in charge: 1 kHz with 2 and 8 too.
   loop_case loop_1khz_2 1000 --active cascade --shadow lqr
   loop_case loop_1khz_8 1000 --active cascade --shadow lqr,mpc,mrac,mrac_mit,mrac_normalized,mrac_fixed,lqr_thesis
 fi

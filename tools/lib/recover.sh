@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# tools/aero recover: closing the loop after Test 2 (issue 6). Per controller and damaged
+# tools/aero recover: closing the loop after Test 2. Per controller and damaged
 # plant: record Test 1 on the damaged plant with the controller as tuned (= Test 2), identify
 # the damaged plant from that record (aero_sysid, declared linear), re-design the controller
 # on the identified model (same Q, R, tunings; only the design model changes), run Test 2
