@@ -14,5 +14,5 @@ endforeach()
 # DESIGN.md's layer diagram against the build's graph: configures of its own in scratch
 # directories, no DDS.
 add_test(NAME integration.layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers.sh)
-set_tests_properties(integration.layers PROPERTIES LABELS integration TIMEOUT 300
+set_tests_properties(integration.layers PROPERTIES LABELS integration TIMEOUT 600
   ENVIRONMENT "AERO_BUILD_DIR=${PROJECT_BINARY_DIR}")

@@ -15,9 +15,9 @@ usage() {
   cat <<'USAGE'
 usage: tools/aero layers [--check | --write] [--file docs/DESIGN.md]
 
-Prints the layers of the project's libraries, highest first, and what each program in
-services/ and tools/cli/ links, from the build's own graph (a configure in a scratch
-directory; the build tree is not touched). Each line: libraries ← what they link directly,
+Prints what each program in services/ and tools/cli/ links, then the layers of the project's
+libraries, highest first, from the build's own graph (a configure in a scratch directory; the
+build tree is not touched). Each line: libraries ← what they link directly,
 less what one of those already links.
   --check   DESIGN.md's block under <!-- output: tools/aero layers --> is what this prints
             now; exits 1 and shows the difference when not (tools/aero readme --check --file)
