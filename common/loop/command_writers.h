@@ -18,6 +18,11 @@
 // either, since the whole loop is silent while the plant waits (for the recorder, in lockstep),
 // and neither owes anything then.
 //
+// The plant's word is the last: a reader that decides on its own (the recorder) can have heard
+// the two in the other order. When the plant says which writer of an id it ignores, the reader
+// takes that writer for second too (ignored_by_plant), and the id's other writer binds on its
+// next sample.
+//
 // Pure logic: writers are opaque 16-byte ids (a DDS GUID); the time, when each period opened
 // (its sensors went out, or came in) and whether a writer is still in the domain come from
 // the caller.
@@ -26,6 +31,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 
@@ -62,16 +68,38 @@ class CommandWriters {
     Slot& s = slots_[id];
     if (s.has_writer && s.writer == writer) {
       s.newest_k = std::max(s.newest_k, k);
+      ++s.taken;
       return Verdict::kTaken;
+    }
+    if (by_plant_.count({id, writer}) != 0) {
+      ++ignored_[{id, writer}];
+      return Verdict::kIgnored;
     }
     const auto first = first_ignored_k_.find({id, writer});
     const bool wrote_beside = first != first_ignored_k_.end() && s.newest_k >= first->second;
     if (!s.has_writer || !present(s.writer) || (!wrote_beside && owes_since_long(s, now_ns))) {
-      s = Slot{true, writer, k};
+      s = Slot{true, writer, k, 1};
       return Verdict::kNewWriter;
     }
     first_ignored_k_.emplace(std::make_pair(id, writer), k);
     return ignored_[{id, writer}]++ == 0 ? Verdict::kIgnoredFirst : Verdict::kIgnored;
+  }
+
+  // The plant ignores `writer` as a second writer of `id`: from now on so does this reader. If
+  // it is the writer bound here, the samples taken from it count as ignored, and the id's other
+  // writers, ignored here so far, are no longer: the first to write again binds.
+  void ignored_by_plant(const std::string& id, const WriterId& writer) {
+    if (!by_plant_.insert({id, writer}).second) return;
+    Slot& s = slots_[id];
+    std::uint64_t& n = ignored_[{id, writer}];
+    if (!s.has_writer || s.writer != writer) return;
+    n += s.taken;
+    s = Slot();
+    for (auto it = ignored_.begin(); it != ignored_.end();) {
+      const bool other = it->first.first == id && it->first.second != writer;
+      if (other) first_ignored_k_.erase(it->first);
+      it = other ? ignored_.erase(it) : std::next(it);
+    }
   }
 
   // Samples ignored, by (id, writer).
@@ -84,6 +112,7 @@ class CommandWriters {
     bool has_writer = false;
     WriterId writer{};
     std::uint64_t newest_k = 0;
+    std::uint64_t taken = 0;  // samples taken from it
   };
   struct Opened {
     std::uint64_t k = 0;
@@ -106,6 +135,8 @@ class CommandWriters {
   std::map<std::pair<std::string, WriterId>, std::uint64_t> ignored_;
   // The period of each ignored writer's first sample.
   std::map<std::pair<std::string, WriterId>, std::uint64_t> first_ignored_k_;
+  // The writers the plant said it ignores, with their id.
+  std::set<std::pair<std::string, WriterId>> by_plant_;
   std::array<Opened, kPeriodsKept> opened_{};
   std::uint64_t newest_opened_ = 0;
 };
@@ -120,6 +151,21 @@ inline std::string writer_hex(const WriterId& w) {
     out += kDigits[b & 0xf];
   }
   return out;
+}
+
+// The writer of 32 hex digits (writer_hex's), as the plant's events name it; none if it is not.
+inline std::optional<WriterId> writer_of_hex(const std::string& hex) {
+  if (hex.size() != 32) return std::nullopt;
+  const auto digit = [](char c) {
+    return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
+  };
+  WriterId w{};
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const int hi = digit(hex[2 * i]), lo = digit(hex[2 * i + 1]);
+    if (hi < 0 || lo < 0) return std::nullopt;
+    w[i] = static_cast<std::uint8_t>(hi << 4 | lo);
+  }
+  return w;
 }
 
 }  // namespace aero::loop

@@ -13,6 +13,7 @@
 // the caller's role: the recorder's (reliable, deep) or a viewer's (best effort, volatile,
 // never holding the loop up).
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -115,6 +116,16 @@ class LoopObserver {
   }
   // Commands of second writers, ignored, by (id, writer).
   const loop::CommandWriters& command_writers() const { return command_writers_; }
+  // The plant said it ignores `writer_hex` under `id` (its kSecondWriter event): the observer
+  // follows, whatever order it heard the writers in. Returns the writer's participant, if known.
+  std::optional<std::string> ignored_by_plant(const std::string& id,
+                                              const std::string& writer_hex) {
+    const auto w = loop::writer_of_hex(writer_hex);
+    if (!w) return std::nullopt;
+    command_writers_.ignored_by_plant(id, *w);
+    const auto writer = participant_.remote_writer(*w);
+    return writer ? std::optional<std::string>(writer->participant) : std::nullopt;
+  }
 
  private:
   bool first_writer(const std::string& id, std::uint64_t k, const Info& info,

@@ -117,6 +117,11 @@ void RecorderNode::take_status(const msg::Status& m) {
                                                         : loop::to_string(e.reason)];
   }
   if (e.kind == loop::EventKind::kAutoReturn) ++auto_returns_;
+  if (e.kind == loop::EventKind::kSecondWriter) {
+    const auto participant = observer_.ignored_by_plant(e.controller, e.next);
+    if (const auto w = loop::writer_of_hex(e.next); w && participant)
+      writer_names_[*w] = *participant;
+  }
   // The plant no longer waits for a silent controller: neither does our progress.
   const bool silent =
       e.kind == loop::EventKind::kStoppedAnswering ||
@@ -246,9 +251,9 @@ void RecorderNode::predict_shadows(report::Summary& summary) const {
     auto& cs = (*summary.mutable_controllers())[config_.controllers[i]];
     if (cs.role() != "shadow") continue;
     try {
-      auto predictor = service::make_shadow_predictor(config_.controller_configs[i], model, schedule,
-                                                      config_.scenario.period_s,
-                                                      config_.design_model);
+      auto predictor =
+          service::make_shadow_predictor(config_.controller_configs[i], model, schedule,
+                                         config_.scenario.period_s, config_.design_model);
       InputVector applied_prev = InputVector::Zero();
       for (const auto& [k, m] : measured_) {
         if (!m.has_estimate) continue;  // the shadow had no state that period either

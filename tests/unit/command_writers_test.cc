@@ -120,5 +120,44 @@ TEST(CommandWriters, WriterIdsReadAsHex) {
   EXPECT_EQ(writer_hex(writer(0xab)), "010000000000000000000000000000ab");
 }
 
+TEST(CommandWriters, AWriterIsReadBackFromItsHexAndNothingElseIs) {
+  EXPECT_EQ(writer_of_hex(writer_hex(writer(0xab))), writer(0xab));
+  EXPECT_EQ(writer_of_hex("010000000000000000000000000000a"), std::nullopt) << "31 digits";
+  EXPECT_EQ(writer_of_hex("01000000000000000000000000000AB"), std::nullopt) << "upper case";
+  EXPECT_EQ(writer_of_hex("0100000000000000000000000000zzab"), std::nullopt);
+}
+
+// The recorder heard the hijack first, the plant the controller: the plant's word decides.
+TEST(CommandWriters, ThePlantsWordOverridesTheOrderThisReaderHeard) {
+  CommandWriters w;
+  w.opened(0, 0);
+  EXPECT_EQ(w.admit("cascade", writer(1), 0, 0, kThere), V::kNewWriter);
+  EXPECT_EQ(w.admit("cascade", writer(1), 0, 1, kThere), V::kTaken);
+  EXPECT_EQ(w.admit("cascade", writer(2), 0, 2, kThere), V::kIgnoredFirst);
+  w.ignored_by_plant("cascade", writer(1));
+  w.opened(1, 2 * kMs);
+  EXPECT_EQ(w.admit("cascade", writer(1), 1, 2 * kMs, kThere), V::kIgnored);
+  EXPECT_EQ(w.admit("cascade", writer(2), 1, 2 * kMs, kThere), V::kNewWriter);
+  EXPECT_EQ(w.admit("cascade", writer(2), 2, 3 * kMs, kThere), V::kTaken);
+  ASSERT_EQ(w.ignored().size(), 1u) << "writer 2 is the id's writer, not a second one";
+  EXPECT_EQ(w.ignored().at({"cascade", writer(1)}), 3u) << "the two taken before, one after";
+  w.ignored_by_plant("cascade", writer(1));
+  EXPECT_EQ(w.ignored().at({"cascade", writer(1)}), 3u) << "said again: counted once";
+}
+
+TEST(CommandWriters, ThePlantsWordThatAgreesChangesNothing) {
+  CommandWriters w;
+  w.opened(0, 0);
+  w.admit("cascade", writer(1), 0, 0, kThere);
+  EXPECT_EQ(w.admit("cascade", writer(2), 0, 1, kThere), V::kIgnoredFirst);
+  w.ignored_by_plant("cascade", writer(2));
+  EXPECT_EQ(w.admit("cascade", writer(1), 0, 2, kThere), V::kTaken);
+  EXPECT_EQ(w.admit("cascade", writer(2), 0, 3, kThere), V::kIgnored);
+  EXPECT_EQ(w.ignored().at({"cascade", writer(2)}), 2u);
+  w.ignored_by_plant("lqr", writer(3));
+  EXPECT_EQ(w.admit("lqr", writer(4), 0, 4, kThere), V::kNewWriter) << "another id: its own";
+  EXPECT_EQ(w.admit("lqr", writer(3), 0, 5, kThere), V::kIgnored);
+}
+
 }  // namespace
 }  // namespace aero::loop
