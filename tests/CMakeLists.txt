@@ -30,6 +30,9 @@ target_link_libraries(security_files_test PRIVATE aero_secure)
 target_link_libraries(handshake_watch_test PRIVATE aero_secure)
 # Which participant id a process may take (the DDS layer's shared-memory ports).
 target_link_libraries(shm_ports_test PRIVATE aero_dds)
+# How the loop's samples are delivered on one host, and the types data sharing needs bounded.
+target_link_libraries(data_sharing_test PRIVATE aero_dds)
+target_link_libraries(bounded_types_test PRIVATE aero_dds)
 # Foxglove's live protocol and the rig's 3D messages (a layer of its own, linked by the watch).
 target_link_libraries(foxglove_protocol_test PRIVATE aero_foxglove)
 

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "aero/dds/data_sharing.h"
 #include "aero/dds/shm_ports.h"
 
 namespace aero::dds {
@@ -306,9 +307,24 @@ int domain_id_from_env() {
   return static_cast<int>(id);
 }
 
+// A data-sharing segment lives in /dev/shm as long as its writer or reader; one killed with -9
+// leaves it there for good (Fast DDS removes its own on a clean exit only). Every process
+// sweeps those of the dead as it starts, so kills and restarts do not fill /dev/shm; a
+// restarted process's endpoints have new GUIDs, so new segments, whatever was left.
+// and as it ends (by then a peer killed long ago is unmapped everywhere: a live reader or
+// writer lets go of a dead one's segment once its lease has ended, 3 s).
+void sweep_dead_data_sharing_segments() {
+  if (delivery_from_env() == Delivery::kTransport) return;
+  const int removed = remove_dead_data_sharing_segments("/dev/shm", "/proc", 2.0);
+  if (removed > 0) {
+    spdlog::info("removed {} data-sharing segments of processes that are gone", removed);
+  }
+}
+
 Participant::Participant(const std::string& name, Transport transport, int domain_id)
     : name_(name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
+  sweep_dead_data_sharing_segments();
   if (security()) directory_.watch_handshakes(handshake_timeout_s_from_env());
   // The directory listens from the start: a writer is in it before it can match (Fast DDS
   // adds a discovered writer's data, and calls us, before pairing it with our readers).
@@ -327,6 +343,11 @@ Participant::Participant(const std::string& name, Transport transport, int domai
                    "7400+ on 127.0.0.1 free?)");
   }
   directory_.set_own(participant_->guid().guidPrefix);
+  {
+    std::ostringstream prefix;
+    prefix << participant_->guid().guidPrefix;
+    register_own_prefix(prefix.str());
+  }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
@@ -339,6 +360,7 @@ Participant::~Participant() {
   participant_->delete_contained_entities();
   // The directory (a member) outlives this: discovery may call it until the participant is gone.
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  sweep_dead_data_sharing_segments();
 }
 
 fdds::Publisher* Participant::publisher(const std::string& partition) {

@@ -4,7 +4,7 @@
 // reader of the observer takes the decoded sample as before. One pass over the payload: the
 // type support decodes it with the generated code and keeps a copy of the bytes beside.
 //
-// RawPubSub<Topic> announces the generated type's name and key kind, so it matches the
+// RawPubSub<Topic> announces the generated type's name, key kind and boundedness, so it matches the
 // topic's writers exactly as Topic::PubSub does (Fast DDS 2.9 pairs types by name here: the
 // generated code carries no type object).
 #include <fastdds/dds/topic/TopicDataType.hpp>
@@ -42,6 +42,8 @@ class RawPubSub : public eprosima::fastdds::dds::TopicDataType {
   std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
     return real_.getSerializedSizeProvider(&static_cast<Raw*>(data)->sample);
   }
+  // As the real type: a bounded one is read by data sharing (dds/data_sharing.h).
+  bool is_bounded() const override { return real_.is_bounded(); }
   void* createData() override { return new Raw(); }
   void deleteData(void* data) override { delete static_cast<Raw*>(data); }
   bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle,

@@ -16,6 +16,7 @@
 #include <functional>
 #include <optional>
 #include <set>
+#include <string>
 #include <utility>
 
 namespace aero::dds {
@@ -32,6 +33,19 @@ std::optional<std::uint32_t> first_free_participant_id(
     std::uint32_t domain, std::uint32_t candidates,
     const eprosima::fastrtps::rtps::PortParameters& ports,
     const std::function<bool(std::uint32_t port)>& port_taken);
+
+// The files (device, inode) some live process maps whose path holds `name_part`, from every
+// /proc/PID/maps (by device and inode: the same path names another file in a process with its
+// own /dev/shm). Processes that end while we read, or that we may not read, are skipped.
+std::set<std::pair<std::uint64_t, std::uint64_t>> mapped_files(
+    const std::filesystem::path& proc_dir, const std::string& name_part);
+
+// Removes the data-sharing segments (shm_dir/fast_datasharing_*) that no live process maps
+// and that are older than min_age_s: those of writers and readers killed with -9 (a live one
+// maps its own segments from their creation; the age keeps a segment being made, not mapped
+// yet, from being taken for dead). Returns how many it removed.
+int remove_dead_data_sharing_segments(const std::filesystem::path& shm_dir,
+                                      const std::filesystem::path& proc_dir, double min_age_s);
 
 // The shared-memory ports as this host has them now: a port is taken when its file exists and
 // some live process maps it (that file, by device and inode: the same path names another file

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "aero/dds/data_sharing.h"
+
 namespace aero::dds {
 namespace {
 
@@ -21,8 +23,8 @@ constexpr int kMaxWriterInstances = 4;
 template <class Qos>
 void set(Qos& qos, fdds::ReliabilityQosPolicyKind reliability,
          fdds::DurabilityQosPolicyKind durability, int depth) {
-  // Data sharing notifies readers through a lock in their shared segment: a reader that is
-  // stopped (SIGSTOP, a debugger) could stall the plant's writes. The SHM transport does not.
+  // The run topics and requests go over the transports; the loop topics take data sharing
+  // where it can serve (dds/data_sharing.h, set_delivery below).
   qos.data_sharing().off();
   qos.reliability().kind = reliability;
   qos.durability().kind = durability;
@@ -53,6 +55,7 @@ fdds::DataWriterQos writer_qos(TopicKind kind, int depth, const LoopTiming& timi
     set(qos, fdds::RELIABLE_RELIABILITY_QOS, fdds::VOLATILE_DURABILITY_QOS, kRealtimeRepairDepth);
     qos.deadline().period = duration_from_ns(timing.deadline_periods * timing.period_ns);
   }
+  if (kind == TopicKind::kLoop) set_delivery(qos.data_sharing());
   return qos;
 }
 
@@ -105,6 +108,7 @@ fdds::DataReaderQos reader_qos(TopicKind kind, int depth, const LoopTiming& timi
     qos.resource_limits().max_samples_per_instance = depth_now;
     qos.resource_limits().max_samples = depth_now * kMaxCommandInstances;
   }
+  set_delivery(qos.data_sharing());
   return qos;
 }
 

@@ -18,9 +18,9 @@
 //   select: reliable, volatile: a request, answered once; a plant that starts later must not
 //     obey an old one.
 #include <cstdint>
-#include <tuple>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <tuple>
 
 #include "aero/msg/aeroPubSubTypes.h"
 
@@ -51,23 +51,40 @@ constexpr int kMaxPeers = 32;
 
 enum class TopicKind { kLoop, kRun, kRequest };
 
-#define AERO_TOPIC(Trait, MsgType, topic_name, topic_kind, history_depth) \
-  struct Trait {                                                          \
-    using Type = msg::MsgType;                                            \
-    using PubSub = msg::MsgType##PubSubType;                              \
-    static constexpr const char* kName = topic_name;                      \
-    static constexpr TopicKind kKind = TopicKind::topic_kind;             \
-    static constexpr int kDepth = history_depth;                          \
+// A type whose every member has a fixed size (numbers, enums, fixed_string<N>, bounded
+// sequences), told so. fastddsgen 2.3 counts an enum member as unbounded, so State and Applied
+// say is_bounded() == false though their size is fixed, and Fast DDS would never deliver them
+// by data sharing (dds/data_sharing.h). tests/unit/bounded_types_test.cc checks that the
+// largest sample of each fits the size the type announces.
+template <class PubSubType>
+struct BoundedType : PubSubType {
+  bool is_bounded() const override { return true; }
+};
+
+#define AERO_TOPIC(Trait, MsgType, PubSubType, topic_name, topic_kind, history_depth) \
+  struct Trait {                                                                      \
+    using Type = msg::MsgType;                                                        \
+    using PubSub = PubSubType;                                                        \
+    static constexpr const char* kName = topic_name;                                  \
+    static constexpr TopicKind kKind = TopicKind::topic_kind;                         \
+    static constexpr int kDepth = history_depth;                                      \
   }
 
-AERO_TOPIC(SensorsTopic, Sensors, "aero/sensors", kLoop, kLockstepDepth);
-AERO_TOPIC(StateTopic, State, "aero/state", kLoop, kLockstepDepth);
-AERO_TOPIC(CommandTopic, Command, "aero/command", kLoop, kLockstepDepth);
-AERO_TOPIC(AppliedTopic, Applied, "aero/applied", kLoop, kLockstepDepth);
-AERO_TOPIC(SetpointTopic, Setpoint, "aero/setpoint", kRun, 1024);  // steps of a schedule
-AERO_TOPIC(StatusTopic, Status, "aero/status", kRun, 256);         // events and heartbeats
-AERO_TOPIC(PeersTopic, PeerReport, "aero/peers", kRun, 1);         // per process
-AERO_TOPIC(SelectTopic, Select, "aero/select", kRequest, 8);
+AERO_TOPIC(SensorsTopic, Sensors, msg::SensorsPubSubType, "aero/sensors", kLoop, kLockstepDepth);
+AERO_TOPIC(StateTopic, State, BoundedType<msg::StatePubSubType>, "aero/state", kLoop,
+           kLockstepDepth);
+// Keyed by controller_id: Fast DDS 2.9 delivers no keyed type by data sharing (docs/DESIGN.md,
+// "Data sharing on one host"), so commands go over the shared-memory transport.
+AERO_TOPIC(CommandTopic, Command, msg::CommandPubSubType, "aero/command", kLoop, kLockstepDepth);
+AERO_TOPIC(AppliedTopic, Applied, BoundedType<msg::AppliedPubSubType>, "aero/applied", kLoop,
+           kLockstepDepth);
+AERO_TOPIC(SetpointTopic, Setpoint, msg::SetpointPubSubType, "aero/setpoint", kRun,
+           1024);  // steps of a schedule
+AERO_TOPIC(StatusTopic, Status, msg::StatusPubSubType, "aero/status", kRun,
+           256);  // events and heartbeats
+AERO_TOPIC(PeersTopic, PeerReport, msg::PeerReportPubSubType, "aero/peers", kRun,
+           1);  // per process
+AERO_TOPIC(SelectTopic, Select, msg::SelectPubSubType, "aero/select", kRequest, 8);
 #undef AERO_TOPIC
 
 // Every topic of the system, for a tool that takes one by name (aero_topic).

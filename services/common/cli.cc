@@ -23,6 +23,7 @@
 #include <thread>
 
 #include "aero/config/text_proto.h"
+#include "aero/dds/data_sharing.h"
 #include "aero/dds/participant.h"
 #include "aero/secure/security_files.h"
 #include "notify.h"
@@ -322,6 +323,7 @@ int run_main(const std::function<int()>& body) {
         dds::domain_id_from_env();
         dds::check_profile();
         dds::handshake_timeout_s_from_env();
+        dds::delivery_from_env();
       } catch (const dds::DdsError& e) {
         spdlog::error("{}", e.what());
         return 2;

@@ -3,10 +3,13 @@
 // how many peers each of its endpoints has matched, again whenever a count changes, until
 // the run has begun. The recorder also says there how far it has recorded. Secured, a
 // handshake left stuck until then starts the process again (cli.h, HandshakeStuck).
+#include <spdlog/spdlog.h>
+
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "aero/dds/data_sharing.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
@@ -37,7 +40,10 @@ class PeerReporter {
       changed |= now != e.last;
       e.last = now;
     }
-    if (changed) publish();
+    if (changed) {
+      publish();
+      log_delivery();
+    }
   }
   // The recorder: every expected stream is in through period k.
   void recorded(std::uint64_t k) {
@@ -69,7 +75,20 @@ class PeerReporter {
     writer_.write(r);
   }
 
+  // How its readers are served now (logs, and integration.data_sharing checks it): the remote
+  // writers it reads by data sharing and the remote readers it serves so.
+  void log_delivery() {
+    const dds::DataSharingUse use = dds::data_sharing_use();
+    if (use.writers_read == last_use_.writers_read &&
+        use.readers_served == last_use_.readers_served)
+      return;
+    last_use_ = use;
+    spdlog::info("data sharing: reads {} writers, serves {} readers", use.writers_read,
+                 use.readers_served);
+  }
+
   const dds::Participant& participant_;
+  dds::DataSharingUse last_use_;
   dds::Writer<dds::PeersTopic> writer_;
   std::string process_;
   msg::ProcessRole role_;

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "aero/dds/convert.h"
+#include "aero/dds/data_sharing.h"
 #include "aero/loop/command_authority.h"
 #include "aero/service/cli.h"
 #include "aero/service/hop_clock.h"
@@ -546,6 +547,11 @@ int PlantNode::run() {
     backend_->set_hold_limit(config_.hold_limit_s);
   }
   backend_->start();
+  {
+    const dds::DataSharingUse use = dds::data_sharing_use();
+    spdlog::info("data sharing: reads {} writers, serves {} readers", use.writers_read,
+                 use.readers_served);
+  }
   spdlog::info(
       "every process matched in {:.0f} ms; running {} steps of {} ms, {} in charge, "
       "order [{}]",

@@ -108,4 +108,10 @@ else
 fi
 [[ $(json "$summary" .controllers.cascade.role) == active && $(json "$summary" .failovers) == 0 ]] ||
   fail "the shadow's restart moved the motors: $(json "$summary" '.events | join("; ")')"
+# One /dev/shm for every service here, but each its own network namespace: no data sharing
+# between them (dds/data_sharing.h), the transports by themselves.
+for f in "$TMP"/logs/*.log; do
+  n=$(sed -n 's/.*data sharing: reads \([0-9]*\) writers.*/\1/p' "$f" | tail -n1)
+  [[ -z "$n" || "$n" == 0 ]] || fail "$(basename "$f" .log) reads $n writers by data sharing across containers"
+done
 pass "the compose loop over its bridge: $(json "$summary" .scenario), cascade in charge, 0 failovers, lost on the way $(json "$summary" .lost_in_transit); lqr $back; wall $(json "$summary" .wall_s) s"

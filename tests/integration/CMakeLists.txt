@@ -1,7 +1,7 @@
 # Multi-process tests over real Fast DDS. Each run lives in its own network namespace and DDS
 # domain; they share the CPU, so they never run at the same time (RESOURCE_LOCK).
 set(AERO_INTEGRATION_TESTS lockstep_deterministic dds_equals_inprocess bad_input
-    stop_leaves_nothing recover hil_loop lockstep_repeat operator_tools self_tuning)
+    stop_leaves_nothing recover hil_loop lockstep_repeat operator_tools self_tuning data_sharing)
 set(domain 10)
 foreach(t ${AERO_INTEGRATION_TESTS})
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh)

@@ -11,10 +11,11 @@ while [[ $# -gt 0 ]]; do
     --out) out="$2"; shift 2 ;;
     --quick) quick=1; shift ;;
     --only) only="$2"; shift 2
-      [[ $only == realtime ]] || { echo "aero bench: --only takes realtime" >&2; exit 2; } ;;
+      [[ $only == realtime || $only == delivery ]] ||
+        { echo "aero bench: --only takes realtime or delivery" >&2; exit 2; } ;;
     --help|-h)
       cat <<'USAGE'
-usage: tools/aero bench [--out DIR] [--quick | --only realtime]
+usage: tools/aero bench [--out DIR] [--quick | --only realtime | --only delivery]
 
 Writes DIR/bench.json:
   loop      real-time loop latency (sensors written -> command of the one in charge at the
@@ -53,8 +54,16 @@ Writes DIR/bench.json:
             (nobody to blame) and the longest, their causes, the periods on the safe output,
             auto-returns, and the PI beside lockstep's (lockstep_4); targets: 0 periods on the
             safe output, 0 failovers, PI within 2 % of lockstep's (targets_met)
+  delivery  how the loop's samples go between processes on one host: the shared-memory
+            transport (AERO_DDS_DELIVERY=transport) against data sharing (the default), case
+            by case in turn in the same run: 1 kHz with 1, 4 and 8 controllers (latency
+            p50/p99/max, hops_us, lost) and lockstep Test 1 with 1 and 4 (real-time factor);
+            each with cpu_us_per_delivered_sample (every process's CPU over the samples the
+            loop delivers, 3N+4 a period with N controllers), and data_sharing over transport
+            as ratios (below 1: data sharing is the better)
 --quick runs the loop at 500 Hz only and lockstep with 1 controller (for a smoke check), and
-no real-time runs; --only realtime runs lockstep_4 and the real-time runs only.
+no real-time runs; --only realtime runs lockstep_4 and the real-time runs only; --only
+delivery the delivery section only.
 USAGE
       exit 0 ;;
     *) echo "aero bench: unknown option '$1'" >&2; exit 2 ;;
@@ -168,6 +177,95 @@ realtime_section() {
     > "$out/realtime.json"
 }
 
+bare_hop() {  # answer out
+  unshare -n bash -c "ip link set lo up
+    '$BUILD/tools/cli/aero_pingpong' --role pong --count 5000 --answer $1 &
+    '$BUILD/tools/cli/aero_pingpong' --role ping --count 5000 --answer $1 --out '$2'; wait" >/dev/null
+}
+
+# CPU per delivered sample of a run: every process's CPU (their own cpu: lines) over the
+# samples the loop delivered: sensors to the estimator and the recorder, the state to N
+# controllers and the recorder, N commands to the plant and the recorder, applied to the recorder.
+cpu_per_sample() {  # run dir -> µs, or null
+  local dir="$1"
+  jq -n --argjson cpu "$(cpu_json "$dir")" --slurpfile s "$dir/summary.json" '
+    ($s[0].controllers | length) as $n | ($s[0].steps | tonumber) as $k
+    | ([$cpu[]] | add) as $f
+    | if $f == null or $k == 0 then null else ($f * $s[0].wall_s / ($k * (3 * $n + 4)) * 1e6) end'
+}
+
+# How many remote writers the run's processes read by data sharing, each as it last said
+# (dds/data_sharing.h): 0 over the transport.
+data_sharing_reads() {  # run dir -> number
+  local f n total=0
+  for f in "$1"/logs/*.log; do
+    n=$(sed -n 's/.*data sharing: reads \([0-9]*\) writers.*/\1/p' "$f" | tail -n1)
+    total=$((total + ${n:-0}))
+  done
+  echo "$total"
+}
+
+# delivery_section: the shared-memory transport against data sharing, each case run with one
+# then the other, so the machine's hour weighs on both alike.
+delivery_section() {
+  local d c dir="$out/delivery"
+  mkdir -p "$dir"
+  for d in transport data_sharing; do
+    echo "aero bench: bare DDS hop on the receive thread ($d)" >&2
+    AERO_DDS_DELIVERY=$d bare_hop listener "$dir/bare_hop_listener_$d.json"
+  done
+  for c in loop_1khz_1 loop_1khz_4 loop_1khz_8 lockstep_1 lockstep_4; do
+    for d in transport data_sharing; do
+      local name="delivery/${d}_$c"
+      case $c in
+        loop_1khz_1) AERO_DDS_DELIVERY=$d loop_case "$name" 1000 ;;
+        loop_1khz_4) AERO_DDS_DELIVERY=$d loop_case "$name" 1000 "${four[@]}" ;;
+        loop_1khz_8) AERO_DDS_DELIVERY=$d loop_case "$name" 1000 --active cascade \
+          --shadow lqr,mpc,mrac,mrac_mit,mrac_normalized,mrac_fixed,lqr_thesis ;;
+        lockstep_1) AERO_DDS_DELIVERY=$d lockstep_case "$name" ;;
+        lockstep_4) AERO_DDS_DELIVERY=$d lockstep_case "$name" "${four[@]}" ;;
+      esac
+      jq --argjson cpu "$(cpu_per_sample "$out/$name")" \
+        --argjson ds "$(data_sharing_reads "$out/$name")" \
+        '. + {cpu_us_per_delivered_sample: $cpu, writers_read_by_data_sharing: $ds}' \
+        "$out/$name.json" > "$out/$name.tmp" &&
+        mv "$out/$name.tmp" "$out/$name.json"
+    done
+  done
+  local cases=() f
+  for f in "$dir"/transport_*.json; do cases+=("$(basename "$f" .json | sed 's/^transport_//')"); done
+  for c in "${cases[@]}"; do
+    jq -n --arg c "$c" --slurpfile t "$dir/transport_$c.json" --slurpfile d "$dir/data_sharing_$c.json" '
+      def ratio(a; b): if a == null or b == null or b == 0 then null else a / b end;
+      {($c): {transport: $t[0], data_sharing: $d[0],
+        data_sharing_over_transport: (
+          if ($c | startswith("loop")) then
+            {latency_p50: ratio($d[0].latency_us.p50; $t[0].latency_us.p50),
+             latency_p99: ratio($d[0].latency_us.p99; $t[0].latency_us.p99),
+             latency_max: ratio($d[0].latency_us.max; $t[0].latency_us.max),
+             cpu_per_delivered_sample: ratio($d[0].cpu_us_per_delivered_sample; $t[0].cpu_us_per_delivered_sample)}
+          else
+            {realtime_factor: ratio($d[0].realtime_factor; $t[0].realtime_factor),
+             cpu_per_delivered_sample: ratio($d[0].cpu_us_per_delivered_sample; $t[0].cpu_us_per_delivered_sample)}
+          end)}}'
+  done | jq -s 'add // {}' |
+    jq --slurpfile t "$dir/bare_hop_listener_transport.json" \
+      --slurpfile d "$dir/bare_hop_listener_data_sharing.json" \
+      '. + {bare_hop_listener_us: {transport: $t[0], data_sharing: $d[0],
+              data_sharing_over_transport: {p50: ($d[0].p50_us / $t[0].p50_us),
+                                            p99: ($d[0].p99_us / $t[0].p99_us)}}}' \
+    > "$out/delivery.json"
+}
+
+if [[ $only == delivery ]]; then
+  delivery_section
+  jq -n --slurpfile d "$out/delivery.json" \
+    '{machine: {nproc: '"$(nproc)"', load_average: "'"$(cut -d' ' -f1-3 /proc/loadavg)"'"}, delivery: $d[0]}' \
+    > "$out/bench.json"
+  cat "$out/bench.json"
+  exit 0
+fi
+
 if [[ $only == realtime ]]; then
   lockstep_case lockstep_4 "${four[@]}"
   for i in 1 2 3; do realtime_case "realtime_idle_$i" idle; done
@@ -181,11 +279,6 @@ fi
 
 machine_case
 echo "aero bench: bare DDS hop" >&2
-bare_hop() {  # answer out
-  unshare -n bash -c "ip link set lo up
-    '$BUILD/tools/cli/aero_pingpong' --role pong --count 5000 --answer $1 &
-    '$BUILD/tools/cli/aero_pingpong' --role ping --count 5000 --answer $1 --out '$2'; wait" >/dev/null
-}
 bare_hop waitset "$out/bare_hop.json"
 bare_hop listener "$out/bare_hop_listener.json"
 loop_case loop_500hz_1 500
@@ -230,6 +323,12 @@ done
 if ((quick == 0)); then
   realtime_section
   jq --slurpfile r "$out/realtime.json" '.realtime = $r[0]' "$out/bench.json" > "$out/bench.tmp" &&
+    mv "$out/bench.tmp" "$out/bench.json"
+fi
+# The shared-memory transport against data sharing (delivery_section above).
+if ((quick == 0)); then
+  delivery_section
+  jq --slurpfile d "$out/delivery.json" '.delivery = $d[0]' "$out/bench.json" > "$out/bench.tmp" &&
     mv "$out/bench.tmp" "$out/bench.json"
 fi
 # What DDS-Security costs, secured against plain (tools/lib/bench_secure.sh).
