@@ -108,7 +108,13 @@ fdds::DataReaderQos reader_qos(TopicKind kind, int depth, const LoopTiming& timi
     qos.resource_limits().max_samples_per_instance = depth_now;
     qos.resource_limits().max_samples = depth_now * kMaxCommandInstances;
   }
-  set_delivery(qos.data_sharing());
+  // Data sharing for the readers that do not acknowledge: the real-time loop's and the
+  // viewers. A reliable reader served by data sharing acknowledges every sample it takes with
+  // a message of its own back through the transport (Fast DDS 2.9: StatefulReader::
+  // change_read_by_user), each walking the reader's history: lockstep gained nothing by it,
+  // and the real-time recorder, its history deep, fell behind for good (docs/DESIGN.md, "Data
+  // sharing on one host").
+  if (qos.reliability().kind == fdds::BEST_EFFORT_RELIABILITY_QOS) set_delivery(qos.data_sharing());
   return qos;
 }
 

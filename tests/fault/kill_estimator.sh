@@ -5,7 +5,12 @@
 source "$(dirname "$0")/lib.sh"
 start_run "$TMP/run" --scenario hover20 --realtime --active cascade --shadow lqr
 sleep 3
-kill -9 "$(pid_of "$TMP/run" aero_estimator)"
+victim=$(pid_of "$TMP/run" aero_estimator)
+# Its data-sharing segments (its state history, its sensors reader's, the plant's it reads): a
+# kill -9 leaves its own in /dev/shm, and the other processes sweep them (dds/data_sharing.h).
+segments=$(grep -o 'fast_datasharing_[^ ]*' "/proc/$victim/maps" | sort -u || true)
+[[ -n "$segments" ]] || fail "the estimator maps no data-sharing segment: it does not read its sensors so"
+kill -9 "$victim"
 wait_run; rc=$RC
 [[ $rc != 0 ]] || fail "a run that went safe must not exit 0"
 s="$TMP/run/summary.json"
@@ -25,4 +30,7 @@ after=$(awk -F, -v s="$first_safe" 'NR > 1 && $2 >= s && $6 != 1' "$TMP/applied.
 [[ $after == 0 ]] || fail "$after periods with a controller after the safe output"
 grep -q "no state from the estimator" "$TMP/run/logs/controller-cascade.log" \
   || fail "the controller did not say the state stopped"
-pass "estimator killed: safe output $gap period(s) after the last command (k=$last_cmd), nobody failed over"
+for f in $segments; do
+  [[ ! -e "/dev/shm/$f" ]] || fail "the killed estimator's data-sharing segment $f is still in /dev/shm"
+done
+pass "estimator killed (its $(echo $segments | wc -w) data-sharing segments swept): safe output $gap period(s) after the last command (k=$last_cmd), nobody failed over"

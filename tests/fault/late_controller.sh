@@ -20,4 +20,8 @@ for c in cascade lqr; do
   [[ $first_gap != 0 && $first_gap != 0-* ]] || fail "$c did not answer period 0 (gaps from $first_gap)"
 done
 [[ $(json "$s" .controllers.cascade.periods_in_charge) -gt 0 ]] || fail "cascade never in charge"
+# The late one reads its state by data sharing too (a writer's history serves a reader that
+# comes later as one that was there).
+grep -q "data sharing: reads 1 writers" "$TMP/run/logs/controller-lqr.log" ||
+  fail "the late lqr does not read its state by data sharing: $(grep 'data sharing' "$TMP/run/logs/controller-lqr.log")"
 pass "lqr started 3 s late: period 0 waited $matched_ms ms for it; cascade $(json "$s" .controllers.cascade.commands) and lqr $(json "$s" .controllers.lqr.commands) commands in $steps periods (run exit $rc)"

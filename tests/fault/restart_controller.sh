@@ -9,12 +9,7 @@ hover "$TMP/hover120.pbtxt" 120.0
 run="$TMP/run"
 start_run "$run" --scenario "$TMP/hover120.pbtxt" --active cascade --shadow lqr --step-timeout 2
 wait_for_period "$run" 15000  # 30 s: settled
-victim=$(pid_of "$run" 'aero_controller --controller cascade')
-# What it reads by data sharing (the estimator's state history) and its own segments: a kill
-# -9 leaves its own in /dev/shm, and the processes sweep them (dds/data_sharing.h).
-segments=$(grep -o 'fast_datasharing_[^ ]*' "/proc/$victim/maps" | sort -u || true)
-[[ -n "$segments" ]] || fail "cascade maps no data-sharing segment: its state does not come by data sharing"
-kill -9 "$victim"
+kill -9 "$(pid_of "$run" 'aero_controller --controller cascade')"
 sleep 3  # past the 2 s step timeout: lqr is in charge
 in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_controller" \
   --controller cascade --id cascade > "$TMP/restarted.log" 2>&1 &
@@ -28,11 +23,6 @@ in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl
   select cascade --timeout 20 > "$TMP/select.txt" 2>&1 || sel=$?
 wait_run
 s="$run/summary.json"
-grep -q "data sharing: reads 1 writers" "$TMP/restarted.log" ||
-  fail "the restarted cascade does not read its state by data sharing: $(grep 'data sharing' "$TMP/restarted.log")"
-for f in $segments; do
-  [[ ! -e "/dev/shm/$f" ]] || fail "the killed cascade's data-sharing segment $f is still in /dev/shm"
-done
 ((sel == 0)) || fail "select exit $sel: $(cat "$TMP/select.txt"); events: $(events "$s")"
 grep -q "select (request [0-9]*): in charge cascade" "$TMP/select.txt" ||
   fail "aero ctl did not print the plant's answer: $(cat "$TMP/select.txt")"

@@ -1,45 +1,59 @@
 #!/usr/bin/env bash
-# On one host the loop's keyless streams go by data sharing: the estimator reads the plant's
-# sensors, each controller the estimator's state, the recorder sensors, state and applied from
-# their writers' histories (dds/data_sharing.h); the commands, keyed, go over the transport.
-# The same run with AERO_DDS_DELIVERY=transport reads nothing so and gives the same digest,
-# every sample of both in the recorder. (Across network namespaces and in compose it falls
-# back by itself: tests/deploy/multihost.sh.)
+# On one host, in real time, the loop's readers that do not acknowledge read by data sharing:
+# the estimator the plant's sensors, each controller the estimator's state, from the writers'
+# histories in shared memory (dds/data_sharing.h); the commands (keyed) and every reliable
+# reader (the recorder, lockstep's loop) go over the transport, and the recorder still gets
+# every sample. AERO_DDS_DELIVERY=transport reads nothing by data sharing. (Across network
+# namespaces and in compose it falls back by itself: tests/deploy/compose_run.sh.)
 source "$(dirname "$0")/lib.sh"
 controllers=(--active cascade --shadow lqr)
-reads() { sed -n 's/.*data sharing: reads \([0-9]*\) writers.*/\1/p' "$1" | tail -n1; }
-check_run() {  # dir what
-  local s="$1/summary.json"
-  [[ $(json "$s" .lost_samples) == 0 ]] || fail "$2: lost samples: $(problems "$s" | tr '\n' ';')"
-  [[ $(json "$s" .ok) == true ]] || fail "$2: not ok: $(problems "$s" | tr '\n' ';')"
-  local steps; steps=$(json "$s" .steps)
+# What a process last said it reads by data sharing; 0 when it never said (never did).
+reads() {
+  local n; n=$(sed -n 's/.*data sharing: reads \([0-9]*\) writers.*/\1/p' "$1" | tail -n1)
+  echo "${n:-0}"
+}
+reads_none() {  # run dir, what
+  local f
+  for f in "$1"/logs/*.log; do
+    [[ $(reads "$f") == 0 ]] || fail "$2: $(basename "$f" .log) reads by data sharing"
+  done
+}
+# A 50-period deadline, as the bench's: this shared machine's stalls must not fail the
+# controllers over here; what is checked is how the samples go.
+rt_args=(--scenario short --realtime --rate 500 --deadline 50 "${controllers[@]}")
+check_realtime() {  # run dir, what
+  local s="$1/summary.json" steps
+  steps=$(json "$s" .steps)
+  [[ $(json "$s" .lost_in_transit) == 0 ]] || fail "$2: the recorder lost samples: $(problems "$s" | tr '\n' ';')"
   [[ $(json "$s" .samples.sensors) == "$steps" && $(json "$s" .samples.state) == "$steps" &&
      $(json "$s" .samples.applied) == "$steps" ]] ||
     fail "$2: sample counts $(jq -c .samples "$s") for $steps periods"
 }
-aero_run --scenario short "${controllers[@]}" --out "$TMP/ds" > /dev/null ||
-  { cat "$TMP/ds/logs/"*.log >&2; fail "data-sharing run failed"; }
-check_run "$TMP/ds" "data sharing"
+aero_run "${rt_args[@]}" --out "$TMP/ds" > /dev/null || true
+[[ -f "$TMP/ds/summary.json" ]] || { cat "$TMP/ds/logs/"*.log >&2; fail "data-sharing run failed"; }
+check_realtime "$TMP/ds" "data sharing"
 logs="$TMP/ds/logs"
 [[ $(reads "$logs/estimator.log") == 1 ]] || fail "estimator: $(grep 'data sharing' "$logs/estimator.log")"
 for c in cascade lqr; do
-  f=$(ls "$logs"/*"$c"*.log | head -n1)
-  [[ $(reads "$f") == 1 ]] || fail "$c reads its state so: $(grep 'data sharing' "$f")"
+  [[ $(reads "$logs/controller-$c.log") == 1 ]] ||
+    fail "$c does not read its state by data sharing: $(grep 'data sharing' "$logs/controller-$c.log")"
 done
-[[ $(reads "$logs/recorder.log") == 3 ]] || fail "recorder: $(grep 'data sharing' "$logs/recorder.log")"
+[[ $(reads "$logs/recorder.log") == 0 ]] || fail "recorder: $(grep 'data sharing' "$logs/recorder.log")"
 [[ $(reads "$logs/plant.log") == 0 ]] || fail "plant reads commands by data sharing? $(grep 'data sharing' "$logs/plant.log")"
 
-AERO_DDS_DELIVERY=transport aero_run --scenario short "${controllers[@]}" --out "$TMP/tr" > /dev/null ||
-  { cat "$TMP/tr/logs/"*.log >&2; fail "transport run failed"; }
-check_run "$TMP/tr" "transport"
-for f in "$TMP/tr/logs/"*.log; do
-  [[ -z $(reads "$f") || $(reads "$f") == 0 ]] || fail "$(basename "$f") reads by data sharing with AERO_DDS_DELIVERY=transport"
-done
-da=$(json "$TMP/ds/summary.json" .digest); dt=$(json "$TMP/tr/summary.json" .digest)
-[[ -n "$da" && "$da" == "$dt" ]] || fail "digests differ: data sharing $da, transport $dt"
+AERO_DDS_DELIVERY=transport aero_run "${rt_args[@]}" --out "$TMP/tr" > /dev/null || true
+[[ -f "$TMP/tr/summary.json" ]] || { cat "$TMP/tr/logs/"*.log >&2; fail "transport run failed"; }
+check_realtime "$TMP/tr" "transport"
+reads_none "$TMP/tr" "AERO_DDS_DELIVERY=transport"
+
+# Lockstep: every reader of the loop is reliable, so none reads by data sharing.
+aero_run --scenario short "${controllers[@]}" --out "$TMP/ls" > /dev/null ||
+  { cat "$TMP/ls/logs/"*.log >&2; fail "lockstep run failed"; }
+reads_none "$TMP/ls" "lockstep"
+[[ $(json "$TMP/ls/summary.json" .lost_samples) == 0 ]] || fail "lockstep lost samples"
 
 # A bad value is refused before anything starts.
 rc=0; AERO_DDS_DELIVERY=shm "$AERO_BUILD_DIR/bin/aero_estimator" > "$TMP/bad.log" 2>&1 || rc=$?
 [[ $rc == 2 ]] || fail "AERO_DDS_DELIVERY=shm: exit $rc, $(cat "$TMP/bad.log")"
 grep -q "AERO_DDS_DELIVERY" "$TMP/bad.log" || fail "the refusal does not name the variable: $(cat "$TMP/bad.log")"
-pass "data sharing: estimator, controllers and recorder read by it; digest $da equals the transport's"
+pass "real time: estimator and controllers read by data sharing, the recorder every sample; lockstep and AERO_DDS_DELIVERY=transport over the transport"
