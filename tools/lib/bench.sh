@@ -29,7 +29,8 @@ Writes DIR/bench.json:
   bare_hop  a bare Fast DDS ping-pong of the sensors sample over the same transport, each end
             taking it after a waitset hand-off (bare_hop_us: the yardstick of issue 16's
             ratios) and where it lands, on the receive thread, as the loop's processes do
-            (bare_hop_listener_us: the floor of a hop as the loop takes it)
+            (bare_hop_listener_us: the floor of a hop as the loop takes it); by the default
+            delivery, data sharing (delivery.bare_hop_listener_us has both)
   lockstep  Test 1 (80 s) in lockstep with 1 and 4 controllers: wall time, real-time factor,
             the period (period_us) against its floor, three listener hops in a row
             (floor_period_us; fraction_of_floor = floor / period, 1 at the floor)
