@@ -322,9 +322,11 @@ void sweep_dead_data_sharing_segments() {
 }
 
 Participant::Participant(const std::string& name, Transport transport, int domain_id)
-    : name_(name) {
+    : name_(name), transport_(transport) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  sweep_dead_data_sharing_segments();
+  // aero_ctl (UDP only, called again and again) reads no loop stream: it leaves the sweep to
+  // the processes that do.
+  if (transport == Transport::kSharedMemory) sweep_dead_data_sharing_segments();
   if (security()) directory_.watch_handshakes(handshake_timeout_s_from_env());
   // The directory listens from the start: a writer is in it before it can match (Fast DDS
   // adds a discovered writer's data, and calls us, before pairing it with our readers).
@@ -360,7 +362,7 @@ Participant::~Participant() {
   participant_->delete_contained_entities();
   // The directory (a member) outlives this: discovery may call it until the participant is gone.
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
-  sweep_dead_data_sharing_segments();
+  if (transport_ == Transport::kSharedMemory) sweep_dead_data_sharing_segments();
 }
 
 fdds::Publisher* Participant::publisher(const std::string& partition) {

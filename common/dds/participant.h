@@ -165,6 +165,7 @@ class Participant {
   };
 
   std::string name_;
+  Transport transport_;
   Directory directory_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;

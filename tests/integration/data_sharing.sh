@@ -3,7 +3,7 @@
 # the estimator the plant's sensors, each controller the estimator's state, from the writers'
 # histories in shared memory (dds/data_sharing.h); the commands (keyed) and every reliable
 # reader (the recorder, lockstep's loop) go over the transport, and the recorder still gets
-# every sample. AERO_DDS_DELIVERY=transport reads nothing by data sharing. (Across network
+# every sample. Secured, or with AERO_DDS_DELIVERY=transport, nothing is read by data sharing. (Across network
 # namespaces and in compose it falls back by itself: tests/deploy/compose_run.sh.)
 source "$(dirname "$0")/lib.sh"
 controllers=(--active cascade --shadow lqr)
@@ -46,6 +46,15 @@ AERO_DDS_DELIVERY=transport aero_run "${rt_args[@]}" --out "$TMP/tr" > /dev/null
 check_realtime "$TMP/tr" "transport"
 reads_none "$TMP/tr" "AERO_DDS_DELIVERY=transport"
 
+# Secured: every submessage is signed, and a reader of a writer's memory has none to check,
+# so Fast DDS turns data sharing off for every endpoint: the transport throughout.
+"$ROOT/tools/lib/secure.sh" init --out "$TMP/lab" > "$TMP/init.log" 2>&1 || fail "secure init: $(cat "$TMP/init.log")"
+aero_run --secure "$TMP/lab" "${rt_args[@]}" --out "$TMP/sec" > /dev/null || true
+[[ -f "$TMP/sec/summary.json" ]] || { cat "$TMP/sec/logs/"*.log >&2; fail "secured run failed"; }
+[[ $(json "$TMP/sec/summary.json" .secured) == true ]] || fail "the secured run says it was not"
+check_realtime "$TMP/sec" "secured"
+reads_none "$TMP/sec" "secured"
+
 # Lockstep: every reader of the loop is reliable, so none reads by data sharing.
 aero_run --scenario short "${controllers[@]}" --out "$TMP/ls" > /dev/null ||
   { cat "$TMP/ls/logs/"*.log >&2; fail "lockstep run failed"; }
@@ -56,4 +65,4 @@ reads_none "$TMP/ls" "lockstep"
 rc=0; AERO_DDS_DELIVERY=shm "$AERO_BUILD_DIR/bin/aero_estimator" > "$TMP/bad.log" 2>&1 || rc=$?
 [[ $rc == 2 ]] || fail "AERO_DDS_DELIVERY=shm: exit $rc, $(cat "$TMP/bad.log")"
 grep -q "AERO_DDS_DELIVERY" "$TMP/bad.log" || fail "the refusal does not name the variable: $(cat "$TMP/bad.log")"
-pass "real time: estimator and controllers read by data sharing, the recorder every sample; lockstep and AERO_DDS_DELIVERY=transport over the transport"
+pass "real time: estimator and controllers read by data sharing, the recorder every sample; secured, lockstep and AERO_DDS_DELIVERY=transport over the transport"
