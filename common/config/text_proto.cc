@@ -81,7 +81,9 @@ std::string TextProtoFile::where(const std::string& field_path) const {
     const auto* reflection = msg->GetReflection();
     if (field->is_repeated() && index >= reflection->FieldSize(*msg, field)) break;
     if (!field->is_repeated()) index = -1;
-    const auto loc = tree->GetLocation(field, index);
+    auto loc = tree->GetLocation(field, index);
+    // "[a, b, c]" is one location for all its values: the closest one before the index.
+    for (int j = index - 1; loc.line < 0 && j >= 0; --j) loc = tree->GetLocation(field, j);
     if (loc.line < 0) break;
     line = loc.line;
     if (field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE) break;
