@@ -7,13 +7,13 @@
 #include <stdexcept>
 
 #include "aero/config/plant_loader.h"
+#include "aero/config/rules.h"
 #include "aero/config/text_proto.h"
 #include "aero/control/cascade.h"
 #include "aero/control/lqr.h"
 #include "aero/control/mpc.h"
 #include "aero/control/mrac.h"
 #include "aero/model/linearise.h"
-#include "aero/model/rig.h"
 #include "aero/tuning/self_tuning_controller.h"
 
 namespace aero {
@@ -22,27 +22,10 @@ namespace {
 using config::ConfigError;
 using config::TextProtoFile;
 
-double required(const TextProtoFile& file, const std::string& field, bool has, double value) {
-  if (!has) file.fail(field, "is missing");
-  if (!std::isfinite(value)) file.fail(field, "is not finite");
-  return value;
-}
-
-// A voltage a tuning may ask for: never past what the rig's amplifier gives.
-double volts(const TextProtoFile& file, const std::string& field, double value_v) {
-  if (std::abs(value_v) > rig::kMotorVoltageLimit_v) {
-    char what[96];
-    std::snprintf(what, sizeof what, "is %g V; the AERO's motors take at most ±%g V", value_v,
-                  rig::kMotorVoltageLimit_v);
-    file.fail(field, what);
-  }
-  return value_v;
-}
-
 CascadeConfig cascade_config(const TextProtoFile& file, const config::CascadeTuning& t,
                              const std::string& config_dir) {
   CascadeConfig c;
-#define AERO_REQ(name) c.name = required(file, "cascade." #name, t.has_##name(), t.name())
+#define AERO_REQ(name) c.name = t.name()
   AERO_REQ(pitch_kp_outer_1_s);
   AERO_REQ(pitch_rate_limit_rad_s);
   AERO_REQ(pitch_kp_v_s_rad);
@@ -52,9 +35,9 @@ CascadeConfig cascade_config(const TextProtoFile& file, const config::CascadeTun
   AERO_REQ(yaw_kp_v_s_rad);
   AERO_REQ(yaw_ki_v_rad);
 #undef AERO_REQ
-  c.integrator_limit_v = volts(file, "cascade.integrator_limit_v", t.integrator_limit_v());
+  c.integrator_limit_v = t.integrator_limit_v();
   c.mixing_factor = t.mixing_factor();
-  c.voltage_limit_v = volts(file, "cascade.voltage_limit_v", t.voltage_limit_v());
+  c.voltage_limit_v = t.voltage_limit_v();
   c.reference_filter_time_constant_s = t.reference_filter_time_constant_s();
   if (!t.feedforward_model().empty()) {
     const auto plant = config::load_plant(config_dir + "/" + t.feedforward_model());
@@ -97,7 +80,6 @@ std::array<T, N> fixed_list(const TextProtoFile& file, const std::string& field,
   std::array<T, N> out{};
   for (std::size_t i = 0; i < N; ++i) {
     out[i] = static_cast<T>(values.Get(static_cast<int>(i)));
-    if (!std::isfinite(static_cast<double>(out[i]))) file.fail(field, "has a non-finite value");
   }
   return out;
 }
@@ -116,7 +98,7 @@ LqrConfig lqr_config(const TextProtoFile& file, const config::LqrTuning& t,
   c.use_prefilter = t.use_prefilter();
   c.control_period_s = t.control_period_s();
   c.integrator_limit_rad_s = t.integrator_limit_rad_s();
-  c.voltage_limit_v = volts(file, "lqr.voltage_limit_v", t.voltage_limit_v());
+  c.voltage_limit_v = t.voltage_limit_v();
   return c;
 }
 
@@ -133,8 +115,8 @@ MpcConfig mpc_config(const TextProtoFile& file, const config::MpcTuning& t,
   c.laguerre_a = fixed_list(file, "mpc.laguerre_a", t.laguerre_a(), c.laguerre_a);
   c.output_weight = fixed_list(file, "mpc.output_weight", t.output_weight(), c.output_weight);
   c.input_weight = fixed_list(file, "mpc.input_weight", t.input_weight(), c.input_weight);
-  c.u_min_v = volts(file, "mpc.u_min_v", t.u_min_v());
-  c.u_max_v = volts(file, "mpc.u_max_v", t.u_max_v());
+  c.u_min_v = t.u_min_v();
+  c.u_max_v = t.u_max_v();
   c.du_max_v = t.du_max_v();
   c.constraint_samples = static_cast<int>(t.constraint_samples());
   if (!t.observer_poles().empty()) {
@@ -145,7 +127,7 @@ MpcConfig mpc_config(const TextProtoFile& file, const config::MpcTuning& t,
       t.qp_solver() == config::MpcTuning::HILDRETH ? QpSolver::kHildreth : QpSolver::kActiveSet;
   c.qp_max_iterations = static_cast<int>(t.qp_max_iterations());
   c.qp_tolerance = t.qp_tolerance();
-  c.voltage_limit_v = volts(file, "mpc.voltage_limit_v", t.voltage_limit_v());
+  c.voltage_limit_v = t.voltage_limit_v();
   return c;
 }
 
@@ -153,7 +135,7 @@ MracAxisConfig mrac_axis(const TextProtoFile& file, const std::string& axis, boo
                          const config::MracAxisTuning& t) {
   if (!has) file.fail("mrac." + axis, "is missing (the " + axis + " axis tuning)");
   MracAxisConfig c;
-#define AERO_REQ(name) c.name = required(file, "mrac." + axis + "." #name, t.has_##name(), t.name())
+#define AERO_REQ(name) c.name = t.name()
   AERO_REQ(kp_outer_1_s);
   AERO_REQ(rate_limit_rad_s);
   AERO_REQ(reference_pole_1_s);
@@ -185,9 +167,8 @@ MracConfig mrac_config(const TextProtoFile& file, const config::MracTuning& t,
   c.pitch = mrac_axis(file, "pitch", t.has_pitch(), t.pitch());
   c.yaw = mrac_axis(file, "yaw", t.has_yaw(), t.yaw());
   c.mixing_factor = t.mixing_factor();
-  c.voltage_limit_v = volts(file, "mrac.voltage_limit_v", t.voltage_limit_v());
-  c.reference_effort_limit_v =
-      volts(file, "mrac.reference_effort_limit_v", t.reference_effort_limit_v());
+  c.voltage_limit_v = t.voltage_limit_v();
+  c.reference_effort_limit_v = t.reference_effort_limit_v();
   c.freeze_when_saturated = t.freeze_when_saturated();
   c.theta_max = t.theta_max();
   if (!t.feedforward_model().empty()) {
@@ -216,7 +197,7 @@ SelfTuningConfig self_tuning_config(const TextProtoFile& file, const config::Sel
   id.block_periods = static_cast<int>(t.block_periods());
   id.forgetting = t.forgetting();
   id.prior_std_rad_s2_v = t.prior_std_rad_s2_v();
-  id.min_input_v = volts(file, "self_tuning.min_input_v", t.min_input_v());
+  id.min_input_v = t.min_input_v();
   id.b_limit_rad_s2_v = t.b_limit_rad_s2_v();
   c.redesign_change = t.redesign_change();
   c.converged_relative_std = t.converged_relative_std();
@@ -294,6 +275,7 @@ LoadedController load_controller_text(const std::string& path, const std::string
   out.path = path;
   out.text = text;
   TextProtoFile file(path, text, &out.proto);
+  config::check_rules(file, out.proto);
   out.algorithm = out.proto.algorithm();
   const auto known = known_algorithms();
   if (std::find(known.begin(), known.end(), out.algorithm) == known.end()) {
@@ -302,7 +284,6 @@ LoadedController load_controller_text(const std::string& path, const std::string
     file.fail("algorithm", "is '" + out.algorithm + "'; known algorithms: " + list);
   }
   out.id = out.proto.id().empty() ? out.algorithm : out.proto.id();
-  if (out.id.size() > 31) file.fail("id", "must be at most 31 characters");
   return out;
 }
 

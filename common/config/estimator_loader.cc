@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "aero/config/plant_loader.h"
+#include "aero/config/rules.h"
 #include "aero/config/sensor_loader.h"
 #include "aero/config/text_proto.h"
 
@@ -25,15 +26,10 @@ KalmanConfig read_kalman(const config::TextProtoFile& file, const config::Kalman
   c.a = *plant.a;
   c.b = *plant.b;
   c.use_gyro = t.use_gyro();
-  if (t.pitch_counts_per_rev() == 0) file.fail("kalman.pitch_counts_per_rev", "must be > 0");
-  if (t.yaw_counts_per_rev() == 0) file.fail("kalman.yaw_counts_per_rev", "must be > 0");
   c.pitch_step_rad = encoder_step_rad(t.pitch_counts_per_rev());
   c.yaw_step_rad = encoder_step_rad(t.yaw_counts_per_rev());
   c.gyro_noise_rad_s = t.gyro_noise_rad_s();
   c.gyro_bias_walk_rad_s_sqrt_s = t.gyro_bias_walk_rad_s_sqrt_s();
-  if (t.gyro_bias_initial_rad_s_size() != 0 && t.gyro_bias_initial_rad_s_size() != 3) {
-    file.fail("kalman.gyro_bias_initial_rad_s", "must have 3 values (x, y, z) or none");
-  }
   for (int i = 0; i < t.gyro_bias_initial_rad_s_size(); ++i) {
     c.gyro_bias_initial_rad_s[i] = t.gyro_bias_initial_rad_s(i);
   }
@@ -67,16 +63,12 @@ LoadedEstimator load_estimator_config(const std::string& path_or_name,
   LoadedEstimator out;
   out.path = config::resolve_config_path(path_or_name, config_dir, "estimators");
   config::TextProtoFile file(out.path, &out.proto);
+  config::check_rules(file, out.proto);
   const config::EstimatorConfig& p = out.proto;
   out.algorithm = p.algorithm();
   out.name = p.name().empty() ? p.algorithm() : p.name();
   if (out.algorithm == "passthrough") {
     out.passthrough.gyro_calibration_s = p.passthrough().gyro_calibration_s();
-    try {
-      out.passthrough.validate();
-    } catch (const std::invalid_argument&) {
-      file.fail("passthrough.gyro_calibration_s", "must be finite and >= 0");
-    }
   } else if (out.algorithm == "kalman") {
     out.kalman = read_kalman(file, p.kalman(), config_dir);
   } else if (out.algorithm != "finite_difference") {

@@ -5,18 +5,12 @@
 #include <cmath>
 #include <sstream>
 
+#include "aero/config/rules.h"
 #include "aero/config/text_proto.h"
 #include "aero/model/parts.h"
 
 namespace aero::config {
 namespace {
-
-double quantity(const TextProtoFile& file, const std::string& field_path, bool has,
-                const Quantity& q) {
-  if (!has || !q.has_value()) file.fail(field_path, "is missing (a value is required)");
-  if (!std::isfinite(q.value())) file.fail(field_path + ".value", "is not finite");
-  return q.value();
-}
 
 void read_gains(const PropellerChange& c, MotorParams& m) {
   m.thrust_gain_positive = c.thrust_gain_positive();
@@ -24,35 +18,27 @@ void read_gains(const PropellerChange& c, MotorParams& m) {
   m.cross_torque_gain = c.cross_torque_gain();
 }
 
-void read_rigid(const TextProtoFile& file, const NonlinearModelConfig& n, PlantParams& p) {
+// Ranges and presence: the schema's rules (check_rules), checked before.
+void read_rigid(const NonlinearModelConfig& n, PlantParams& p) {
   p = thesis_rigid_params();
   RigidBodyParams& b = p.rigid;
-  const std::string base = "nonlinear.";
-#define AERO_Q(field) quantity(file, base + #field, n.has_##field(), n.field())
-  b.j_p_kg_m2 = AERO_Q(j_p_kg_m2);
-  b.j_y0_kg_m2 = AERO_Q(j_y0_kg_m2);
-  b.mass_moment_kg_m = AERO_Q(mass_moment_kg_m);
-  b.gravity_m_s2 = AERO_Q(gravity_m_s2);
-  b.arm_m = AERO_Q(arm_m);
-  p.friction[0].coulomb = AERO_Q(coulomb_pitch_n_m);
-  p.friction[1].coulomb = AERO_Q(coulomb_yaw_n_m);
-  p.friction[0].viscous = AERO_Q(damping_pitch_n_m_s);
-  p.friction[1].viscous = AERO_Q(damping_yaw_n_m_s);
-  p.friction[1].quadratic = AERO_Q(damping_yaw_quad_n_m_s2);
-  b.centrifugal_kg_m2 = AERO_Q(centrifugal_kg_m2);
-  p.pitch_limit_rad = AERO_Q(pitch_limit_rad);
-#undef AERO_Q
-  p.friction[0].quadratic =
-      n.has_damping_pitch_quad_n_m_s2()
-          ? quantity(file, base + "damping_pitch_quad_n_m_s2", true, n.damping_pitch_quad_n_m_s2())
-          : 0.0;
-  if (!n.has_thrust()) file.fail(base + "thrust", "is missing");
+  b.j_p_kg_m2 = n.j_p_kg_m2().value();
+  b.j_y0_kg_m2 = n.j_y0_kg_m2().value();
+  b.mass_moment_kg_m = n.mass_moment_kg_m().value();
+  b.gravity_m_s2 = n.gravity_m_s2().value();
+  b.arm_m = n.arm_m().value();
+  p.friction[0].coulomb = n.coulomb_pitch_n_m().value();
+  p.friction[1].coulomb = n.coulomb_yaw_n_m().value();
+  p.friction[0].viscous = n.damping_pitch_n_m_s().value();
+  p.friction[1].viscous = n.damping_yaw_n_m_s().value();
+  p.friction[1].quadratic = n.damping_yaw_quad_n_m_s2().value();
+  b.centrifugal_kg_m2 = n.centrifugal_kg_m2().value();
+  p.pitch_limit_rad = n.pitch_limit_rad().value();
+  p.friction[0].quadratic = n.damping_pitch_quad_n_m_s2().value();  // absent: 0
   const auto& t = n.thrust();
-  b.thrust.a2_n_per_v2 =
-      quantity(file, base + "thrust.a2_n_per_v2", t.has_a2_n_per_v2(), t.a2_n_per_v2());
-  b.thrust.a1_n_per_v =
-      quantity(file, base + "thrust.a1_n_per_v", t.has_a1_n_per_v(), t.a1_n_per_v());
-  b.thrust.a0_n = quantity(file, base + "thrust.a0_n", t.has_a0_n(), t.a0_n());
+  b.thrust.a2_n_per_v2 = t.a2_n_per_v2().value();
+  b.thrust.a1_n_per_v = t.a1_n_per_v().value();
+  b.thrust.a0_n = t.a0_n().value();
   read_gains(n.pitch_motor_change(), p.motor[0]);
   read_gains(n.yaw_motor_change(), p.motor[1]);
   b.yaw_inertia_pitch_exponent = n.yaw_inertia_pitch_exponent();
@@ -70,7 +56,6 @@ Eigen::Matrix<double, R, C> read_matrix(const TextProtoFile& file, const std::st
   for (int r = 0; r < R; ++r) {
     for (int c = 0; c < C; ++c) {
       out(r, c) = m.data(r * C + c);
-      if (!std::isfinite(out(r, c))) file.fail(field + ".data", "has a non-finite value");
     }
   }
   return out;
@@ -80,9 +65,7 @@ void read_linear(const TextProtoFile& file, const LinearModelConfig& l, PlantPar
   const SystemMatrix a = read_matrix<4, 4>(file, "linear.a", l.has_a(), l.a());
   const InputMatrix b = read_matrix<4, 2>(file, "linear.b", l.has_b(), l.b());
   p = linear_params(a, b);
-  if (l.has_pitch_limit_rad()) {
-    p.pitch_limit_rad = quantity(file, "linear.pitch_limit_rad", true, l.pitch_limit_rad());
-  }
+  if (l.has_pitch_limit_rad()) p.pitch_limit_rad = l.pitch_limit_rad().value();
 }
 
 // effects[i]: a part of the model with its values, in file order (a later entry of the same
@@ -101,7 +84,8 @@ void read_part(const TextProtoFile& file, const Effect& e, int i, PlantParams& p
 }
 
 // The model's constructor names the offending parameter: point at its line where it has one.
-[[noreturn]] void rethrow_at(const TextProtoFile& file, bool rigid, const std::invalid_argument& e) {
+[[noreturn]] void rethrow_at(const TextProtoFile& file, bool rigid,
+                             const std::invalid_argument& e) {
   std::string what = e.what();
   const auto colon = what.find(": ");
   std::string text = colon == std::string::npos ? what : what.substr(colon + 2);
@@ -115,11 +99,11 @@ LoadedPlant load_plant(const std::string& path) {
   LoadedPlant out;
   out.path = path;
   TextProtoFile file(path, &out.proto);
+  check_rules(file, out.proto);
   const auto& proto = out.proto;
   out.name = proto.name();
-  if (out.name.empty()) file.fail("name", "is missing");
   if (proto.has_nonlinear()) {
-    read_rigid(file, proto.nonlinear(), out.params);
+    read_rigid(proto.nonlinear(), out.params);
   } else if (proto.has_linear()) {
     read_linear(file, proto.linear(), out.params);
     out.a = out.params.linear.a;
@@ -130,9 +114,6 @@ LoadedPlant load_plant(const std::string& path) {
   for (int i = 0; i < proto.effects_size(); ++i) read_part(file, proto.effects(i), i, out.params);
   for (int i = 0; i < proto.uncertainty_size(); ++i) {
     const Uncertainty& u = proto.uncertainty(i);
-    const std::string field = "uncertainty[" + std::to_string(i) + "]";
-    if (u.name().empty()) file.fail(field + ".name", "is missing");
-    if (!(u.sd() >= 0.0) || !std::isfinite(u.sd())) file.fail(field + ".sd", "must be >= 0");
     out.uncertainty[u.name()] = u.sd();
   }
   try {

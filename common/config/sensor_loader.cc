@@ -1,7 +1,6 @@
 #include "aero/config/sensor_loader.h"
 
-#include <cmath>
-
+#include "aero/config/rules.h"
 #include "aero/config/text_proto.h"
 
 namespace aero::config {
@@ -18,22 +17,10 @@ std::string resolve_config_path(const std::string& path_or_name, const std::stri
 LoadedSensors load_sensors(const std::string& path) {
   LoadedSensors out;
   out.path = path;
-  TextProtoFile file(path, &out.proto);
+  const TextProtoFile file(path, &out.proto);
+  check_rules(file, out.proto);
   const SensorParams& p = out.proto;
   out.name = p.name();
-  if (out.name.empty()) file.fail("name", "is missing");
-  constexpr std::uint32_t kMaxCounts = 1u << 24;
-  if (p.pitch_counts_per_rev() > kMaxCounts) file.fail("pitch_counts_per_rev", "is too large");
-  if (p.yaw_counts_per_rev() > kMaxCounts) file.fail("yaw_counts_per_rev", "is too large");
-  if (!std::isfinite(p.gyro_noise_rad_s()) || p.gyro_noise_rad_s() < 0.0) {
-    file.fail("gyro_noise_rad_s", "must be finite and >= 0");
-  }
-  if (!std::isfinite(p.gyro_bias_walk_rad_s_sqrt_s()) || p.gyro_bias_walk_rad_s_sqrt_s() < 0.0) {
-    file.fail("gyro_bias_walk_rad_s_sqrt_s", "must be finite and >= 0");
-  }
-  if (p.gyro_bias_initial_rad_s_size() != 0 && p.gyro_bias_initial_rad_s_size() != 3) {
-    file.fail("gyro_bias_initial_rad_s", "must have 3 values (x, y, z) or none");
-  }
   aero::AeroSensorConfig& c = out.config;
   c.pitch_counts_per_rev = p.pitch_counts_per_rev();
   c.yaw_counts_per_rev = p.yaw_counts_per_rev();
@@ -42,9 +29,6 @@ LoadedSensors load_sensors(const std::string& path) {
   c.gyro_bias_walk_rad_s_sqrt_s = p.gyro_bias_walk_rad_s_sqrt_s();
   for (int i = 0; i < p.gyro_bias_initial_rad_s_size(); ++i) {
     c.gyro_bias_initial_rad_s[i] = p.gyro_bias_initial_rad_s(i);
-    if (!std::isfinite(c.gyro_bias_initial_rad_s[i])) {
-      file.fail("gyro_bias_initial_rad_s", "has a non-finite value");
-    }
   }
   c.seed = p.seed();
   return out;

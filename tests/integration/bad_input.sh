@@ -41,13 +41,22 @@ expect 2 "nonexistent.pbtxt: cannot open file" "$AERO_BUILD_DIR/tools/cli/aero_s
 # Every config a run names is checked before any process starts: the first bad one is said
 # once (file, line, field, the rig's range), exit 2, and no run directory is made.
 sed 's/voltage_limit_v: .*/voltage_limit_v: 240/' "$AERO_CONFIG_DIR/controllers/lqr.pbtxt" > "$TMP/lqr240.pbtxt"
-expect 2 "controller-lqr: $TMP/lqr240.pbtxt:[0-9]+: field 'lqr.voltage_limit_v' is 240 V; the AERO's motors take at most ±24 V" \
+expect 2 "controller-lqr: $TMP/lqr240.pbtxt:[0-9]+: field 'lqr.voltage_limit_v' is 240; must be in \(0, 24\] \(the AERO's motors take at most ±24 V\)" \
   aero_run --scenario short --shadow mpc,"$TMP/lqr240.pbtxt" --out "$TMP/run240"
 [[ $(grep -c "voltage_limit_v" "$TMP/out") == 1 ]] || { cat "$TMP/out" >&2; fail "the bad config was said more than once"; }
 [[ ! -e "$TMP/run240" ]] || fail "a run directory was made for a run that was refused"
 expect 2 "recorder: $TMP/bad.pbtxt:3: field 'steps\[0\].pitch_deg'" \
   aero_run --scenario "$TMP/bad.pbtxt" --out "$TMP/run75"
 [[ $(grep -c "pitch_deg" "$TMP/out") == 1 ]] || { cat "$TMP/out" >&2; fail "the bad scenario was said more than once"; }
+# A value past its rule in the plant's model and in the board's config: the process's own
+# message, said by the launcher's check before anything starts.
+sed 's/j_p_kg_m2 { value: 0.0219/j_p_kg_m2 { value: -0.0219/' "$AERO_CONFIG_DIR/plant/nonlinear.pbtxt" > "$TMP/jp.pbtxt"
+expect 2 "^aero run: plant: $TMP/jp.pbtxt:[0-9]+: field 'nonlinear.j_p_kg_m2.value' is -0.0219; must be in \(0, 1\]" \
+  aero_run --scenario short --plant "$TMP/jp.pbtxt" --out "$TMP/runjp"
+[[ ! -e "$TMP/runjp" ]] || fail "a run directory was made for a run refused by its check"
+sed 's/^watchdog_periods: .*/watchdog_periods: 0/' "$AERO_CONFIG_DIR/hil/aero.pbtxt" > "$TMP/hil0.pbtxt"
+expect 2 "^aero run: plant: $TMP/hil0.pbtxt:[0-9]+: field 'watchdog_periods' is 0; must be in \[1, 1000\]" \
+  aero_run --scenario short --plant hil --hil-config "$TMP/hil0.pbtxt" --out "$TMP/runhil0"
 printf 'algorithm: "kalman"\nbogus_field: 1\n' > "$TMP/est.pbtxt"
 expect 2 "estimator: $TMP/est.pbtxt:2:.*bogus_field" \
   aero_run --scenario short --estimator "$TMP/est.pbtxt" --out "$TMP/runest"

@@ -151,9 +151,10 @@ TEST_F(BadTuning, ImpossibleDesignsFailAtStartUpNamingTheField) {
     EXPECT_NE(msg.find("field '" + field + "'"), std::string::npos) << msg;
     EXPECT_NE(msg.find(".pbtxt:"), std::string::npos) << msg;  // file:line
   };
-  check(error_of("lqr", "r_diag: [0.01, 0.01]", "r_diag: [0.01, -1]"), "lqr.r_diag");
+  check(error_of("lqr", "r_diag: [0.01, 0.01]", "r_diag: [0.01, -1]"), "lqr.r_diag[1]");
   check(error_of("lqr", "plant/linear.pbtxt", "plant/no_yaw.pbtxt"), "lqr.design_model");
-  check(error_of("mpc", "laguerre_a: [0.85, 0.85]", "laguerre_a: [0.85, 1.0]"), "mpc.laguerre_a");
+  check(error_of("mpc", "laguerre_a: [0.85, 0.85]", "laguerre_a: [0.85, 1.0]"),
+        "mpc.laguerre_a[1]");
   check(error_of("mpc", "du_max_v: 12", "du_max_v: -1"), "mpc.du_max_v");
   check(error_of("mpc", "u_min_v: -24", "u_min_v: 30"), "mpc.u_min_v");
   check(error_of("mpc", "plant/linear.pbtxt", "plant/no_yaw.pbtxt"), "mpc.design_model");

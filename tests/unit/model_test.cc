@@ -160,7 +160,8 @@ TEST(PlantModel, MotorLagIsAFirstOrderRotorSpeed) {
   EXPECT_NEAR(s.s[kRotor1], 180.0 * (1.0 - std::exp(-1.0)), 0.05);
   EXPECT_EQ(s.s[kRotor0], 0.0);
   // Without the lag the yaw is further along after the same time.
-  const StateVector no_lag = settle(thesis_params(), StateVector::Zero(), InputVector(0.0, 10.0), 1.0);
+  const StateVector no_lag =
+      settle(thesis_params(), StateVector::Zero(), InputVector(0.0, 10.0), 1.0);
   const StateVector lagged = settle(sim, sim.at_rest(), InputVector(0.0, 10.0), 1.0).body();
   EXPECT_LT(lagged[kYaw], no_lag[kYaw]);
   // The motors alone, as a fork keeps them, match the full integration's rotor speed.
@@ -211,7 +212,8 @@ TEST(PlantModel, StribeckFrictionHoldsToBreakawayAndFallsWithSpeed) {
   // F(12)·D = 0.0104 N m: above the Coulomb level (0.00538), below the breakaway (0.012).
   const StateVector held = settle(p, StateVector::Zero(), InputVector(0.0, 12.0), 2.0);
   EXPECT_EQ(held[kYawRate], 0.0);
-  const StateVector moves = settle(thesis_params(), StateVector::Zero(), InputVector(0.0, 12.0), 2.0);
+  const StateVector moves =
+      settle(thesis_params(), StateVector::Zero(), InputVector(0.0, 12.0), 2.0);
   EXPECT_GT(moves[kYawRate], 0.1);
   // Moving, the yaw friction is M_c + (M_s − M_c) e^{−(ω/v_s)²}: the acceleration at 0.3 rad/s
   // and at 1.5 rad/s differ by (M_s − M_c)(e^{−1} − e^{−25})/J_y0 (no other term moves with ω
@@ -222,8 +224,8 @@ TEST(PlantModel, StribeckFrictionHoldsToBreakawayAndFallsWithSpeed) {
   const auto damping = [&](double w) {
     return (p.friction[1].viscous * w + p.friction[1].quadratic * w * w) / p.rigid.j_y0_kg_m2;
   };
-  const double expected = (0.012 - p.friction[1].coulomb) * (std::exp(-1.0) - std::exp(-25.0)) /
-                          p.rigid.j_y0_kg_m2;
+  const double expected =
+      (0.012 - p.friction[1].coulomb) * (std::exp(-1.0) - std::exp(-25.0)) / p.rigid.j_y0_kg_m2;
   EXPECT_NEAR((acc(1.5) + damping(1.5)) - (acc(0.3) + damping(0.3)), expected, 1e-9);
 }
 
@@ -405,16 +407,27 @@ TEST(PlantConfig, WrittenModelLoadsBackWithEveryPart) {
 
 TEST(PlantConfig, BadFileNamesFileLineAndField) {
   const std::string path = testing::TempDir() + "/bad_plant.pbtxt";
+  write(path, "name: \"x\"\nnonlinear {\n  j_p_kg_m2 { value: 0.0219 }\n}\n");
+  try {
+    config::load_plant(path);
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path + ":2: field 'nonlinear.j_y0_kg_m2' is missing"), std::string::npos)
+        << what;  // the first missing field, at its block's line
+  }
   write(path, "name: \"x\"\nnonlinear {\n  j_p_kg_m2 { value: -0.1 }\n}\n");
   try {
     config::load_plant(path);
     FAIL() << "no error";
   } catch (const config::ConfigError& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find(path + ":"), std::string::npos) << what;
-    EXPECT_NE(what.find("j_y0_kg_m2"), std::string::npos) << what;  // first missing field
+    EXPECT_NE(what.find(path + ":3: field 'nonlinear.j_p_kg_m2.value' is -0.1; must be in (0, 1]"),
+              std::string::npos)
+        << what;
   }
-  write(path, "name: \"x\"\nlinear {\n  a { rows: 4 cols: 4 data: [1] }\n  b { rows: 4 cols: 2 }\n}\n");
+  write(path,
+        "name: \"x\"\nlinear {\n  a { rows: 4 cols: 4 data: [1] }\n  b { rows: 4 cols: 2 }\n}\n");
   try {
     config::load_plant(path);
     FAIL() << "no error";
@@ -447,19 +460,25 @@ TEST(PlantConfig, UnknownOrMisplacedPartIsRefusedAtItsLine) {
     }
   };
   const int first = static_cast<int>(std::count(body.begin(), body.end(), '\n')) + 1;
-  refused("effects { name: \"motor_lag\" axis: \"v1\" params { key: \"time_constant_s\" value: 0.1 } }\n"
-          "effects { name: \"warp_drive\" axis: \"v0\" }\n",
-          path + ":" + std::to_string(first + 1) + ": field 'effects[1]'");
+  refused(
+      "effects { name: \"motor_lag\" axis: \"v1\" params { key: \"time_constant_s\" value: 0.1 } "
+      "}\n"
+      "effects { name: \"warp_drive\" axis: \"v0\" }\n",
+      path + ":" + std::to_string(first + 1) + ": field 'effects[1]'");
   refused("effects { name: \"warp_drive\" axis: \"v0\" }\n", "'warp_drive' is not a part");
   refused("effects { name: \"dead_zone\" axis: \"v0\" params { key: \"dead_zone_v\" value: 2 } }\n",
           "dead_zone is not a part of a nonlinear");
   refused("effects { name: \"motor_lag\" axis: \"pitch\" }\n", "motor_lag applies to v0 or v1");
   refused("effects { name: \"input_delay\" axis: \"v0\" params { key: \"seconds\" value: 0.2 } }\n",
           "input_delay has no parameter 'seconds'");
-  refused("effects { name: \"rotor_reaction\" axis: \"v1\" params { key: \"inertia_kg_m2\" value: 1e-5 } }\n",
-          "rotor_reaction v1 needs motor_lag v1");
-  refused("effects { name: \"motor_lag\" axis: \"v1\" params { key: \"time_constant_s\" value: -1 } }\n",
-          "outside");
+  refused(
+      "effects { name: \"rotor_reaction\" axis: \"v1\" params { key: \"inertia_kg_m2\" value: 1e-5 "
+      "} }\n",
+      "rotor_reaction v1 needs motor_lag v1");
+  refused(
+      "effects { name: \"motor_lag\" axis: \"v1\" params { key: \"time_constant_s\" value: -1 } "
+      "}\n",
+      "outside");
 }
 
 // The rigid body's linear design against the thesis' own regression, Eq. 158: the pitch

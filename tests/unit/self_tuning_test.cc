@@ -299,7 +299,7 @@ TEST(SelfTuning, AModelThatDoesNotPredictTheClosedLoopPromotesNothingHarmful) {
   }
   const auto at = text.find("max_closed_loop_nrmse: 0.2");
   ASSERT_NE(at, std::string::npos);
-  write(dir + "/controllers/unchecked.pbtxt", text.replace(at, 26, "max_closed_loop_nrmse: 1e9"));
+  write(dir + "/controllers/unchecked.pbtxt", text.replace(at, 26, "max_closed_loop_nrmse: 10"));
   const auto run = [&](const std::string& controller) {
     const auto plant = config::load_plant(dir + "/plant/nonlinear_damaged.pbtxt");
     const Scenario s = config::load_scenario(dir + "/scenarios/test1.pbtxt");
@@ -307,8 +307,7 @@ TEST(SelfTuning, AModelThatDoesNotPredictTheClosedLoopPromotesNothingHarmful) {
         make_controller(load_controller_config(dir + "/controllers/" + controller + ".pbtxt"), dir);
     IdealSensors sensors;
     PassthroughEstimator estimator;
-    return run_closed_loop(s, PlantSimulator(plant.model, s.period_s),
-                           sensors, estimator, *c)
+    return run_closed_loop(s, PlantSimulator(plant.model, s.period_s), sensors, estimator, *c)
         .performance_index;
   };
   const double fixed = run("mpc"), checked = run("mpc_self_tuning"), unchecked = run("unchecked");

@@ -78,6 +78,11 @@ TEST(ParameterSpace, EveryFamilyStartsInsideItsRangesAndSetsWhatItGets) {
       EXPECT_NEAR(from_unit(p, to_unit(p, v)), v, p.integer ? 0.5 : 1e-9 * std::abs(v) + 1e-12)
           << p.name;
       config::ControllerConfig changed = c.proto;
+      // Either end of the range is a tuning the loader takes (its schema's rules included).
+      for (const double end : {0.0, 1.0}) {
+        p.set(changed, from_unit(p, end));
+        EXPECT_NO_THROW(candidate(c.path, changed)) << p.name << " at " << end;
+      }
       const double w = from_unit(p, 0.37);
       p.set(changed, w);
       EXPECT_NEAR(p.get(changed), w, 1e-12) << p.name;
@@ -132,10 +137,16 @@ TEST(CheckDesign, RefusesAThinLqrMarginAndAnUnstableMpc) {
   EXPECT_NO_THROW(make_controller(candidate(mpc.path, p), kDir));
   EXPECT_NE(check_design(candidate(mpc.path, p), kDir).find("unconstrained loop"),
             std::string::npos);
-  // A tuning the design itself refuses is refused, naming the field.
+  // A tuning past its schema's rules is refused as it is loaded, naming the field.
   q = lqr.proto;
   q.mutable_lqr()->set_r_diag(0, -1.0);
-  EXPECT_NE(check_design(candidate(lqr.path, q), kDir).find("r_diag"), std::string::npos);
+  try {
+    candidate(lqr.path, q);
+    ADD_FAILURE() << "a negative r_diag was taken";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("field 'lqr.r_diag[0]' is -1"), std::string::npos)
+        << e.what();
+  }
 }
 
 // Two short cases: tuned on one, reported on both, the same twice, never worse than the start.

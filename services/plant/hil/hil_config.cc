@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "aero/config/hil.pb.h"
+#include "aero/config/rules.h"
 #include "aero/config/text_proto.h"
 #include "aero/model/rig.h"
 #include "aero/model/types.h"
@@ -72,7 +73,8 @@ void HilSettings::validate() const {
 
 HilSettings load_hil_config(const std::string& path) {
   config::HilConfig p;
-  config::TextProtoFile file(path, &p);
+  const config::TextProtoFile file(path, &p);
+  config::check_rules(file, p);
   HilSettings s;
   s.source = path;
   s.library = p.library();
