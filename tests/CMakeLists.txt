@@ -34,6 +34,8 @@ target_link_libraries(security_files_test PRIVATE aero_secure)
 target_link_libraries(handshake_watch_test PRIVATE aero_secure)
 # Which participant id a process may take (the DDS layer's shared-memory ports).
 target_link_libraries(shm_ports_test PRIVATE aero_dds)
+# Every config schema's rules through its loader, the HIL board's too.
+target_link_libraries(config_rules_test PRIVATE aero_hil_backend)
 # Foxglove's live protocol and the rig's 3D messages (a layer of its own, linked by the watch).
 target_link_libraries(foxglove_protocol_test PRIVATE aero_foxglove)
 
