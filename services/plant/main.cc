@@ -109,14 +109,14 @@ int main(int argc, char** argv) {
             aero::dds::domain_id_from_env());
       }
       const std::string hil_config = service::resolve_config(args.get("--hil-config"), "hil");
-      // Checking reads the board's config, never opens the board.
-      if (args.check_only()) return (hil::load_hil_config(hil_config), 0);
+      // Checking reads the board's config and loads its library, never opens the board.
+      hil::check_hil_library(hil::load_hil_config(hil_config));
+      if (args.check_only()) return 0;
       backend = plant::make_hil_backend(hil_config, period_s);
     } else if (backend_name == "sim") {
       try {
         backend = std::make_unique<plant::SimBackend>(
-            plant.model, make_sensor_model(args.get("--sensors"), service::config_dir()),
-            period_s);
+            plant.model, make_sensor_model(args.get("--sensors"), service::config_dir()), period_s);
       } catch (const std::invalid_argument& e) {
         // A part the model has but cannot fly at this rate (a delay past its line) is the
         // model file's error: refused before anything runs.

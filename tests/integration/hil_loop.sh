@@ -40,7 +40,10 @@ pass "aero run --plant hil on the emulated board: $periods periods, pitch at the
 
 rc=0
 aero_run --plant hil --scenario short --out "$TMP/nosdk" >"$TMP/out2" 2>&1 || rc=$?
-[[ $rc == 1 ]] || fail "without the SDK the hil run must exit 1 (got $rc)"
-grep -q "libhil.so" "$TMP/out2" || { cat "$TMP/out2" >&2; fail "the error does not name libhil.so"; }
+[[ $rc == 2 ]] || { cat "$TMP/out2" >&2; fail "without the SDK the hil run must exit 2 (got $rc)"; }
+# The check before any process starts says the plant's own message: the config's line.
+grep -qE "^aero run: plant: .*/hil/aero.pbtxt:[0-9]+: field 'library' cannot load the Quanser HIL library 'libhil.so'" "$TMP/out2" ||
+  { cat "$TMP/out2" >&2; fail "the refusal is not the plant's message naming the config's library line"; }
+[[ ! -e "$TMP/nosdk" ]] || fail "a run directory was made for a run refused by its check"
 [[ -z "$(aero_processes)" ]] || fail "processes left behind after a failed hil run"
-pass "without the SDK: exit 1, names libhil.so, nothing left behind"
+pass "without the SDK: exit 2 at the check, the plant's message names the config's library line"

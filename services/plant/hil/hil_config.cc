@@ -8,6 +8,7 @@
 #include "aero/config/text_proto.h"
 #include "aero/model/rig.h"
 #include "aero/model/types.h"
+#include "hil_library.h"
 
 namespace aero::hil {
 namespace {
@@ -124,6 +125,16 @@ HilSettings load_hil_config(const std::string& path) {
     file.fail(field.substr(0, field.find('/')), msg.substr(msg.find(' ') + 1));
   }
   return s;
+}
+
+void check_hil_library(const HilSettings& settings) {
+  try {
+    const HilLibrary library(settings.library, settings.error_library);
+  } catch (const HilError& e) {
+    config::HilConfig p;
+    const config::TextProtoFile file(settings.source, &p);
+    file.fail("library", e.what());
+  }
 }
 
 }  // namespace aero::hil

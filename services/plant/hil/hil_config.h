@@ -58,4 +58,10 @@ double board_voltage_range_v(const std::string& board_type);  // 0: unknown boar
 // Throws config::ConfigError "file:line: field 'x' ..." on a bad file or value.
 HilSettings load_hil_config(const std::string& path);
 
+// Loads the settings' HIL library as the backend does (dlopen, every function it calls) and
+// lets it go, opening no board: what a rig without the Quanser SDK is refused by before
+// anything starts, --check included. Throws config::ConfigError naming the config's
+// 'library' line.
+void check_hil_library(const HilSettings& settings);
+
 }  // namespace aero::hil
