@@ -17,6 +17,12 @@ namespace aero::log {
 // The file's first bytes; a file without them is read as the unchecked aero-log-1 format.
 inline constexpr char kMagic[] = "aero-log-2\n";
 
+// The least one period adds to a run's log: the plant's state, the estimate, the setpoint and
+// one controller's command with their frames (Test 1 wrote 613 B a period with one
+// controller, 1027 B with four; this is below both). A run of N periods
+// needs at least N times this on the disk of its log.
+inline constexpr std::uint64_t kMinLogBytesPerPeriod = 512;
+
 class RunLogWriter {
  public:
   // Throws std::runtime_error naming the path when it cannot be created.

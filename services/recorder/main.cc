@@ -1,15 +1,46 @@
 // aero_recorder: the log of everything, the scores, DIR/summary.json.
 #include <spdlog/spdlog.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "aero/config/scenario_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/log/run_log.h"
 #include "aero/service/cli.h"
 #include "aero/service/peer_reporter.h"
 #include "recorder_node.h"
 
 using namespace aero;
+
+namespace {
+
+// A run whose log cannot fit on the disk it goes to is refused before anything starts,
+// naming the scenario's duration: its periods times the least a period writes.
+void check_log_fits(const std::string& scenario_path, const Scenario& s,
+                    const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path dir = fs::absolute(out_dir, ec);
+  while (!ec && !fs::exists(dir, ec) && dir.has_parent_path() && dir != dir.parent_path()) {
+    dir = dir.parent_path();
+  }
+  const fs::space_info space = fs::space(dir, ec);
+  if (ec) return;  // free space unknown: a full disk still fails the run, naming the file
+  const double need_b =
+      std::ceil(s.duration_s / s.period_s) * static_cast<double>(log::kMinLogBytesPerPeriod);
+  if (need_b <= static_cast<double>(space.available)) return;
+  char what[256];
+  std::snprintf(what, sizeof what,
+                "is %g s at %g Hz: its log takes at least %.1f MB, and %s has %.1f MB free",
+                s.duration_s, 1.0 / s.period_s, need_b / 1e6, dir.c_str(),
+                static_cast<double>(space.available) / 1e6);
+  config::ScenarioConfig proto;
+  config::TextProtoFile(scenario_path, &proto).fail("duration_s", what);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   service::StopSignal::instance();
@@ -38,12 +69,13 @@ int main(int argc, char** argv) {
     recorder::RecorderConfig cfg;
     cfg.secured = service::secure_as(args, "recorder");
     cfg.out_dir = args.get("--out");
-    cfg.scenario =
-        config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
+    const std::string scenario_path = service::resolve_config(args.get("--scenario"), "scenarios");
+    cfg.scenario = config::load_scenario(scenario_path);
+    if (!args.get("--rate").empty()) cfg.scenario = at_rate(cfg.scenario, args.number("--rate"));
+    check_log_fits(scenario_path, cfg.scenario, cfg.out_dir);
     if (args.check_only()) return 0;
     service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
     std::filesystem::create_directories(cfg.out_dir);
-    if (!args.get("--rate").empty()) cfg.scenario = at_rate(cfg.scenario, args.number("--rate"));
     cfg.mode = args.get("--mode") == "realtime" ? aero::dds::TimingMode::kRealtime
                                                 : aero::dds::TimingMode::kLockstep;
     cfg.plant_name = args.get("--plant");

@@ -57,6 +57,14 @@ expect 2 "^aero run: plant: $TMP/jp.pbtxt:[0-9]+: field 'nonlinear.j_p_kg_m2.val
 sed 's/^watchdog_periods: .*/watchdog_periods: 0/' "$AERO_CONFIG_DIR/hil/aero.pbtxt" > "$TMP/hil0.pbtxt"
 expect 2 "^aero run: plant: $TMP/hil0.pbtxt:[0-9]+: field 'watchdog_periods' is 0; must be in \[1, 1000\]" \
   aero_run --scenario short --plant hil --hil-config "$TMP/hil0.pbtxt" --out "$TMP/runhil0"
+# A run whose log cannot fit on the disk of --out is refused before anything starts, naming the
+# scenario's duration (a 256 KiB disk of its own; 6 s at 500 Hz takes at least 1.5 MB).
+if [[ $(id -u) == 0 ]]; then
+  mkdir -p "$TMP/small"
+  expect 2 "^aero run: recorder: .*/short.pbtxt:[0-9]+: field 'duration_s' is 6 s at 500 Hz: its log takes at least 1.5 MB, and $TMP/small has 0.3 MB free" \
+    unshare -m --propagation private bash -c \
+    "mount -t tmpfs -o size=256k tmpfs '$TMP/small' && '$ROOT/tools/lib/launch.sh' --scenario short --out '$TMP/small/run'"
+fi
 printf 'algorithm: "kalman"\nbogus_field: 1\n' > "$TMP/est.pbtxt"
 expect 2 "estimator: $TMP/est.pbtxt:2:.*bogus_field" \
   aero_run --scenario short --estimator "$TMP/est.pbtxt" --out "$TMP/runest"
