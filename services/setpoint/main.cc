@@ -26,13 +26,18 @@ int main(int argc, char** argv) {
   service::init_logging("setpoint", args.get("--log-level"));
   return service::run_main([&] {
     service::secure_as(args, "setpoint");
-    const Scenario scenario =
-        config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
+    const std::string scenario_path = service::resolve_config(args.get("--scenario"), "scenarios");
+    config::ScenarioConfig proto;
+    const Scenario scenario = config::load_scenario(scenario_path, &proto);
     const auto& steps = scenario.schedule.steps();
-    if (steps.size() > static_cast<std::size_t>(aero::dds::SetpointTopic::kDepth)) {
-      spdlog::error("scenario {}: {} steps, at most {}", scenario.name, steps.size(),
-                    aero::dds::SetpointTopic::kDepth);
-      return 2;
+    // The setpoint topic's history holds every step of the schedule, at most its depth.
+    constexpr int kMaxSteps = aero::dds::SetpointTopic::kDepth;
+    if (proto.steps_size() > kMaxSteps) {
+      config::TextProtoFile(scenario_path, &proto)
+          .fail("steps[" + std::to_string(kMaxSteps) + "]",
+                "is one step more than the " + std::to_string(kMaxSteps) +
+                    " the setpoint topic keeps (a scenario has at most " +
+                    std::to_string(kMaxSteps) + " steps)");
     }
     if (args.check_only()) return 0;
     service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);

@@ -57,6 +57,10 @@ expect 2 "^aero run: plant: $TMP/jp.pbtxt:[0-9]+: field 'nonlinear.j_p_kg_m2.val
 sed 's/^watchdog_periods: .*/watchdog_periods: 0/' "$AERO_CONFIG_DIR/hil/aero.pbtxt" > "$TMP/hil0.pbtxt"
 expect 2 "^aero run: plant: $TMP/hil0.pbtxt:[0-9]+: field 'watchdog_periods' is 0; must be in \[1, 1000\]" \
   aero_run --scenario short --plant hil --hil-config "$TMP/hil0.pbtxt" --out "$TMP/runhil0"
+# More steps than the setpoint topic keeps: the setpoint's check names the first one too many.
+{ printf 'name: "many"\nduration_s: 20\n'; for i in $(seq 0 1024); do echo "steps { t_s: $((i / 100)).$((i % 100 / 10))$((i % 10)) }"; done; } > "$TMP/many.pbtxt"
+expect 2 "^aero run: setpoint: $TMP/many.pbtxt:1027: field 'steps\[1024\]' is one step more than the 1024 the setpoint topic keeps" \
+  aero_run --scenario "$TMP/many.pbtxt" --out "$TMP/runmany"
 # A run whose log cannot fit on the disk of --out is refused before anything starts, naming the
 # scenario's duration (a 256 KiB disk of its own; 6 s at 500 Hz takes at least 1.5 MB).
 if [[ $(id -u) == 0 ]]; then
