@@ -53,9 +53,11 @@ export_applied() { "$AERO_BUILD_DIR/tools/cli/aero_export" --log "$1/run.log" --
 # hover FILE SECONDS: hover20 held for SECONDS of plant time. Lockstep runs several times
 # faster than real time, so a lockstep test whose actions take seconds of wall time needs a
 # long one; a real-time test wants a short one (less exposure to the machine's own stalls).
+# A step at or after the end is left out: the run would never reach it, and it is refused.
 hover() {
   sed -e "s/^duration_s: .*/duration_s: $2/" -e "s/^name: .*/name: \"hover$2\"/" \
-    "$AERO_CONFIG_DIR/scenarios/hover20.pbtxt" > "$1"
+    "$AERO_CONFIG_DIR/scenarios/hover20.pbtxt" |
+    awk -v end="$2" '/^steps/ { split($0, f, /t_s: */); if (f[2] + 0 >= end + 0) next } { print }' > "$1"
 }
 
 # stop_for PID SECONDS: SIGSTOP, SIGCONT SECONDS later, timed at a real-time priority above the
