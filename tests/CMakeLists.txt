@@ -37,6 +37,8 @@ target_link_libraries(shm_ports_test PRIVATE aero_dds)
 # How the loop's samples are delivered on one host, and the types data sharing needs bounded.
 target_link_libraries(data_sharing_test PRIVATE aero_dds)
 target_link_libraries(bounded_types_test PRIVATE aero_dds)
+# Every config schema's rules through its loader, the HIL board's too.
+target_link_libraries(config_rules_test PRIVATE aero_hil_backend)
 # Foxglove's live protocol and the rig's 3D messages (a layer of its own, linked by the watch).
 target_link_libraries(foxglove_protocol_test PRIVATE aero_foxglove)
 

@@ -41,13 +41,34 @@ expect 2 "nonexistent.pbtxt: cannot open file" "$AERO_BUILD_DIR/tools/cli/aero_s
 # Every config a run names is checked before any process starts: the first bad one is said
 # once (file, line, field, the rig's range), exit 2, and no run directory is made.
 sed 's/voltage_limit_v: .*/voltage_limit_v: 240/' "$AERO_CONFIG_DIR/controllers/lqr.pbtxt" > "$TMP/lqr240.pbtxt"
-expect 2 "controller-lqr: $TMP/lqr240.pbtxt:[0-9]+: field 'lqr.voltage_limit_v' is 240 V; the AERO's motors take at most ±24 V" \
+expect 2 "controller-lqr: $TMP/lqr240.pbtxt:[0-9]+: field 'lqr.voltage_limit_v' is 240; must be in \(0, 24\] \(the AERO's motors take at most ±24 V\)" \
   aero_run --scenario short --shadow mpc,"$TMP/lqr240.pbtxt" --out "$TMP/run240"
 [[ $(grep -c "voltage_limit_v" "$TMP/out") == 1 ]] || { cat "$TMP/out" >&2; fail "the bad config was said more than once"; }
 [[ ! -e "$TMP/run240" ]] || fail "a run directory was made for a run that was refused"
 expect 2 "recorder: $TMP/bad.pbtxt:3: field 'steps\[0\].pitch_deg'" \
   aero_run --scenario "$TMP/bad.pbtxt" --out "$TMP/run75"
 [[ $(grep -c "pitch_deg" "$TMP/out") == 1 ]] || { cat "$TMP/out" >&2; fail "the bad scenario was said more than once"; }
+# A value past its rule in the plant's model and in the board's config: the process's own
+# message, said by the launcher's check before anything starts.
+sed 's/j_p_kg_m2 { value: 0.0219/j_p_kg_m2 { value: -0.0219/' "$AERO_CONFIG_DIR/plant/nonlinear.pbtxt" > "$TMP/jp.pbtxt"
+expect 2 "^aero run: plant: $TMP/jp.pbtxt:[0-9]+: field 'nonlinear.j_p_kg_m2.value' is -0.0219; must be in \(0, 1\]" \
+  aero_run --scenario short --plant "$TMP/jp.pbtxt" --out "$TMP/runjp"
+[[ ! -e "$TMP/runjp" ]] || fail "a run directory was made for a run refused by its check"
+sed 's/^watchdog_periods: .*/watchdog_periods: 0/' "$AERO_CONFIG_DIR/hil/aero.pbtxt" > "$TMP/hil0.pbtxt"
+expect 2 "^aero run: plant: $TMP/hil0.pbtxt:[0-9]+: field 'watchdog_periods' is 0; must be in \[1, 1000\]" \
+  aero_run --scenario short --plant hil --hil-config "$TMP/hil0.pbtxt" --out "$TMP/runhil0"
+# More steps than the setpoint topic keeps: the setpoint's check names the first one too many.
+{ printf 'name: "many"\nduration_s: 20\n'; for i in $(seq 0 1024); do echo "steps { t_s: $((i / 100)).$((i % 100 / 10))$((i % 10)) }"; done; } > "$TMP/many.pbtxt"
+expect 2 "^aero run: setpoint: $TMP/many.pbtxt:1027: field 'steps\[1024\]' is one step more than the 1024 the setpoint topic keeps" \
+  aero_run --scenario "$TMP/many.pbtxt" --out "$TMP/runmany"
+# A run whose log cannot fit on the disk of --out is refused before anything starts, naming the
+# scenario's duration (a 256 KiB disk of its own; 6 s at 500 Hz takes at least 1.5 MB).
+if [[ $(id -u) == 0 ]]; then
+  mkdir -p "$TMP/small"
+  expect 2 "^aero run: recorder: .*/short.pbtxt:[0-9]+: field 'duration_s' is 6 s at 500 Hz: its log takes at least 1.5 MB, and $TMP/small has 0.3 MB free" \
+    unshare -m --propagation private bash -c \
+    "mount -t tmpfs -o size=256k tmpfs '$TMP/small' && '$ROOT/tools/lib/launch.sh' --scenario short --out '$TMP/small/run'"
+fi
 printf 'algorithm: "kalman"\nbogus_field: 1\n' > "$TMP/est.pbtxt"
 expect 2 "estimator: $TMP/est.pbtxt:2:.*bogus_field" \
   aero_run --scenario short --estimator "$TMP/est.pbtxt" --out "$TMP/runest"

@@ -4,9 +4,11 @@
 #include <stdexcept>
 
 #include "aero/config/hil.pb.h"
+#include "aero/config/rules.h"
 #include "aero/config/text_proto.h"
 #include "aero/model/rig.h"
 #include "aero/model/types.h"
+#include "hil_library.h"
 
 namespace aero::hil {
 namespace {
@@ -72,7 +74,8 @@ void HilSettings::validate() const {
 
 HilSettings load_hil_config(const std::string& path) {
   config::HilConfig p;
-  config::TextProtoFile file(path, &p);
+  const config::TextProtoFile file(path, &p);
+  config::check_rules(file, p);
   HilSettings s;
   s.source = path;
   s.library = p.library();
@@ -122,6 +125,16 @@ HilSettings load_hil_config(const std::string& path) {
     file.fail(field.substr(0, field.find('/')), msg.substr(msg.find(' ') + 1));
   }
   return s;
+}
+
+void check_hil_library(const HilSettings& settings) {
+  try {
+    const HilLibrary library(settings.library, settings.error_library);
+  } catch (const HilError& e) {
+    config::HilConfig p;
+    const config::TextProtoFile file(settings.source, &p);
+    file.fail("library", e.what());
+  }
 }
 
 }  // namespace aero::hil
