@@ -92,6 +92,10 @@ aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
 # bounds, the search over a controller family's weights.
 aero_layer(tuner SOURCES ${tuner_SRCS} DEPENDS aero_config aero_sim aero_bound aero_util)
 
+# The command-line kit of every program and tool (options, --help, checked numbers) and the one
+# config-directory resolver: no DDS.
+aero_layer(cli SOURCES cli/args.cc cli/config_dir.cc DEPENDS aero_config)
+
 # Foxglove's live protocol and the rig's 3D scene in Foxglove's schemas: pure, JSON by Debian's
 # nlohmann-json (header-only), no socket (services/watch serves them).
 find_package(nlohmann_json 3 REQUIRED)

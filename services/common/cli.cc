@@ -22,6 +22,7 @@
 #include <sstream>
 #include <thread>
 
+#include "aero/cli/config_dir.h"
 #include "aero/config/text_proto.h"
 #include "aero/dds/participant.h"
 #include "aero/secure/security_files.h"
@@ -40,90 +41,16 @@ std::string& config_dir_option() {
 
 Args::Args(int argc, char** argv, std::string program, std::string summary,
            std::vector<Option> options)
-    : program_(std::move(program)), summary_(std::move(summary)), options_(std::move(options)) {
-  options_.push_back({"--secure", "DIR", "",
-                      "DDS-Security: the lab's certificates and permissions (tools/aero secure "
-                      "init; default $AERO_SECURE_DIR, none: unsecured)"});
-  options_.push_back({"--check", "", "",
-                      "load and validate every file this process would use (configs, the lab's "
-                      "security files), then exit: 0 good, 2 bad (file, line, field); no DDS"});
-  options_.push_back({"--config-dir", "DIR", "",
-                      "the configs (plant/, scenarios/, controllers/, ...); default "
-                      "$AERO_CONFIG_DIR, else <prefix>/etc/aero beside this program, else "
-                      "/etc/aero"});
-  for (const auto& o : options_) values_[o.name] = o.value_name.empty() ? "false" : o.default_value;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      std::cout << usage();
-      std::exit(0);
-    }
-    const Option* found = nullptr;
-    for (const auto& o : options_) {
-      if (o.name == arg) found = &o;
-    }
-    if (found == nullptr) {
-      std::cerr << program_ << ": unknown option '" << arg << "'\n\n" << usage();
-      std::exit(2);
-    }
-    if (found->value_name.empty()) {
-      values_[arg] = "true";
-    } else if (i + 1 >= argc) {
-      std::cerr << program_ << ": option " << arg << " needs a value (" << found->value_name
-                << ")\n";
-      std::exit(2);
-    } else {
-      values_[arg] = argv[++i];
-    }
-  }
-  config_dir_option() = values_["--config-dir"];
-}
-
-const std::string& Args::get(const std::string& name) const { return values_.at(name); }
-
-double Args::number(const std::string& name) const {
-  const std::string& v = get(name);
-  char* end = nullptr;
-  const double d = std::strtod(v.c_str(), &end);
-  if (v.empty() || *end != '\0') {
-    std::cerr << program_ << ": option " << name << " must be a number, got '" << v << "'\n";
-    std::exit(2);
-  }
-  return d;
-}
-
-int Args::integer(const std::string& name) const {
-  const double d = number(name);
-  if (d != static_cast<int>(d)) {
-    std::cerr << program_ << ": option " << name << " must be an integer\n";
-    std::exit(2);
-  }
-  return static_cast<int>(d);
-}
-
-std::vector<std::string> Args::list(const std::string& name) const {
-  std::vector<std::string> out;
-  std::stringstream ss(get(name));
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-std::string Args::usage() const {
-  std::ostringstream os;
-  os << "usage: " << program_ << " [options]\n\n" << summary_ << "\n\noptions:\n";
-  for (const auto& o : options_) {
-    std::string left = "  " + o.name + (o.value_name.empty() ? "" : " " + o.value_name);
-    if (left.size() < 28) left.resize(28, ' ');
-    os << left << " " << o.help;
-    if (!o.value_name.empty() && !o.default_value.empty())
-      os << " (default: " << o.default_value << ")";
-    os << "\n";
-  }
-  os << "  --help                       this text\n";
-  return os.str();
+    : cli::Args(std::move(program), std::move(summary), std::move(options)) {
+  add({"--secure", "DIR", "",
+       "DDS-Security: the lab's certificates and permissions (tools/aero secure init; default "
+       "$AERO_SECURE_DIR, none: unsecured)"});
+  add({"--check", "", "",
+       "load and validate every file this process would use (configs, the lab's security "
+       "files), then exit: 0 good, 2 bad (file, line, field); no DDS"});
+  add(cli::config_dir_option());
+  parse(argc, argv);
+  config_dir_option() = get("--config-dir");
 }
 
 Option start_timeout_option() {
@@ -137,12 +64,7 @@ double start_timeout_s(const Args& args) {
     const bool systemd = std::getenv("NOTIFY_SOCKET") != nullptr;
     return systemd || isatty(STDERR_FILENO) == 0 ? 0.0 : 60.0;
   }
-  const double s = args.number("--start-timeout");
-  if (!(s >= 0.0)) {
-    std::cerr << "option --start-timeout must be >= 0 s (0: forever), got " << s << "\n";
-    std::exit(2);
-  }
-  return s;
+  return args.number("--start-timeout", 0.0);
 }
 
 // SIGINT and SIGTERM are blocked in every thread and taken by one thread with sigwait, so
@@ -195,38 +117,8 @@ void log_cpu_usage() {
                u.ru_stime.tv_sec + u.ru_stime.tv_usec * 1e-6);
 }
 
-// The search path (README, "Deploying"): what the process is told first, then what it finds
-// beside itself. No path is compiled in: the build tree's bin/ finds build/etc/aero (a link to
-// deploy/config made by CMake) the same way an installed bin/ finds <prefix>/etc/aero, so an
-// installed program never reads the build tree. A directory it was told and that is not there
-// is an error, never a fall-back to another one.
-static std::string find_config_dir() {
-  namespace fs = std::filesystem;
-  const auto told = [](const std::string& dir, const std::string& by) {
-    if (!fs::is_directory(dir)) {
-      throw config::ConfigError(by + " " + dir + ": no such directory (the configs)");
-    }
-    return dir;
-  };
-  if (!config_dir_option().empty()) return told(config_dir_option(), "--config-dir");
-  const char* env = std::getenv("AERO_CONFIG_DIR");
-  if (env != nullptr && *env != '\0') return told(env, "AERO_CONFIG_DIR");
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  std::vector<fs::path> search;
-  if (!ec) search.push_back(exe.parent_path().parent_path() / "etc" / "aero");
-  search.push_back("/etc/aero");
-  std::string tried;
-  for (const auto& dir : search) {
-    if (fs::is_directory(dir)) return dir.string();
-    tried += (tried.empty() ? "" : ", ") + dir.string();
-  }
-  throw config::ConfigError("no configs: give --config-dir DIR or AERO_CONFIG_DIR (looked in " +
-                            tried + ")");
-}
-
 std::string config_dir() {
-  const std::string dir = find_config_dir();
+  const std::string dir = cli::config_dir(config_dir_option());
   static bool said = false;  // once: which configs a process runs on is worth one line
   if (!said) spdlog::info("configs from {}", dir);
   said = true;
@@ -234,26 +126,15 @@ std::string config_dir() {
 }
 
 std::string resolve_config(const std::string& name_or_path, const std::string& subdir) {
-  if (name_or_path.find('/') != std::string::npos ||
-      name_or_path.find(".pbtxt") != std::string::npos) {
-    return name_or_path;
-  }
-  return config_dir() + "/" + subdir + "/" + name_or_path + ".pbtxt";
+  if (cli::is_config_path(name_or_path)) return name_or_path;
+  return cli::resolve_config(name_or_path, subdir, config_dir());
 }
 
 dds::LoopTiming loop_timing(const Args& args) {
   dds::LoopTiming t;
-  const std::string& mode = args.get("--mode");
-  if (mode != "lockstep" && mode != "realtime") {
-    std::cerr << "unknown --mode '" << mode << "'; valid: lockstep, realtime\n";
-    std::exit(2);
-  }
+  const std::string& mode = args.choice("--mode", {"lockstep", "realtime"});
   t.mode = mode == "lockstep" ? dds::TimingMode::kLockstep : dds::TimingMode::kRealtime;
-  const double period_s = args.number("--period");
-  if (!(period_s >= 1e-4 && period_s <= 0.1)) {
-    std::cerr << "--period " << period_s << " s is outside 0.0001..0.1\n";
-    std::exit(2);
-  }
+  const double period_s = args.number("--period", 1e-4, 0.1);
   t.period_ns = std::llround(period_s * 1e9);
   return t;
 }

@@ -5,42 +5,27 @@
 #include <atomic>
 #include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <functional>
-#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "aero/cli/args.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 
 namespace aero::service {
 
-struct Option {
-  std::string name;        // "--plant"
-  std::string value_name;  // "FILE"; empty for a flag
-  std::string default_value;
-  std::string help;
-};
+using cli::Option;
 
-class Args {
+// A service's options (aero/cli/args.h) and those every service takes after them: --secure DIR
+// (see secure_as), --check and --config-dir. Parses at once: --help exits 0, a refused command
+// line 2.
+class Args : public cli::Args {
  public:
-  // Parses argv; prints usage and exits 0 on --help, 2 on an unknown option or missing value.
-  // Every program also takes --secure DIR (see secure_as).
   Args(int argc, char** argv, std::string program, std::string summary,
        std::vector<Option> options);
-  const std::string& get(const std::string& name) const;
-  bool flag(const std::string& name) const { return get(name) == "true"; }
   // --check: the process stops once its files are loaded and validated, before any DDS.
   bool check_only() const { return flag("--check"); }
-  double number(const std::string& name) const;  // exits 2 naming the option if not a number
-  int integer(const std::string& name) const;
-  std::vector<std::string> list(const std::string& name) const;  // comma-separated
-  std::string usage() const;
-
- private:
-  std::string program_, summary_;
-  std::vector<Option> options_;
-  std::map<std::string, std::string> values_;
 };
 
 // --start-timeout S of a process that waits for the loop's peers (peer_reporter.h). Not given:
@@ -116,12 +101,11 @@ void init_logging(const std::string& process_name, const std::string& level = "i
 // Logs this process's CPU time (getrusage), one line, for the benchmark.
 void log_cpu_usage();
 
-// The configs (deploy/config in the source, <prefix>/etc/aero installed): --config-dir, else
-// $AERO_CONFIG_DIR, else etc/aero beside the program's bin/, else /etc/aero. Throws
-// config::ConfigError naming a directory it was told that is not there, or where it looked.
+// This process's configs: cli::config_dir (aero/cli/config_dir.h) of its --config-dir, said
+// once in the log. Throws config::ConfigError as that does.
 std::string config_dir();
 
-// "NAME" → config_dir()/subdir/NAME.pbtxt; a path with '/' or ".pbtxt" is used as given.
+// "NAME" → config_dir()/subdir/NAME.pbtxt; a path with '/' or ending in ".pbtxt" as given.
 std::string resolve_config(const std::string& name_or_path, const std::string& subdir);
 
 }  // namespace aero::service

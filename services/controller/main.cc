@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
     if (args.check_only()) return 0;
     service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
     controller::ControllerNode node(loaded.id, std::move(controller), service::loop_timing(args));
-    node.inject_nan_from(args.integer("--inject-nan-from"));
+    node.inject_nan_from(args.integer("--inject-nan-from", -1));
     return service::bounded_teardown(node.run());
   });
 }

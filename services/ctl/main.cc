@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "aero/cli/args.h"
 #include "aero/dds/convert.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
@@ -22,21 +23,35 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
-const char* kUsage =
-    "usage: aero_ctl select ID[,NEXT,...] [--only] [--timeout S]\n"
-    "       aero_ctl status [--json] [--timeout S]\n"
-    "       aero_ctl watch [--interval S] [--timeout S]\n"
-    "       (each also [--secure DIR [--identity NAME]])\n\n"
-    "  select ID,NEXT,...  put ID in charge, then NEXT...; the controllers of the current\n"
-    "                      order not named stay behind them as backups (--only: drop them);\n"
-    "                      also the way back from the safe output\n"
-    "  status              who is in charge, the mode, deadline misses and failovers\n"
-    "                      (--json: one JSON object)\n"
-    "  watch               the status, refreshed every --interval S (default 0.5) until the\n"
-    "                      run ends or Ctrl-C\n"
-    "  --secure DIR        DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)\n"
-    "  --identity NAME     the lab identity to act as (default: operator)\n"
-    "Exit: 0 done, 1 refused by the plant or no answer, 2 bad usage.\n";
+const std::vector<cli::Command> kCommands = {
+    {"select", "ID[,NEXT,...]",
+     "put ID in charge, then NEXT...; the controllers of the current order not named stay "
+     "behind them as backups (--only: drop them); also the way back from the safe output"},
+    {"status", "", "who is in charge, the mode, deadline misses and failovers"},
+    {"watch", "", "the status, refreshed every --interval S until the run ends or Ctrl-C"},
+};
+constexpr const char* kExit = "Exit: 0 done, 1 refused by the plant or no answer, 2 bad usage.";
+
+// The options of one subcommand, parsed from argv[2...].
+cli::Args command_args(const cli::Command& command, int argc, char** argv) {
+  std::vector<cli::Option> options = {
+      {"--timeout", "S", "5", "give up after S s without the plant's answer"},
+      {"--secure", "DIR", "", "DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)"},
+      {"--identity", "NAME", "operator", "the lab identity to act as"},
+  };
+  std::vector<cli::Positional> positionals;
+  if (command.name == "select") {
+    options.push_back({"--only", "", "", "drop the controllers of the current order not named"});
+    positionals.push_back({"ID[,NEXT,...]", "the order, first in charge (1 to 8 ids)"});
+  } else if (command.name == "status") {
+    options.push_back({"--json", "", "", "one JSON object"});
+  } else {
+    options.push_back({"--interval", "S", "0.5", "refresh every S s"});
+  }
+  cli::Args args("aero_ctl " + command.name, command.summary, options, positionals, kExit);
+  args.parse(argc, argv, 2);
+  return args;
+}
 
 void print_status(const msg::Status& s) {
   std::string order;
@@ -158,16 +173,6 @@ int watch_status(dds::Reader<dds::StatusTopic>& reader, double interval_s, doubl
   }
 }
 
-std::vector<std::string> split(const std::string& ids) {
-  std::vector<std::string> out;
-  std::stringstream ss(ids);
-  std::string id;
-  while (std::getline(ss, id, ',')) {
-    if (!id.empty()) out.push_back(id);
-  }
-  return out;
-}
-
 int select_order(dds::Participant& participant, dds::Reader<dds::StatusTopic>& status,
                  std::vector<std::string> order, bool only, double timeout_s) {
   msg::Status s;
@@ -217,56 +222,27 @@ int select_order(dds::Participant& participant, dds::Reader<dds::StatusTopic>& s
 }  // namespace aero
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
-    std::cout << aero::kUsage;
-    return argc < 2 ? 2 : 0;
-  }
-  const std::string verb = argv[1];
-  double timeout_s = 5.0, interval_s = 0.5;
-  bool only = false, json = false;
-  std::string ids, secure_dir, identity = "operator";
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--timeout" && i + 1 < argc) {
-      timeout_s = std::atof(argv[++i]);
-    } else if (a == "--secure" && i + 1 < argc) {
-      secure_dir = argv[++i];
-    } else if (a == "--identity" && i + 1 < argc) {
-      identity = argv[++i];
-    } else if (a == "--only" && verb == "select") {
-      only = true;
-    } else if (a == "--json" && verb == "status") {
-      json = true;
-    } else if (a == "--interval" && verb == "watch" && i + 1 < argc) {
-      interval_s = std::atof(argv[++i]);
-    } else if (verb == "select" && ids.empty()) {
-      ids = a;
-    } else {
-      std::cerr << "aero_ctl: unexpected '" << a << "'\n" << aero::kUsage;
-      return 2;
-    }
-  }
-  if (verb != "select" && verb != "status" && verb != "watch") {
-    std::cerr << aero::kUsage;
-    return 2;
-  }
-  const auto order = aero::split(ids);
-  if (verb == "select" && (order.empty() || order.size() > 8)) {
-    std::cerr << "aero_ctl: select needs 1 to 8 controller ids\n";
-    return 2;
-  }
-  if (!(timeout_s > 0.0) || !(interval_s >= 0.05)) {
-    std::cerr << "aero_ctl: --timeout must be > 0 s and --interval at least 0.05 s\n";
-    return 2;
+  const auto& command = aero::cli::command(argc, argv, "aero_ctl", aero::kCommands, aero::kExit);
+  const std::string& name = command.name;
+  const aero::cli::Args args = aero::command_args(command, argc, argv);
+  const double timeout_s = args.number("--timeout", 1e-3, 86400.0);
+  const bool select = name == "select", watch = name == "watch";
+  const double interval_s = watch ? args.number("--interval", 0.05, 3600.0) : 0.0;
+  const bool only = select && args.flag("--only");
+  const bool json = name == "status" && args.flag("--json");
+  std::vector<std::string> order;
+  if (select) {
+    order = aero::cli::split_list(args.positional("ID[,NEXT,...]"));
+    if (order.empty() || order.size() > 8) args.fail("select needs 1 to 8 controller ids");
   }
   aero::service::StopSignal::instance();
   aero::service::init_logging("ctl", "warn");
   return aero::service::run_main([&] {
-    aero::service::secure_as(secure_dir, identity);
+    aero::service::secure_as(args.get("--secure"), args.get("--identity"));
     aero::dds::Participant participant("aero_ctl", aero::dds::Transport::kUdpOnly);
     aero::dds::Reader<aero::dds::StatusTopic> status(participant);
-    if (verb == "select") return aero::select_order(participant, status, order, only, timeout_s);
-    if (verb == "watch") return aero::watch_status(status, interval_s, timeout_s);
+    if (select) return aero::select_order(participant, status, order, only, timeout_s);
+    if (watch) return aero::watch_status(status, interval_s, timeout_s);
     aero::msg::Status s;
     if (!aero::latest_status(status, timeout_s, &s)) {
       std::cerr << "aero_ctl: no plant answered within " << timeout_s

@@ -70,16 +70,13 @@ int main(int argc, char** argv) {
     cfg.timing.period_ns = scenario.period_ns();
     cfg.steps = scenario.steps();
     cfg.selects = scenario.selects;
-    cfg.deadline_periods = static_cast<std::uint64_t>(std::max(1, args.integer("--deadline")));
+    cfg.deadline_periods = static_cast<std::uint64_t>(args.integer("--deadline", 1, 1000000));
     if (const std::string e = plant::read_realtime_options(args, cfg); !e.empty()) {
       return (std::cerr << "aero_plant: " << e << "\n", 2);
     }
-    const int window = args.integer("--recorder-window");
-    if (window < 0 || window > aero::dds::kRecorderWindow) {
-      std::cerr << "aero_plant: --recorder-window must be within [0, " << aero::dds::kRecorderWindow
-                << "] (the writers' history holds no more)\n";
-      return 2;
-    }
+    // No more than the writers' history holds.
+    const auto window =
+        static_cast<int>(args.integer("--recorder-window", 0, aero::dds::kRecorderWindow));
     cfg.recorder_window = static_cast<std::uint64_t>(window);
     cfg.latency_out = args.get("--latency-out");
     cfg.controllers = args.list("--controllers");
@@ -115,8 +112,7 @@ int main(int argc, char** argv) {
     } else if (backend_name == "sim") {
       try {
         backend = std::make_unique<plant::SimBackend>(
-            plant.model, make_sensor_model(args.get("--sensors"), service::config_dir()),
-            period_s);
+            plant.model, make_sensor_model(args.get("--sensors"), service::config_dir()), period_s);
       } catch (const std::invalid_argument& e) {
         // A part the model has but cannot fly at this rate (a delay past its line) is the
         // model file's error: refused before anything runs.

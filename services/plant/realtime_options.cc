@@ -10,13 +10,9 @@ std::string read_realtime_options(const service::Args& args, PlantNodeConfig& cf
   const std::string why = loop::hold_limit_error(cfg.hold_limit_s, cfg.timing.period_ns * 1e-9);
   if (!why.empty()) return "--hold-limit: " + why;
   cfg.auto_return = !args.flag("--no-auto-return");
-  const int periods = args.integer("--auto-return-periods");
   // Two answers in a row is what makes a hand-over bumpless (arbiter.h); more is the margin.
-  if (periods < static_cast<int>(loop::Arbiter::kWarmPeriods) || periods > 100000) {
-    return "--auto-return-periods must be within [" + std::to_string(loop::Arbiter::kWarmPeriods) +
-           ", 100000]";
-  }
-  cfg.auto_return_periods = static_cast<std::uint64_t>(periods);
+  cfg.auto_return_periods = static_cast<std::uint64_t>(
+      args.integer("--auto-return-periods", loop::Arbiter::kWarmPeriods, 100000));
   return {};
 }
 

@@ -13,6 +13,7 @@
 #include <set>
 #include <thread>
 
+#include "aero/cli/args.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
@@ -25,21 +26,15 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
-const char* kUsage =
-    "usage: aero_topic list [--wait S]\n"
-    "       aero_topic echo NAME [--count N] [--timeout S]\n"
-    "       aero_topic hz NAME [--window N] [--seconds S] [--timeout S]\n"
-    "       (each also [--secure DIR [--identity NAME]])\n\n"
-    "  list   every topic with a writer on the domain, its type and who writes it\n"
-    "         (discovery is given --wait S, default 2)\n"
-    "  echo   every sample of NAME as one line, until --count N samples (default: until\n"
-    "         Ctrl-C)\n"
-    "  hz     the rate NAME arrives at, over the last --window N samples (default 500),\n"
-    "         once a second, for --seconds S (default: until Ctrl-C)\n"
-    "  --timeout S   give up when nothing has come for S s (default 5)\n"
+const std::vector<cli::Command> kCommands = {
+    {"list", "", "every topic with a writer on the domain, its type and who writes it"},
+    {"echo", "NAME", "every sample of NAME as one line"},
+    {"hz", "NAME", "the rate NAME arrives at, once a second"},
+};
+constexpr const char* kNames =
     "NAME: aero/sensors, aero/state, aero/command, aero/applied, aero/setpoint, aero/status,\n"
     "aero/peers, aero/select (the aero/ may be left out).\n"
-    "Exit: 0 done, 1 nothing came, 2 bad usage.\n";
+    "Exit: 0 done, 1 nothing came, 2 bad usage.";
 
 struct Options {
   std::string verb, name, secure_dir, identity = "operator";
@@ -175,7 +170,7 @@ int on_topic(const std::string& name, dds::Participant& p, const Options& o) {
     return true;
   });
   if (known) return rc;
-  std::cerr << "aero_topic: unknown topic '" << name << "'\n" << kUsage;
+  std::cerr << "aero_topic: unknown topic '" << name << "'\n" << kNames << "\n";
   return 2;
 }
 template <class Topic>
@@ -191,50 +186,45 @@ bool known_topic(const std::string& name) {
   return dds::any_topic([&](auto topic) { return name == decltype(topic)::kName; });
 }
 
-// Parses argv; exits 2 with the usage on anything it does not know.
+// The options of the command in argv[1], from argv[2...]; exits 2 naming what it refuses.
 Options parse(int argc, char** argv) {
+  const cli::Command& command = cli::command(argc, argv, "aero_topic", kCommands, kNames);
   Options o;
-  const auto bad = [](const std::string& what) {
-    std::cerr << "aero_topic: " << what << "\n" << kUsage;
-    std::exit(2);
+  o.verb = command.name;
+  std::vector<cli::Option> options = {
+      {"--secure", "DIR", "", "DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)"},
+      {"--identity", "NAME", "operator", "the lab identity to act as"},
   };
-  if (argc < 2) bad("a verb is needed");
-  o.verb = argv[1];
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> double {
-      if (i + 1 >= argc) bad(a + " needs a value");
-      char* end = nullptr;
-      const double v = std::strtod(argv[++i], &end);
-      if (*end != '\0' || !(v >= 0)) bad(a + " must be a number >= 0, got '" + argv[i] + "'");
-      return v;
-    };
-    if (a == "--wait" && o.verb == "list")
-      o.wait_s = value();
-    else if (a == "--timeout")
-      o.timeout_s = value();
-    else if (a == "--count" && o.verb == "echo")
-      o.count = static_cast<long>(value());
-    else if (a == "--window" && o.verb == "hz")
-      o.window = std::max<std::size_t>(2, value());
-    else if (a == "--seconds" && o.verb == "hz")
-      o.seconds = value();
-    else if (a == "--secure" && i + 1 < argc)
-      o.secure_dir = argv[++i];
-    else if (a == "--identity" && i + 1 < argc)
-      o.identity = argv[++i];
-    else if (o.name.empty() && o.verb != "list" && a.rfind("--", 0) != 0)
-      o.name = a;
-    else
-      bad("unexpected '" + a + "'");
+  std::vector<cli::Positional> positionals;
+  if (o.verb == "list") {
+    options.push_back({"--wait", "S", "2", "the time given to discovery"});
+  } else {
+    positionals.push_back({"NAME", "the topic"});
+    options.push_back({"--timeout", "S", "5", "give up when nothing has come for S s"});
   }
-  if (o.verb != "list" && o.verb != "echo" && o.verb != "hz") bad("unknown verb '" + o.verb + "'");
-  if (o.verb != "list") {
-    if (o.name.empty()) bad(o.verb + " needs a topic NAME");
-    if (o.name.rfind("aero/", 0) != 0) o.name = "aero/" + o.name;
-    if (!known_topic(o.name)) bad("unknown topic '" + o.name + "'");
+  if (o.verb == "echo") {
+    options.push_back({"--count", "N", "0", "stop after N samples (0: until Ctrl-C)"});
+  } else if (o.verb == "hz") {
+    options.push_back({"--window", "N", "500", "the rate over the last N samples"});
+    options.push_back({"--seconds", "S", "0", "stop after S s (0: until Ctrl-C)"});
   }
-  if (!(o.timeout_s > 0)) bad("--timeout must be > 0");
+  cli::Args args("aero_topic " + o.verb, command.summary, options, positionals, kNames);
+  args.parse(argc, argv, 2);
+  o.secure_dir = args.get("--secure");
+  o.identity = args.get("--identity");
+  if (o.verb == "list") {
+    o.wait_s = args.number("--wait", 0.0, 3600.0);
+    return o;
+  }
+  o.timeout_s = args.number("--timeout", 1e-3, 86400.0);
+  if (o.verb == "echo") o.count = static_cast<long>(args.integer("--count", 0));
+  if (o.verb == "hz") {
+    o.window = static_cast<std::size_t>(args.integer("--window", 2, 1000000));
+    o.seconds = args.number("--seconds", 0.0);
+  }
+  o.name = args.positional("NAME");
+  if (o.name.rfind("aero/", 0) != 0) o.name = "aero/" + o.name;
+  if (!known_topic(o.name)) args.fail("unknown topic '" + o.name + "'\n" + kNames);
   return o;
 }
 
@@ -242,10 +232,6 @@ Options parse(int argc, char** argv) {
 }  // namespace aero
 
 int main(int argc, char** argv) {
-  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
-    std::cout << aero::kUsage;
-    return 0;
-  }
   const aero::Options o = aero::parse(argc, argv);
   aero::service::StopSignal::instance();
   aero::service::init_logging("topic", "warn");

@@ -181,21 +181,15 @@ int main(int argc, char** argv) {
     // The ports first, in the namespace we were started in (the operator's browser is there);
     // then DDS, and every thread, in the run's. 127.0.0.1 unless told: the page is the lab's,
     // not the network's.
-    for (const char* option : {"--port", "--foxglove-port"}) {
-      if (args.integer(option) < 0 || args.integer(option) > 65535) {
-        spdlog::error("{} {} is not a TCP port", option, args.integer(option));
-        return 2;
-      }
-    }
-    const auto port_of = [&](const char* option) {
-      return static_cast<std::uint16_t>(args.integer(option));
-    };
+    const auto port = static_cast<std::uint16_t>(args.integer("--port", 0, 65535));
+    const auto foxglove_port =
+        static_cast<std::uint16_t>(args.integer("--foxglove-port", 0, 65535));
     const std::string address = args.get("--listen");
     if (!is_ip_address(address)) {
       spdlog::error("--listen {} is not an IPv4 or IPv6 address", address);
       return 2;
     }
-    watch::WebServer server(address, port_of("--port"), web, vendor);
+    watch::WebServer server(address, port, web, vendor);
     std::unique_ptr<watch::FoxgloveServer> foxglove;
     if (args.flag("--foxglove")) {
       watch::FoxgloveServer::Options options;
@@ -206,8 +200,7 @@ int main(int argc, char** argv) {
                           {"mode", args.get("--mode")},
                           {"period_s", args.get("--period")},
                           {"operator", cfg.operator_mode ? "true" : "false"}};
-      foxglove =
-          std::make_unique<watch::FoxgloveServer>(address, port_of("--foxglove-port"), options);
+      foxglove = std::make_unique<watch::FoxgloveServer>(address, foxglove_port, options);
     }
     if (address != "127.0.0.1") {
       spdlog::warn("listening on {}: whoever reaches it sees the run{}", address,

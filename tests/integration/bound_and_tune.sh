@@ -50,6 +50,8 @@ expect_2 "an existing --out" "exists" "$TMP/lqr.pbtxt" --cases linear:short --ou
 expect_2 "the tuning itself as --out" "never written over" "$TMP/lqr.pbtxt" --cases linear:short --out "$TMP/lqr.pbtxt" --overwrite
 cmp -s "$TMP/lqr.pbtxt" "$AERO_CONFIG_DIR/controllers/lqr.pbtxt" || fail "the tuning was written over"
 expect_2 "an unknown objective" "max-ratio or sum" lqr --objective best
+expect_2 "a count not an integer" "option --evaluations must be an integer in \[1, 1000000\], got '1.5'" lqr --evaluations 1.5
+expect_2 "a seed out of range" "option --seed must be an integer >= 0, got '-3'" lqr --seed -3
 expect_2 "an unknown case" "linear_test9" lqr --cases linear_test9
 expect_2 "a family it does not tune" "not 'self_tuning'" lqr_self_tuning
 

@@ -3,7 +3,7 @@
 # that is not ours (aero_rogue, from the IDL types and Fast DDS alone) with or without a
 # certificate. One at a time (RESOURCE_LOCK), each its own DDS domain.
 add_executable(aero_rogue aero_rogue.cc)
-target_link_libraries(aero_rogue PRIVATE aero_msgs)
+target_link_libraries(aero_rogue PRIVATE aero_msgs aero_cli)
 set_target_properties(aero_rogue PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 set(AERO_SECURE_TESTS secure_init secure_refusals secure_run secure_attacks)

@@ -1,28 +1,10 @@
 // aero_rogue: a DDS participant that is not ours, for the security tests (tests/security/).
 // Built from idl/aero.idl's types and Fast DDS alone: none of the project's participant code,
 // QoS or checks, so it does what a third party on the domain could do. With a certificate (any
-// files it is given, forged ones included) or without one, it can:
-//   --listen           read every topic and count what it gets
-//   --command ID       publish commands claiming controller ID, answering every period it
-//                      sees (sensors or state), or every 2 ms from k = 0 when it sees none;
-//                      --partition P its DDS partition (default aero.controller.ID),
-//                      --k K a fixed period instead (--k 4611686018427387904 = 2^62),
-//                      --volts V the pitch voltage (the yaw gets -V)
-//   --select ORDER     publish one select (comma-separated; "" : an empty order) and wait for
-//                      the plant's answer to it
-//   --finished         publish a status saying the run finished
-// Its files: --lab DIR --as NAME (that identity's, as tools/aero secure lays them out) or each
-// on its own (--identity-ca, --cert, --key, --permissions-ca, --governance, --permissions;
-// --crl a revocation list, none unless given),
-// and prints one JSON object at the end: what it could create, how many peers each endpoint
-// matched (the most at any time), what it read and wrote, the answers it got. It stops after
-// --seconds S (default 600) or on SIGINT/SIGTERM.
-//   --expect-matches N  the readers its command writer should reach (the plant and the
-//                      recorder: 2). An attacker that has not reached them --rejoin-after S
-//                      (default 4) after joining leaves and joins again, as a new participant,
-//                      at most 4 times: Fast DDS 2.9.1 sometimes leaves a handshake stuck for
-//                      good (docs/DESIGN.md, "Started a moment apart"), and a persistent
-//                      attacker would try again. The report says how often ("rejoined").
+// files it is given, forged ones included) or without one, it can listen, command, select or
+// say the run finished (--help), and prints one JSON object at the end: what it could create,
+// how many peers each endpoint matched (the most at any time), what it read and wrote, the
+// answers it got.
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -53,11 +35,13 @@
 #include <thread>
 #include <vector>
 
+#include "aero/cli/args.h"
 #include "aero/msg/aeroPubSubTypes.h"
 
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 using Clock = std::chrono::steady_clock;
+namespace cli = aero::cli;
 
 namespace {
 
@@ -80,68 +64,70 @@ struct Options {
   double rejoin_after_s = 4.0;
 };
 
-[[noreturn]] void usage_error(const std::string& what) {
-  std::cerr << "aero_rogue: " << what << "\n";
-  std::exit(2);
-}
-
 Options parse(int argc, char** argv) {
+  const cli::Args args(
+      argc, argv, "aero_rogue",
+      "A DDS participant that is not ours, for the security tests: with a certificate (any files "
+      "it is given, forged ones included) or without one. It stops after --seconds S or on "
+      "SIGINT/SIGTERM, and prints one JSON object.",
+      {
+          {"--listen", "", "", "read every topic and count what it gets"},
+          {"--command", "ID", "",
+           "publish commands claiming controller ID, answering every period it sees (sensors or "
+           "state), or every 2 ms from k = 0 when it sees none"},
+          {"--partition", "P", "", "the commands' DDS partition (default aero.controller.ID)"},
+          {"--k", "K", "", "a fixed period instead (--k 4611686018427387904 = 2^62)"},
+          {"--volts", "V", "24", "the pitch voltage (the yaw gets -V)"},
+          {"--select", "ORDER", "",
+           "publish one select (comma-separated; \"\": an empty order) and wait for the plant's "
+           "answer to it"},
+          {"--finished", "", "", "publish a status saying the run finished"},
+          {"--lab", "DIR", "", "the files of identity --as NAME in DIR (tools/aero secure)"},
+          {"--as", "NAME", "", "the identity of --lab"},
+          {"--identity-ca", "FILE", "", "or each file on its own: the identity CA"},
+          {"--cert", "FILE", "", "the certificate"},
+          {"--key", "FILE", "", "its private key"},
+          {"--permissions-ca", "FILE", "", "the permissions CA"},
+          {"--governance", "FILE", "", "the signed governance"},
+          {"--permissions", "FILE", "", "the signed permissions"},
+          {"--crl", "FILE", "", "a revocation list (none unless given)"},
+          {"--no-shm", "", "", "UDP only"},
+          {"--announce-ms", "MS", "500", "participant announcements, as ours"},
+          {"--expect-matches", "N", "0",
+           "the readers its command writer should reach (the plant and the recorder: 2); one that "
+           "has not reached them --rejoin-after S after joining leaves and joins again as a new "
+           "participant, at most 4 times (Fast DDS 2.9.1 sometimes leaves a handshake stuck for "
+           "good: docs/DESIGN.md, \"Started a moment apart\"); the report says how often "
+           "(\"rejoined\"). 0: it never rejoins"},
+          {"--rejoin-after", "S", "4", "see --expect-matches"},
+          {"--seconds", "S", "600", "stop after S s"},
+      });
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage_error(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--lab")
-      o.lab = value();
-    else if (a == "--as")
-      o.as = value();
-    else if (a == "--identity-ca")
-      o.identity_ca = value();
-    else if (a == "--cert")
-      o.cert = value();
-    else if (a == "--key")
-      o.key = value();
-    else if (a == "--permissions-ca")
-      o.permissions_ca = value();
-    else if (a == "--governance")
-      o.governance = value();
-    else if (a == "--permissions")
-      o.permissions = value();
-    else if (a == "--crl")
-      o.crl = value();
-    else if (a == "--no-shm")
-      o.no_shm = true;
-    else if (a == "--announce-ms")
-      o.announce_ms = static_cast<std::uint32_t>(std::atoi(value().c_str()));
-    else if (a == "--expect-matches")
-      o.expect_matches = std::atoi(value().c_str());
-    else if (a == "--rejoin-after")
-      o.rejoin_after_s = std::atof(value().c_str());
-    else if (a == "--seconds")
-      o.seconds = std::atof(value().c_str());
-    else if (a == "--listen")
-      o.listen = true;
-    else if (a == "--finished")
-      o.finished = true;
-    else if (a == "--command")
-      o.command_id = value();
-    else if (a == "--partition")
-      o.partition = value();
-    else if (a == "--k") {
-      o.fixed_k = true;
-      o.k = std::strtoull(value().c_str(), nullptr, 10);
-    } else if (a == "--volts")
-      o.volts = std::atof(value().c_str());
-    else if (a == "--select") {
-      o.has_select = true;
-      o.select = value();
-    } else
-      usage_error("unknown option '" + a + "'");
-  }
+  o.lab = args.get("--lab");
+  o.as = args.get("--as");
+  o.identity_ca = args.get("--identity-ca");
+  o.cert = args.get("--cert");
+  o.key = args.get("--key");
+  o.permissions_ca = args.get("--permissions-ca");
+  o.governance = args.get("--governance");
+  o.permissions = args.get("--permissions");
+  o.crl = args.get("--crl");
+  o.no_shm = args.flag("--no-shm");
+  o.announce_ms = static_cast<std::uint32_t>(args.integer("--announce-ms", 1, 3600000));
+  o.expect_matches = static_cast<int>(args.integer("--expect-matches", 0, 100));
+  o.rejoin_after_s = args.number("--rejoin-after", 0.0, 3600.0);
+  o.seconds = args.number("--seconds", 0.0, 86400.0);
+  o.listen = args.flag("--listen");
+  o.finished = args.flag("--finished");
+  o.command_id = args.get("--command");
+  o.partition = args.get("--partition");
+  o.fixed_k = args.given("--k");
+  if (o.fixed_k) o.k = static_cast<unsigned long long>(args.integer("--k", 0));
+  o.volts = args.number("--volts");  // any finite voltage: an attacker is not held to the rig
+  o.has_select = args.given("--select");
+  o.select = args.get("--select");
   if (!o.lab.empty()) {
-    if (o.as.empty()) usage_error("--lab needs --as NAME");
+    if (o.as.empty()) args.fail("--lab needs --as NAME");
     const std::string id = o.lab + "/identities/" + o.as + "/";
     if (o.identity_ca.empty()) o.identity_ca = o.lab + "/ca/identity_ca.pem";
     if (o.permissions_ca.empty()) o.permissions_ca = o.lab + "/ca/permissions_ca.pem";

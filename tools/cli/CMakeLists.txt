@@ -1,12 +1,16 @@
 # Offline command-line tools behind `tools/aero <command>`: each tools/cli/aero_<command>.cc
 # becomes build/tools/cli/aero_<command> (target tool_<command>), which tools/aero runs.
 file(GLOB CLI_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aero_*.cc)
+# No config path is compiled in (aero/cli/config_dir.h): a tool finds etc/aero beside its
+# folder, this link to deploy/config, as a service finds build/etc/aero beside build/bin.
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/tools/etc)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/deploy/config ${PROJECT_BINARY_DIR}/tools/etc/aero SYMBOLIC)
 foreach(src ${CLI_SRCS})
   get_filename_component(name ${src} NAME_WE)
   string(REPLACE "aero_" "tool_" target ${name})
   add_executable(${target} ${src})
   set_target_properties(${target} PROPERTIES OUTPUT_NAME ${name})
-  target_link_libraries(${target} PRIVATE aero_config)
+  target_link_libraries(${target} PRIVATE aero_cli aero_config)
   target_compile_definitions(${target} PRIVATE AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
   add_dependencies(programs ${target})
 endforeach()

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "aero/cli/args.h"
+#include "aero/cli/config_dir.h"
 #include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
@@ -21,34 +23,6 @@
 using namespace aero;
 
 namespace {
-
-const char* kUsage =
-    "usage: aero_simulate [--scenario NAME] [--plant NAME] [--controller NAME]\n"
-    "                     [--sensors NAME] [--estimator NAME] [--json]\n"
-    "                     [--design-model FILE] [--trace-csv FILE]\n\n"
-    "Runs plant, sensors, estimator and controller in one process, in the order of the\n"
-    "lockstep DDS run, and prints the performance index (Eq. 159).\n\n"
-    "  --scenario NAME    deploy/config/scenarios/NAME.pbtxt or a path (default test1)\n"
-    "  --plant NAME       deploy/config/plant/NAME.pbtxt or a path (default nonlinear)\n"
-    "  --controller NAME  deploy/config/controllers/NAME.pbtxt or a path (default cascade)\n"
-    "  --sensors NAME     deploy/config/sensors/NAME.pbtxt (default ideal)\n"
-    "  --estimator NAME   deploy/config/estimators/NAME.pbtxt (default passthrough)\n"
-    "  --json             print {\"pi\":...,\"steps\":...} with 17 significant digits\n"
-    "  --design-model FILE  design an lqr or mpc controller on this plant file instead of\n"
-    "                     the one its tuning names (a linear model as it is, a nonlinear one,\n"
-    "                     aero_sysid's DIR/model.pbtxt too, by its linear design); the rest\n"
-    "                     of the tuning is kept\n"
-    "  --trace-csv FILE   write the run as t,v0,v1,pitch,yaw,pitch_rate,yaw_rate, the CSV\n"
-    "                     aero_sysid reads: per period the voltages applied over it, the\n"
-    "                     encoder angles the sensor model gave at its start and the\n"
-    "                     estimator's rates (what `tools/aero export` writes for a DDS run)\n";
-
-std::string resolve(const std::string& dir, const std::string& name, const std::string& sub) {
-  if (name.find('/') != std::string::npos || name.find(".pbtxt") != std::string::npos) {
-    return name;
-  }
-  return dir + "/" + sub + "/" + name + ".pbtxt";
-}
 
 // Keeps what the sensors gave each period: the trace holds the true state and the estimate,
 // but identification must see the encoder angles as measured (quantised, offset).
@@ -88,49 +62,39 @@ void write_trace_csv(const std::string& path, const ClosedLoopResult& r,
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scenario = "test1", plant = "nonlinear", controller = "cascade";
-  std::string sensors_name = "ideal", estimator_name = "passthrough";
-  std::string design_model, trace_csv;
-  bool json = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::cerr << "aero_simulate: " << a << " needs a value\n";
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--scenario") {
-      scenario = value();
-    } else if (a == "--plant") {
-      plant = value();
-    } else if (a == "--controller") {
-      controller = value();
-    } else if (a == "--sensors") {
-      sensors_name = value();
-    } else if (a == "--estimator") {
-      estimator_name = value();
-    } else if (a == "--design-model") {
-      design_model = value();
-    } else if (a == "--trace-csv") {
-      trace_csv = value();
-    } else if (a == "--json") {
-      json = true;
-    } else {
-      std::cerr << "aero_simulate: unknown option '" << a << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  const char* env = std::getenv("AERO_CONFIG_DIR");
-  const std::string dir = env && *env ? env : AERO_CONFIG_DIR;
+  const cli::Args args(
+      argc, argv, "aero_simulate",
+      "Runs plant, sensors, estimator and controller in one process, in the order of the lockstep "
+      "DDS run, and prints the performance index (Eq. 159). Each NAME is one of the configs' "
+      "(--config-dir) or a path.",
+      {
+          {"--scenario", "NAME", "test1", "scenarios/NAME.pbtxt"},
+          {"--plant", "NAME", "nonlinear", "plant/NAME.pbtxt"},
+          {"--controller", "NAME", "cascade", "controllers/NAME.pbtxt"},
+          {"--sensors", "NAME", "ideal", "sensors/NAME.pbtxt"},
+          {"--estimator", "NAME", "passthrough", "estimators/NAME.pbtxt"},
+          {"--json", "", "", "print {\"pi\":...,\"steps\":...} with 17 significant digits"},
+          {"--design-model", "FILE", "",
+           "design an lqr or mpc controller on this plant file instead of the one its tuning "
+           "names (a linear model as it is, a nonlinear one, aero_sysid's DIR/model.pbtxt too, by "
+           "its linear design); the rest of the tuning is kept"},
+          {"--trace-csv", "FILE", "",
+           "write the run as t,v0,v1,pitch,yaw,pitch_rate,yaw_rate, the CSV aero_sysid reads: per "
+           "period the voltages applied over it, the encoder angles the sensor model gave at its "
+           "start and the estimator's rates (what `tools/aero export` writes for a DDS run)"},
+          cli::config_dir_option(),
+      });
+  const std::string& controller = args.get("--controller");
+  const std::string& design_model = args.get("--design-model");
+  const std::string& trace_csv = args.get("--trace-csv");
   try {
-    const Scenario s = config::load_scenario(resolve(dir, scenario, "scenarios"));
-    const auto p = config::load_plant(resolve(dir, plant, "plant"));
-    const LoadedController loaded = load_controller_config(resolve(dir, controller, "controllers"));
+    const std::string dir = cli::config_dir(args.get("--config-dir"));
+    const auto resolve = [&](const std::string& name, const std::string& sub) {
+      return cli::resolve_config(name, sub, dir);
+    };
+    const Scenario s = config::load_scenario(resolve(args.get("--scenario"), "scenarios"));
+    const auto p = config::load_plant(resolve(args.get("--plant"), "plant"));
+    const LoadedController loaded = load_controller_config(resolve(controller, "controllers"));
     if (!design_model.empty() && loaded.algorithm != "lqr" && loaded.algorithm != "mpc" &&
         loaded.algorithm != "self_tuning") {
       throw config::ConfigError("--design-model applies to lqr and mpc; " + loaded.path +
@@ -138,15 +102,15 @@ int main(int argc, char** argv) {
     }
     const std::unique_ptr<Controller> c = make_controller(loaded, dir, design_model);
     PlantSimulator sim(p.model, s.period_s);
-    auto sensors = make_sensor_model(sensors_name, dir);
+    auto sensors = make_sensor_model(args.get("--sensors"), dir);
     RecordingSensors recording(*sensors);
-    auto estimator = make_estimator(estimator_name, dir);
+    auto estimator = make_estimator(args.get("--estimator"), dir);
     ClosedLoopOptions options;
     options.keep_trace = !trace_csv.empty();
     SensorModel& measured = trace_csv.empty() ? *sensors : static_cast<SensorModel&>(recording);
     const ClosedLoopResult r = run_closed_loop(s, sim, measured, *estimator, *c, options);
     if (!trace_csv.empty()) write_trace_csv(trace_csv, r, recording.readings());
-    if (json) {
+    if (args.flag("--json")) {
       std::printf(
           "{\"scenario\":\"%s\",\"plant\":\"%s\",\"controller\":\"%s\",\"pi\":%.17g,"
           "\"steps\":%llu,\"max_abs_pitch_deg\":%.6g}\n",

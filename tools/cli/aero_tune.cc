@@ -13,6 +13,8 @@
 #include <thread>
 #include <vector>
 
+#include "aero/cli/args.h"
+#include "aero/cli/config_dir.h"
 #include "aero/config/text_proto.h"
 #include "aero/tuner/bound_cache.h"
 #include "aero/tuner/tune.h"
@@ -21,63 +23,6 @@ using namespace aero;
 using namespace aero::tuner;
 
 namespace {
-
-const char* kUsage =
-    "usage: aero_tune CONTROLLER [--plant P[,P2...] --scenarios S1,S2,...] [--cases C1,...]\n"
-    "                 [--objective max-ratio|sum] [--evaluations N] [--seed N] [--jobs N]\n"
-    "                 [--out FILE] [--overwrite] [--report table|none] [--anchor A,B,...]\n"
-    "                 [--sensors S] [--estimator E] [--cache DIR|none] [--json]\n"
-    "                 [--config-dir D]\n\n"
-    "Tunes CONTROLLER's weights (a cascade, lqr, mpc or mrac tuning in D/controllers or a\n"
-    "file: LQR Q, R and the observer; the MPC's weights, Laguerre parameters, horizon and\n"
-    "observer; the cascade's gains; MRAC's gains, reference models and adaptation gains) by\n"
-    "CMA-ES on the cases, for the lowest worst ratio of its index to each case's bound\n"
-    "(tools/aero bound, anchored on the best of --anchor there). Every candidate passes the\n"
-    "design's own checks first (LQR: 6 dB gain margin; MPC: stable unconstrained loop and\n"
-    "observer; its constraints are never tuned). Writes the tuning beside CONTROLLER as\n"
-    "NAME_tuned.pbtxt and reports both on every case, also those it was not tuned on.\n\n"
-    "  --plant P --scenarios S  the cases: every plant (a name in D/plant or a file, e.g. an\n"
-    "                 identified model.pbtxt) with every scenario\n"
-    "  --cases C,...  or the table's names (linear_test1, nonlinear_test2, ...,\n"
-    "                 identified_test1 with --plant FILE) or PLANT:SCENARIO; default: the\n"
-    "                 table's six\n"
-    "  --objective    max-ratio (default): the worst PI/bound; sum: Σ PI/bound\n"
-    "  --evaluations  candidates tried, the thesis tuning included (default 300)\n"
-    "  --seed N       the search's seed (default 1): the same seed, the same result\n"
-    "  --jobs N       runs at once (default: the cores)\n"
-    "  --out FILE     default: CONTROLLER's folder/NAME_tuned.pbtxt; an existing file is\n"
-    "                 refused without --overwrite, CONTROLLER's own file always\n"
-    "  --report       table (default): also report on the table's cases; none\n"
-    "  --anchor LIST  the bounds' anchors (default cascade,lqr,mpc,mrac)\n"
-    "  --sensors S, --estimator E  what the controller sees (default aero, kalman: the table's)\n"
-    "  --cache DIR    bounds kept by what they depend on (default $AERO_CACHE_DIR or\n"
-    "                 ~/.cache/aero, /bounds); none: compute every one\n"
-    "  --json         the report as one JSON object on stdout\n"
-    "Exit status: 0 written, 2 bad arguments or an existing --out, 1 failure.\n";
-
-[[noreturn]] void bad(const std::string& what) {
-  std::cerr << "aero_tune: " << what << "\n";
-  std::exit(2);
-}
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-long parse_count(const std::string& option, const std::string& v, long min) {
-  char* end = nullptr;
-  const long n = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || n < min) {
-    bad(option + " needs an integer >= " + std::to_string(min) + ", not '" + v + "'");
-  }
-  return n;
-}
 
 std::string num(double v, int digits = 4) {
   if (!std::isfinite(v)) return "n/a";
@@ -100,71 +45,67 @@ std::string bound_mark(const TuneCase& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string controller, plants, scenarios, cases_arg, out_file, report = "table";
-  std::string config_dir = AERO_CONFIG_DIR, anchor_list = "cascade,lqr,mpc,mrac";
-  std::string cache = default_bound_cache();
-  bool overwrite = false, json = false;
+  const std::string cores = std::to_string(std::max(1u, std::thread::hardware_concurrency()));
+  const cli::Args args(
+      argc, argv, "aero_tune",
+      "Tunes CONTROLLER's weights (a cascade, lqr, mpc or mrac tuning in the configs' "
+      "controllers/ or a file: LQR Q, R and the observer; the MPC's weights, Laguerre "
+      "parameters, horizon and observer; the cascade's gains; MRAC's gains, reference models and "
+      "adaptation gains) by CMA-ES on the cases, for the lowest worst ratio of its index to each "
+      "case's bound (tools/aero bound, anchored on the best of --anchor there). Every candidate "
+      "passes the design's own checks first (LQR: 6 dB gain margin; MPC: stable unconstrained "
+      "loop and observer; its constraints are never tuned). Writes the tuning beside CONTROLLER "
+      "as NAME_tuned.pbtxt and reports both on every case, also those it was not tuned on.",
+      {
+          {"--plant", "P[,P2...]", "",
+           "with --scenarios, the cases: every plant (a name in the configs' plant/ or a file, "
+           "e.g. an identified model.pbtxt) with every scenario"},
+          {"--scenarios", "S1,S2,...", "", "see --plant"},
+          {"--cases", "C1,...", "",
+           "or the table's names (linear_test1, nonlinear_test2, ..., identified_test1 with "
+           "--plant FILE) or PLANT:SCENARIO; default: the table's six"},
+          {"--objective", "max-ratio|sum", "max-ratio",
+           "max-ratio: the worst PI/bound; sum: the sum of PI/bound"},
+          {"--evaluations", "N", "300", "candidates tried, the thesis tuning included"},
+          {"--seed", "N", "1", "the search's seed: the same seed, the same result"},
+          {"--jobs", "N", cores, "runs at once (default: the cores)"},
+          {"--out", "FILE", "",
+           "default: CONTROLLER's folder/NAME_tuned.pbtxt; an existing file is refused without "
+           "--overwrite, CONTROLLER's own file always"},
+          {"--overwrite", "", "", "replace an existing --out"},
+          {"--report", "table|none", "table", "table: also report on the table's cases"},
+          {"--anchor", "LIST", "cascade,lqr,mpc,mrac", "the bounds' anchors"},
+          {"--sensors", "S", "aero", "what the controller sees (the table's)"},
+          {"--estimator", "E", "kalman", "what the controller sees (the table's)"},
+          {"--cache", "DIR|none", "",
+           "bounds kept by what they depend on (default $AERO_CACHE_DIR or ~/.cache/aero, "
+           "/bounds); none: compute every one"},
+          {"--json", "", "", "the report as one JSON object on stdout"},
+          cli::config_dir_option(),
+      },
+      {{"CONTROLLER", "the tuning to start from: a name in the configs' controllers/ or a file"}},
+      "Exit status: 0 written, 2 bad arguments or an existing --out, 1 failure.");
+  const std::string& controller = args.positional("CONTROLLER");
+  const std::string& plants = args.get("--plant");
+  const std::string& scenarios = args.get("--scenarios");
+  const std::string& cases_arg = args.get("--cases");
+  const std::string& report = args.choice("--report", {"table", "none"});
+  std::string out_file = args.get("--out");
+  std::string cache = args.given("--cache") ? args.get("--cache") : default_bound_cache();
+  if (cache == "none") cache.clear();
+  const bool overwrite = args.flag("--overwrite"), json = args.flag("--json");
   TuneOptions o;
-  o.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) bad(a + " needs a value\n" + kUsage);
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--plant") {
-      plants = value();
-    } else if (a == "--scenarios") {
-      scenarios = value();
-    } else if (a == "--cases") {
-      cases_arg = value();
-    } else if (a == "--objective") {
-      const std::string v = value();
-      if (v == "max-ratio") {
-        o.objective = Objective::kMaxRatio;
-      } else if (v == "sum") {
-        o.objective = Objective::kSumRatio;
-      } else {
-        bad("--objective is max-ratio or sum, not '" + v + "'");
-      }
-    } else if (a == "--evaluations") {
-      o.search.evaluations = static_cast<int>(parse_count(a, value(), 1));
-    } else if (a == "--seed") {
-      o.search.seed = static_cast<std::uint64_t>(parse_count(a, value(), 0));
-    } else if (a == "--jobs") {
-      o.jobs = static_cast<int>(parse_count(a, value(), 1));
-    } else if (a == "--out") {
-      out_file = value();
-    } else if (a == "--overwrite") {
-      overwrite = true;
-    } else if (a == "--report") {
-      report = value();
-      if (report != "table" && report != "none") bad("--report is table or none");
-    } else if (a == "--anchor") {
-      anchor_list = value();
-    } else if (a == "--sensors") {
-      o.setup.sensors = value();
-    } else if (a == "--estimator") {
-      o.setup.estimator = value();
-    } else if (a == "--cache") {
-      cache = value();
-      if (cache == "none") cache.clear();
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--config-dir") {
-      config_dir = value();
-    } else if (!a.empty() && a[0] != '-' && controller.empty()) {
-      controller = a;
-    } else {
-      bad("unknown argument '" + a + "'\n" + kUsage);
-    }
-  }
-  if (controller.empty()) bad(std::string("which controller? \n") + kUsage);
-  if (plants.empty() != scenarios.empty()) bad("--plant and --scenarios go together");
-  if (!plants.empty() && !cases_arg.empty()) bad("--cases or --plant with --scenarios, not both");
+  o.objective = args.choice("--objective", {"max-ratio", "sum"}) == "sum" ? Objective::kSumRatio
+                                                                          : Objective::kMaxRatio;
+  o.search.evaluations = static_cast<int>(args.integer("--evaluations", 1, 1000000));
+  o.search.seed = static_cast<std::uint64_t>(args.integer("--seed", 0));
+  o.jobs = static_cast<int>(args.integer("--jobs", 1, 4096));
+  o.setup.sensors = args.get("--sensors");
+  o.setup.estimator = args.get("--estimator");
+  if (plants.empty() != scenarios.empty()) args.fail("--plant and --scenarios go together");
+  if (!plants.empty() && !cases_arg.empty())
+    args.fail("--cases or --plant with --scenarios, not both");
+  const std::string config_dir = cli::config_dir(args);
   o.setup.config_dir = config_dir;
 
   // Everything that can be refused is, before any run.
@@ -175,13 +116,13 @@ int main(int argc, char** argv) {
     start = load_controller_config(config_path(config_dir, "controllers", controller));
     parameter_space(start.proto);
     if (!plants.empty()) {
-      tuned_specs = case_product(config_dir, split(plants), split(scenarios));
+      tuned_specs = case_product(config_dir, args.list("--plant"), args.list("--scenarios"));
     } else if (!cases_arg.empty()) {
-      tuned_specs = cases_by_name(config_dir, split(cases_arg));
+      tuned_specs = cases_by_name(config_dir, args.list("--cases"));
     } else {
       tuned_specs = table_cases(config_dir);
     }
-    if (tuned_specs.empty()) bad("no case to tune on");
+    if (tuned_specs.empty()) args.fail("no case to tune on");
     report_specs = tuned_specs;
     if (report == "table") {
       for (const CaseSpec& t : table_cases(config_dir)) {
@@ -192,14 +133,14 @@ int main(int argc, char** argv) {
         if (!have) report_specs.push_back(t);
       }
     }
-    for (const std::string& n : split(anchor_list)) {
+    for (const std::string& n : args.list("--anchor")) {
       anchors.push_back(load_controller_config(config_path(config_dir, "controllers", n)));
     }
-    if (anchors.empty()) bad("--anchor needs at least one controller");
+    if (anchors.empty()) args.fail("--anchor needs at least one controller");
   } catch (const std::invalid_argument& e) {
-    bad(e.what());
+    args.fail(e.what());
   } catch (const config::ConfigError& e) {
-    bad(e.what());
+    args.fail(e.what());
   }
   const std::filesystem::path input = std::filesystem::absolute(start.path);
   if (out_file.empty()) {
@@ -207,13 +148,13 @@ int main(int argc, char** argv) {
   }
   std::error_code ec;
   if (std::filesystem::equivalent(out_file, input, ec)) {
-    bad("--out " + out_file + " is the tuning being tuned: it is never written over");
+    args.fail("--out " + out_file + " is the tuning being tuned: it is never written over");
   }
   if (std::filesystem::exists(out_file) && !overwrite) {
-    bad(out_file + " exists: --overwrite to replace it, or --out another file");
+    args.fail(out_file + " exists: --overwrite to replace it, or --out another file");
   }
   const std::string tuned_id = start.id + "_tuned";
-  if (tuned_id.size() > 31) bad("the tuned id '" + tuned_id + "' is over 31 characters");
+  if (tuned_id.size() > 31) args.fail("the tuned id '" + tuned_id + "' is over 31 characters");
 
   const auto t0 = std::chrono::steady_clock::now();
   const auto elapsed = [&]() {
