@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "aero/bound/performance_bound.h"
+#include "aero/cli/args.h"
+#include "aero/cli/config_dir.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/tuner/cases.h"
@@ -22,56 +24,6 @@ using namespace aero;
 
 namespace {
 
-const char* kUsage =
-    "usage: aero_bound --plant NAME|FILE --scenario NAME [--json] [--anchor A,B,...|none]\n"
-    "                  [--hold-ms T] [--tail-s T] [--seed-plant NAME|none] [--limit-v V]\n"
-    "                  [--sensors S] [--estimator E] [--jobs N] [--config-dir D]\n\n"
-    "The lowest performance index (Eq. 159) a controller without preview of set-point\n"
-    "changes could reach: per set-point segment, from where the best controller of the case\n"
-    "stood at the change, the optimum under the voltage limits, first guessed with that\n"
-    "controller's own voltages (sequential QP with an interior-point LQ solver;\n"
-    "docs/CONTROLLERS.md, 'The bound'). It is below that controller's index by construction.\n\n"
-    "  --plant NAME|FILE  deploy/config/plant/NAME.pbtxt (e.g. linear, nonlinear,\n"
-    "                     linear_damaged, nonlinear_damaged: Test 2) or a plant file (an\n"
-    "                     identified model.pbtxt, with its motor lag and input delay too)\n"
-    "  --scenario NAME    deploy/config/scenarios/NAME.pbtxt (e.g. test1, test1_edited)\n"
-    "  --anchor LIST      the controllers run first (in-process, as tools/aero table runs\n"
-    "                     them); the bound starts each segment where the best of them stood\n"
-    "                     (default: cascade,lqr,mpc,mrac and each NAME_tuned there is);\n"
-    "                     'none': segment after segment from the bound's own optimum (a\n"
-    "                     plant with an input delay needs an anchor)\n"
-    "  --json             one JSON object on stdout; progress stays on stderr\n"
-    "  --hold-ms T        the input is held T ms (a multiple of the scenario's period;\n"
-    "                     default: the period itself, 2 ms)\n"
-    "  --tail-s T         optimise T s past each segment end with the same set-point (scored\n"
-    "                     only inside the segment): the controller does not know when the\n"
-    "                     set-point changes either (default 0: it is allowed to know)\n"
-    "  --seed-plant NAME  also first guess each segment with the bound on this plant from the\n"
-    "                     same state and keep the better (default with an anchor: none;\n"
-    "                     without: for nonlinear*, the linear* twin)\n"
-    "  --limit-v V        voltage limit on each motor (default 24)\n"
-    "  --sensors S, --estimator E  what the anchors see (default aero, kalman: the table's)\n"
-    "  --max-iterations N SQP iterations per segment (default 300)\n"
-    "  --jobs N           segments optimised at once (default: the cores; same result)\n"
-    "  --config-dir D     default: the source tree's deploy/config\n"
-    "Exit status: 0 done (also when a segment did not converge: see 'converged' and 'gap'),\n"
-    "2 bad arguments, 1 failure.\n";
-
-[[noreturn]] void bad(const std::string& what) {
-  std::cerr << "aero_bound: " << what << "\n";
-  std::exit(2);
-}
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
 std::string num(double v, int digits = 6) {
   if (!std::isfinite(v)) return "null";
   char buf[40];
@@ -79,72 +31,65 @@ std::string num(double v, int digits = 6) {
   return buf;
 }
 
-double parse_number(const std::string& option, const std::string& v) {
-  char* end = nullptr;
-  const double d = std::strtod(v.c_str(), &end);
-  if (v.empty() || *end != '\0' || !std::isfinite(d) || d < 0.0) {
-    std::cerr << "aero_bound: " << option << " needs a non-negative number, not '" << v << "'\n";
-    std::exit(2);
-  }
-  return d;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string plant_name, scenario_name, seed_name = "auto", config_dir = AERO_CONFIG_DIR;
-  std::string anchor_list = "default";
+  const cli::Args args(
+      argc, argv, "aero_bound",
+      "The lowest performance index (Eq. 159) a controller without preview of set-point changes "
+      "could reach: per set-point segment, from where the best controller of the case stood at "
+      "the change, the optimum under the voltage limits, first guessed with that controller's own "
+      "voltages (sequential QP with an interior-point LQ solver; docs/CONTROLLERS.md, 'The "
+      "bound'). It is below that controller's index by construction.",
+      {
+          {"--plant", "NAME|FILE", "",
+           "the configs' plant/NAME.pbtxt (e.g. linear, nonlinear, linear_damaged, "
+           "nonlinear_damaged: Test 2) or a plant file (an identified model.pbtxt, with its motor "
+           "lag and input delay too); required"},
+          {"--scenario", "NAME", "",
+           "the configs' scenarios/NAME.pbtxt (e.g. test1, test1_edited); required"},
+          {"--anchor", "LIST|none", "",
+           "the controllers run first (in-process, as tools/aero table runs them); the bound "
+           "starts each segment where the best of them stood (default: cascade,lqr,mpc,mrac and "
+           "each NAME_tuned there is); 'none': segment after segment from the bound's own optimum "
+           "(a plant with an input delay needs an anchor)"},
+          {"--json", "", "", "one JSON object on stdout; progress stays on stderr"},
+          {"--hold-ms", "T", "",
+           "the input is held T ms (a multiple of the scenario's period; default: the period "
+           "itself, 2 ms)"},
+          {"--tail-s", "T", "0",
+           "optimise T s past each segment end with the same set-point (scored only inside the "
+           "segment): the controller does not know when the set-point changes either (0: it is "
+           "allowed to know)"},
+          {"--seed-plant", "NAME|none", "",
+           "also first guess each segment with the bound on this plant from the same state and "
+           "keep the better (default with an anchor: none; without: for nonlinear*, the linear* "
+           "twin)"},
+          {"--limit-v", "V", "24", "voltage limit on each motor"},
+          {"--sensors", "S", "aero", "what the anchors see (the table's)"},
+          {"--estimator", "E", "kalman", "what the anchors see (the table's)"},
+          {"--max-iterations", "N", "300", "SQP iterations per segment"},
+          {"--jobs", "N", std::to_string(std::max(1u, std::thread::hardware_concurrency())),
+           "segments optimised at once (default: the cores; same result)"},
+          cli::config_dir_option(),
+      },
+      {},
+      "Exit status: 0 done (also when a segment did not converge: see 'converged' and 'gap'), 2 "
+      "bad arguments, 1 failure.");
+  const std::string& plant_name = args.get("--plant");
+  const std::string& scenario_name = args.get("--scenario");
+  if (plant_name.empty() || scenario_name.empty()) args.fail("--plant and --scenario are required");
+  const std::string anchor_list = args.given("--anchor") ? args.get("--anchor") : "default";
+  std::string seed_name = args.given("--seed-plant") ? args.get("--seed-plant") : "auto";
+  const double hold_ms = args.given("--hold-ms") ? args.number("--hold-ms", 0.0) : NAN;
+  const double tail_s = args.number("--tail-s", 0.0);
+  const double limit_v = args.number("--limit-v", 1e-3, 24.0);
+  const auto iterations = static_cast<int>(args.integer("--max-iterations", 1, 1000000));
+  const auto jobs = static_cast<int>(args.integer("--jobs", 1, 4096));
   tuner::RunSetup setup;
-  bool json = false;
-  double hold_ms = NAN, tail_s = 0.0, limit_v = 24.0, iterations = 300;
-  double jobs = std::max(1u, std::thread::hardware_concurrency());
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) bad(a + " needs a value\n" + kUsage);
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--plant") {
-      plant_name = value();
-    } else if (a == "--scenario") {
-      scenario_name = value();
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--hold-ms") {
-      hold_ms = parse_number(a, value());
-    } else if (a == "--tail-s") {
-      tail_s = parse_number(a, value());
-    } else if (a == "--limit-v") {
-      limit_v = parse_number(a, value());
-    } else if (a == "--seed-plant") {
-      seed_name = value();
-    } else if (a == "--anchor") {
-      anchor_list = value();
-    } else if (a == "--sensors") {
-      setup.sensors = value();
-    } else if (a == "--estimator") {
-      setup.estimator = value();
-    } else if (a == "--max-iterations") {
-      iterations = parse_number(a, value());
-    } else if (a == "--jobs") {
-      jobs = parse_number(a, value());
-    } else if (a == "--config-dir") {
-      config_dir = value();
-    } else {
-      bad("unknown argument '" + a + "'\n" + kUsage);
-    }
-  }
-  if (plant_name.empty() || scenario_name.empty()) {
-    bad(std::string("--plant and --scenario are required\n") + kUsage);
-  }
-  if (!(limit_v > 0.0)) bad("--limit-v must be positive");
-  if (iterations < 1 || jobs < 1 || iterations != std::floor(iterations) ||
-      jobs != std::floor(jobs)) {
-    bad("--max-iterations and --jobs must be positive integers");
-  }
+  setup.sensors = args.get("--sensors");
+  setup.estimator = args.get("--estimator");
+  const std::string config_dir = cli::config_dir(args);
   setup.config_dir = config_dir;
   std::string plant_file, scenario_file;
   std::vector<std::string> anchors;
@@ -160,12 +105,12 @@ int main(int argc, char** argv) {
         }
       }
     } else if (anchor_list != "none") {
-      anchors = split(anchor_list);
-      if (anchors.empty()) bad("--anchor needs controller names or 'none'");
+      anchors = cli::split_list(anchor_list);
+      if (anchors.empty()) args.fail("--anchor needs controller names or 'none'");
     }
     for (const std::string& n : anchors) tuner::config_path(config_dir, "controllers", n);
   } catch (const std::invalid_argument& e) {
-    bad(e.what());
+    args.fail(e.what());
   }
   if (seed_name == "auto") {
     // Without an anchor a nonlinear plant's segments start from the bound of its linear twin;
@@ -187,7 +132,7 @@ int main(int argc, char** argv) {
   try {
     if (seed_name != "none") seed_file = tuner::config_path(config_dir, "plant", seed_name);
   } catch (const std::invalid_argument& e) {
-    bad(std::string("--seed-plant: ") + e.what());
+    args.fail(std::string("--seed-plant: ") + e.what());
   }
   try {
     const tuner::LoadedCase cs =
@@ -195,21 +140,22 @@ int main(int argc, char** argv) {
     const Scenario& scenario = cs.scenario;
     BoundOptions options;
     options.voltage_limit_v = limit_v;
-    options.max_sqp_iterations = static_cast<int>(iterations);
-    options.jobs = static_cast<int>(jobs);
+    options.max_sqp_iterations = iterations;
+    options.jobs = jobs;
     const double period_ms = scenario.period_s * 1e3;
     if (std::isfinite(hold_ms)) {
       const double ratio = hold_ms / period_ms;
       if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-9) {
-        bad("--hold-ms must be a positive multiple of the period (" + num(period_ms) + " ms)");
+        args.fail("--hold-ms must be a positive multiple of the period (" + num(period_ms) +
+                  " ms)");
       }
       options.hold_periods = static_cast<int>(std::round(ratio));
     }
     if (cs.plant.model->has_delay() && options.hold_periods != 1) {
-      bad(plant_file + " has an input delay: --hold-ms takes only the period there");
+      args.fail(plant_file + " has an input delay: --hold-ms takes only the period there");
     }
     if (cs.plant.model->has_delay() && anchors.empty()) {
-      bad(plant_file + " has an input delay: the bound needs an anchor (not --anchor none)");
+      args.fail(plant_file + " has an input delay: the bound needs an anchor (not --anchor none)");
     }
     options.tail_periods = static_cast<int>(std::round(tail_s / scenario.period_s));
     BoundSeed seed;
@@ -242,7 +188,7 @@ int main(int argc, char** argv) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const bool exact = tuner::bound_is_exact(cs.plant.params);
-    if (json) {
+    if (args.flag("--json")) {
       std::cout << "{\"plant\": \"" << plant_name << "\", \"scenario\": \"" << scenario_name
                 << "\", \"period_s\": " << num(scenario.period_s)
                 << ", \"hold_s\": " << num(options.hold_periods * scenario.period_s)
