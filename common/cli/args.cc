@@ -84,6 +84,7 @@ Args::Args(int argc, char** argv, std::string program, std::string summary,
 void Args::parse(int argc, char** argv, int first) {
   std::vector<std::string> loose;
   bool options_end = false;
+  arguments_.assign(argv + std::min(first, argc), argv + argc);
   for (int i = first; i < argc; ++i) {
     const std::string arg = argv[i];
     if (options_end || arg.size() < 2 || arg[0] != '-') {
@@ -253,6 +254,12 @@ const std::string& Args::positional(const std::string& name) const {
 }
 
 std::vector<std::string> Args::rest() const { return rest_; }
+
+std::string Args::arguments() const {
+  std::string out;
+  for (const std::string& a : arguments_) out += (out.empty() ? "" : " ") + a;
+  return out;
+}
 
 const Command& command(int argc, char** argv, const std::string& program,
                        const std::vector<Command>& commands, const std::string& epilog) {

@@ -66,6 +66,10 @@ class Args {
   const std::string& positional(const std::string& name) const;  // "" when not given
   std::vector<std::string> rest() const;                         // what the `many` positional took
 
+  // The arguments parse() was given, joined by spaces (for the record a tool writes of how it
+  // was run).
+  std::string arguments() const;
+
   std::string usage() const;
   const std::string& program() const { return program_; }
   // "PROGRAM: what" on stderr, exit 2: a refusal of the command line the kit cannot see alone
@@ -84,6 +88,7 @@ class Args {
   std::map<std::string, std::vector<std::string>> given_;
   std::map<std::string, std::string> positional_values_;
   std::vector<std::string> rest_;
+  std::vector<std::string> arguments_;
 };
 
 // A program of subcommands (aero_ctl select ...): each parses its own options with an Args of

@@ -11,7 +11,6 @@ foreach(src ${CLI_SRCS})
   add_executable(${target} ${src})
   set_target_properties(${target} PROPERTIES OUTPUT_NAME ${name})
   target_link_libraries(${target} PRIVATE aero_cli aero_config)
-  target_compile_definitions(${target} PRIVATE AERO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
   add_dependencies(programs ${target})
 endforeach()
 # What each tool uses beyond the configuration.

@@ -1,9 +1,8 @@
-// aero_bench_core: in-process benchmarks of the core for `tools/aero bench` (issues 3, 4, 6):
-//   aero_bench_core --out FILE.json [--config-dir D] [--no-sysid] [--sysid-duration S]
-// Measures, on one nonlinear Test 1 run per controller, the compute time of step() (steady
-// clock around each call: p50, p99, max), the MPC's QP iterations per MPC sample, the
-// estimators' update() time on the AERO sensor stream, and the whole system identification
-// (CSV read, identification, report) of a generated closed-loop log.
+// aero_bench_core: in-process benchmarks of the core for `tools/aero bench`. Measures, on one
+// nonlinear Test 1 run per controller, the compute time of step() (steady clock around each call:
+// p50, p99, max), the MPC's QP iterations per MPC sample, the estimators' update() time on the AERO
+// sensor stream, and the whole system identification (CSV read, identification, report) of a
+// generated closed-loop log.
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -19,6 +18,8 @@
 #include <thread>
 #include <vector>
 
+#include "aero/cli/args.h"
+#include "aero/cli/config_dir.h"
 #include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
@@ -27,9 +28,9 @@
 #include "aero/control/mpc.h"
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"
+#include "aero/model/parts.h"
 #include "aero/sim/closed_loop.h"
 #include "aero/studies/evaluation.h"
-#include "aero/model/parts.h"
 #include "aero/sysid/experiment.h"
 #include "aero/sysid/identify.h"
 #include "aero/sysid/report.h"
@@ -39,25 +40,6 @@ namespace {
 
 using namespace aero;
 using Clock = std::chrono::steady_clock;
-
-const char* kUsage =
-    "usage: aero_bench_core --out FILE.json [--config-dir D] [--no-sysid] [--sysid-duration S]\n"
-    "In-process benchmarks of the core, written as JSON (units in the key names):\n"
-    "  controller_step_us   step() of cascade, lqr, mpc, mrac over nonlinear Test 1\n"
-    "                       (p50/p99/max over all 40000 periods of one run)\n"
-    "  controller_step_us_linear_test2  lqr, mpc and their self-tuning versions on linear\n"
-    "                       Test 2, where the self-tuning ones re-design and promote\n"
-    "  mpc_sample_step_us   the MPC's step() in the periods it solves its QP\n"
-    "  mpc_qp_iterations    active-set iterations per MPC sample\n"
-    "  estimator_update_us  update() of passthrough and kalman on 'aero' sensor readings\n"
-    "  sysid                the whole identification of a generated closed-loop log\n"
-    "                       (default 120 s at 500 Hz; declared linear): CSV read + identify +\n"
-    "                       report, wall and CPU time\n"
-    "  sysid_open_loop      the same of a 120 s open-loop record (declared nonlinear; target:\n"
-    "                       < 10 s of CPU)\n"
-    "  machine              nproc and load average at the start (the machine is shared)\n"
-    "  clock_overhead_us    two back-to-back steady_clock reads: included in every timing\n"
-    "  --no-sysid           leave the sysid measurement out (a few seconds)\n";
 
 struct Stats {
   double p50 = NAN, p99 = NAN, max = NAN, mean = NAN;
@@ -154,44 +136,33 @@ std::string load_average() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out, config_dir = AERO_CONFIG_DIR;
-  bool sysid_on = true;
-  double sysid_duration_s = 120.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::cerr << "aero_bench_core: " << a << " needs a value\n" << kUsage;
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--out") {
-      out = value();
-    } else if (a == "--config-dir") {
-      config_dir = value();
-    } else if (a == "--no-sysid") {
-      sysid_on = false;
-    } else if (a == "--sysid-duration") {
-      const std::string v = value();
-      char* end = nullptr;
-      sysid_duration_s = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || !(sysid_duration_s >= 10.0)) {
-        std::cerr << "aero_bench_core: --sysid-duration must be a number >= 10 (s)\n";
-        return 2;
-      }
-    } else {
-      std::cerr << "aero_bench_core: unknown argument '" << a << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  if (out.empty()) {
-    std::cerr << "aero_bench_core: --out FILE.json is required\n" << kUsage;
-    return 2;
-  }
+  const cli::Args args(
+      argc, argv, "aero_bench_core",
+      "In-process benchmarks of the core, written as JSON (units in the key names):\n"
+      "  controller_step_us   step() of cascade, lqr, mpc, mrac over nonlinear Test 1 (p50/p99/max "
+      "over all 40000 periods of one run)\n"
+      "  controller_step_us_linear_test2  lqr, mpc and their self-tuning versions on linear Test "
+      "2, where the self-tuning ones re-design and promote\n"
+      "  mpc_sample_step_us   the MPC's step() in the periods it solves its QP\n"
+      "  mpc_qp_iterations    active-set iterations per MPC sample\n"
+      "  estimator_update_us  update() of passthrough and kalman on 'aero' sensor readings\n"
+      "  sysid                the whole identification of a generated closed-loop log (--sysid-"
+      "duration at 500 Hz; declared linear): CSV read + identify + report, wall and CPU time\n"
+      "  sysid_open_loop      the same of a 120 s open-loop record (declared nonlinear; target: < "
+      "10 s of CPU)\n"
+      "  machine              nproc and load average at the start (the machine is shared)\n"
+      "  clock_overhead_us    two back-to-back steady_clock reads: included in every timing",
+      {
+          {"--out", "FILE.json", "", "where the JSON goes; required"},
+          {"--no-sysid", "", "", "leave the sysid measurement out (a few seconds)"},
+          {"--sysid-duration", "S", "120", "the generated closed-loop log's length"},
+          cli::config_dir_option(),
+      });
+  const std::string& out = args.get("--out");
+  if (out.empty()) args.fail("--out FILE.json is required");
+  const bool sysid_on = !args.flag("--no-sysid");
+  const double sysid_duration_s = args.number("--sysid-duration", 10.0, 3600.0);
+  const std::string config_dir = cli::config_dir(args);
 
   std::ostringstream js;
   try {
@@ -320,11 +291,13 @@ int main(int argc, char** argv) {
                   << " samples (declared: " << declared_name << ") ...\n";
         const auto t0 = Clock::now();
         const double cpu0 = process_cpu_s();
-        const auto declared = config::load_plant(
-            config_dir + (declared_name == "linear" ? "/plant/quanser.pbtxt" : "/plant/nonlinear.pbtxt"));
+        const auto declared =
+            config::load_plant(config_dir + (declared_name == "linear" ? "/plant/quanser.pbtxt"
+                                                                       : "/plant/nonlinear.pbtxt"));
         sysid::SysidOptions so;
         so.leave_one_out = false;
-        const sysid::SysidResult result = sysid::identify(records, declared.params, declared_name, so);
+        const sysid::SysidResult result =
+            sysid::identify(records, declared.params, declared_name, so);
         sysid::ReportOptions report;
         report.plots = false;  // gnuplot's time is not ours
         sysid::write_report(result, records, (dir / name).string(), "bench", report);
@@ -332,8 +305,8 @@ int main(int argc, char** argv) {
         std::cerr << "aero_bench_core: " << name << " " << num(wall_s, 2) << " s wall, "
                   << num(cpu_s, 2) << " s CPU, " << result.parts.size() << " parts added\n";
         js << ",\n  \"" << json_key << "\": {\"log_duration_s\": " << num(exp.duration_s, 1)
-           << ", \"rate_hz\": 500, \"samples\": " << records.front().size()
-           << ", \"declared\": \"" << declared_name << "\", \"search\": \"" << result.search
+           << ", \"rate_hz\": 500, \"samples\": " << records.front().size() << ", \"declared\": \""
+           << declared_name << "\", \"search\": \"" << result.search
            << "\", \"parts_added\": " << result.parts.size() << ", \"analysis_s\": " << num(wall_s)
            << ", \"analysis_cpu_s\": " << num(cpu_s) << ", \"target_cpu_s\": " << num(target_cpu_s)
            << ", \"plots\": false}";
@@ -349,7 +322,8 @@ int main(int argc, char** argv) {
       }
       sysid::OpenLoopConfig oc;
       oc.duration_s = sysid_duration_s;
-      analyse("open_loop", {sysid::open_loop_record(truth, oc)}, "nonlinear", "sysid_open_loop", 10.0);
+      analyse("open_loop", {sysid::open_loop_record(truth, oc)}, "nonlinear", "sysid_open_loop",
+              10.0);
     }
     js << "\n}\n";
   } catch (const std::exception& e) {

@@ -1,12 +1,12 @@
 // aero_design: what a controller's design computed, as JSON, to check against MATLAB/Octave.
-//   aero_design NAME [--plant FILE] [--json] [--config-dir D]
-// NAME is a file in D/controllers (lqr, mpc, mrac, cascade, ...).
 #include <cmath>
 #include <complex>
 #include <iostream>
 #include <sstream>
 #include <string>
 
+#include "aero/cli/args.h"
+#include "aero/cli/config_dir.h"
 #include "aero/config/controller_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/control/cascade.h"
@@ -17,14 +17,6 @@
 namespace {
 
 using namespace aero;
-
-const char* kUsage =
-    "usage: aero_design NAME [--plant FILE] [--json] [--config-dir D]\n"
-    "Builds controller D/controllers/NAME.pbtxt and prints its design as JSON: gains,\n"
-    "observer gains, poles and the matrices used (row-major nested arrays).\n"
-    "  --plant FILE   design LQR or MPC against this plant file instead of the tuning's\n"
-    "                 design model (an identified model.pbtxt of tools/aero sysid: by its\n"
-    "                 linear design, the regression of its accelerations over a box)\n";
 
 std::string num(double v) {
   if (!std::isfinite(v)) return "null";  // JSON has no inf or nan
@@ -138,29 +130,23 @@ std::string mrac_json(const MracController& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string name, config_dir = AERO_CONFIG_DIR, plant;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--json") {
-      // JSON is the only output format.
-    } else if (a == "--config-dir" && i + 1 < argc) {
-      config_dir = argv[++i];
-    } else if (a == "--plant" && i + 1 < argc) {
-      plant = argv[++i];
-    } else if (!a.empty() && a[0] != '-' && name.empty()) {
-      name = a;
-    } else {
-      std::cerr << "aero_design: unexpected argument '" << a << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  if (name.empty()) {
-    std::cerr << "aero_design: NAME is required\n" << kUsage;
-    return 2;
-  }
+  const cli::Args args(
+      argc, argv, "aero_design",
+      "Builds controller NAME of the configs' controllers/ (lqr, mpc, mrac, cascade, ...) and "
+      "prints its design as JSON: gains, observer gains, poles and the matrices used (row-major "
+      "nested arrays).",
+      {
+          {"--plant", "FILE", "",
+           "design LQR or MPC against this plant file instead of the tuning's design model (an "
+           "identified model.pbtxt of tools/aero sysid: by its linear design, the regression of "
+           "its accelerations over a box)"},
+          {"--json", "", "", "JSON, the only output format (taken for the scripts that say it)"},
+          cli::config_dir_option(),
+      },
+      {{"NAME", "the controller"}});
+  const std::string& name = args.positional("NAME");
+  const std::string& plant = args.get("--plant");
+  const std::string config_dir = cli::config_dir(args);
   try {
     const LoadedController loaded =
         load_controller_config(config_dir + "/controllers/" + name + ".pbtxt");

@@ -1,11 +1,13 @@
 // aero_estimate: the state estimator offline, over a recorded CSV (the same code the
-// estimator service runs), and the estimator comparison of issue 4 over Test 1.
+// estimator service runs), and the comparison of the estimators over Test 1.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <string>
 
+#include "aero/cli/args.h"
+#include "aero/cli/config_dir.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/studies/offline.h"
@@ -15,35 +17,6 @@
 using namespace aero;
 
 namespace {
-
-const char* kUsage =
-    "usage: aero_estimate --input FILE.csv --out FILE.csv [--estimator NAME|FILE.pbtxt]\n"
-    "       aero_estimate --evaluate [--scenario NAME] [--plant NAME] [--sensors NAME]\n"
-    "                     [--controller NAME] [--seed N] [--estimators A,B,..]\n"
-    "                     [--reference NAME]\n\n"
-    "Offline: runs a state estimator over a recorded CSV with columns t,v0,v1,pitch,yaw\n"
-    "[s, V, rad] and optionally pitch_rate,yaw_rate [rad/s] (or gyro_x,gyro_y,gyro_z, body\n"
-    "frame); writes t,pitch,yaw,pitch_rate,yaw_rate,quality. Without gyro columns a Kalman\n"
-    "filter runs encoder-only.\n\n"
-    "  --input FILE       recorded CSV\n"
-    "  --out FILE         estimates CSV to write\n"
-    "  --estimator NAME   deploy/config/estimators/NAME.pbtxt or a path (default kalman)\n\n"
-    "Evaluate: closed-loop runs with each estimator (passthrough, kalman,\n"
-    "kalman_encoder_only, finite_difference) against the simulator's truth; prints RMS and max\n"
-    "errors of angles and rates (Markdown), the performance index and the gyro bias error.\n\n"
-    "  --scenario NAME    deploy/config/scenarios/NAME.pbtxt (default test1)\n"
-    "  --plant NAME       deploy/config/plant/NAME.pbtxt (default nonlinear)\n"
-    "  --sensors NAME     deploy/config/sensors/NAME.pbtxt or a path (default aero)\n"
-    "  --controller NAME  deploy/config/controllers/NAME.pbtxt (default cascade)\n"
-    "  --seed N           sensor noise seed (default: the sensor file's)\n"
-    "  --estimators LIST  comma-separated names or files (default: the four above)\n"
-    "  --reference NAME   the Kalman estimator of the list whose run the shadow comparison\n"
-    "                     replays and whose gyro bias is judged (default kalman)\n";
-
-[[noreturn]] void usage_error(const std::string& what) {
-  std::cerr << "aero_estimate: " << what << "\n\n" << kUsage;
-  std::exit(2);
-}
 
 void print_errors_table(const char* title, const EstimatorStudy& s, bool shadow) {
   std::printf("\n%s\n\n", title);
@@ -118,62 +91,54 @@ int offline(const std::string& input, const std::string& out, const std::string&
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string input, out, estimator = "kalman";
-  bool eval = false;
+  const cli::Args args(
+      argc, argv, "aero_estimate",
+      "aero_estimate --input FILE.csv --out FILE.csv [--estimator NAME|FILE.pbtxt]\n"
+      "aero_estimate --evaluate [--scenario NAME] [--plant NAME] [--sensors NAME] [--controller "
+      "NAME] [--seed N] [--estimators A,B,..] [--reference NAME]\n\n"
+      "Offline: runs a state estimator over a recorded CSV with columns t,v0,v1,pitch,yaw [s, V, "
+      "rad] and optionally pitch_rate,yaw_rate [rad/s] (or gyro_x,gyro_y,gyro_z, body frame); "
+      "writes t,pitch,yaw,pitch_rate,yaw_rate,quality. Without gyro columns a Kalman filter runs "
+      "encoder-only.\n\n"
+      "Evaluate: closed-loop runs with each estimator (passthrough, kalman, kalman_encoder_only, "
+      "finite_difference) against the simulator's truth; prints RMS and max errors of angles and "
+      "rates (Markdown), the performance index and the gyro bias error.",
+      {
+          {"--input", "FILE", "", "offline: the recorded CSV"},
+          {"--out", "FILE", "", "offline: the estimates CSV to write"},
+          {"--estimator", "NAME", "kalman",
+           "offline: the configs' estimators/NAME.pbtxt or a path"},
+          {"--evaluate", "", "", "the closed-loop comparison instead"},
+          {"--scenario", "NAME", "test1", "evaluate: the configs' scenarios/NAME.pbtxt"},
+          {"--plant", "NAME", "nonlinear", "evaluate: the configs' plant/NAME.pbtxt"},
+          {"--sensors", "NAME", "aero", "evaluate: the configs' sensors/NAME.pbtxt or a path"},
+          {"--controller", "NAME", "cascade", "evaluate: the configs' controllers/NAME.pbtxt"},
+          {"--seed", "N", "", "evaluate: sensor noise seed (default: the sensor file's)"},
+          {"--estimators", "LIST", "",
+           "evaluate: comma-separated names or files (default: the four above)"},
+          {"--reference", "NAME", "kalman",
+           "evaluate: the Kalman estimator of the list whose run the shadow comparison replays and "
+           "whose gyro bias is judged"},
+          cli::config_dir_option(),
+      });
+  const bool eval = args.flag("--evaluate");
+  const std::string& input = args.get("--input");
+  const std::string& out = args.get("--out");
+  if (!eval && (input.empty() || out.empty())) args.fail("--input and --out are required");
   EstimatorStudySpec spec;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage_error(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--input") {
-      input = value();
-    } else if (a == "--out") {
-      out = value();
-    } else if (a == "--estimator") {
-      estimator = value();
-    } else if (a == "--evaluate") {
-      eval = true;
-    } else if (a == "--scenario") {
-      spec.scenario = "scenarios/" + value() + ".pbtxt";
-    } else if (a == "--plant") {
-      spec.plant = "plant/" + value() + ".pbtxt";
-    } else if (a == "--sensors") {
-      spec.sensors = value();
-    } else if (a == "--controller") {
-      spec.controller = "controllers/" + value() + ".pbtxt";
-    } else if (a == "--estimators") {
-      spec.estimators.clear();
-      std::string list = value(), item;
-      for (std::size_t p = 0; p <= list.size(); ++p) {
-        if (p == list.size() || list[p] == ',') {
-          if (!item.empty()) spec.estimators.push_back(item);
-          item.clear();
-        } else {
-          item += list[p];
-        }
-      }
-      if (spec.estimators.empty()) usage_error("--estimators needs at least one name");
-    } else if (a == "--reference") {
-      spec.reference = value();
-    } else if (a == "--seed") {
-      const std::string v = value();
-      char* end = nullptr;
-      const unsigned long long seed = std::strtoull(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0') usage_error("--seed needs a non-negative integer");
-      spec.seed = seed;
-    } else {
-      usage_error("unknown option '" + a + "'");
-    }
+  spec.scenario = "scenarios/" + args.get("--scenario") + ".pbtxt";
+  spec.plant = "plant/" + args.get("--plant") + ".pbtxt";
+  spec.sensors = args.get("--sensors");
+  spec.controller = "controllers/" + args.get("--controller") + ".pbtxt";
+  if (args.given("--estimators")) {
+    spec.estimators = args.list("--estimators");
+    if (spec.estimators.empty()) args.fail("--estimators needs at least one name");
   }
-  const char* env = std::getenv("AERO_CONFIG_DIR");
-  const std::string dir = env && *env ? env : AERO_CONFIG_DIR;
+  spec.reference = args.get("--reference");
+  if (args.given("--seed")) spec.seed = static_cast<std::uint64_t>(args.integer("--seed", 0));
+  const std::string dir = cli::config_dir(args);
   spec.config_dir = dir;
-  if (!eval && (input.empty() || out.empty())) usage_error("--input and --out are required");
+  const std::string& estimator = args.get("--estimator");
   try {
     return eval ? evaluate(spec) : offline(input, out, estimator, dir);
   } catch (const std::exception& e) {

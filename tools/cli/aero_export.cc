@@ -7,6 +7,7 @@
 #include <map>
 #include <string>
 
+#include "aero/cli/args.h"
 #include "aero/log/run_log.h"
 #include "aero/msg/aeroPubSubTypes.h"
 #include "aero/util/csv.h"
@@ -15,17 +16,6 @@
 using namespace aero;
 
 namespace {
-
-const char* kUsage =
-    "usage: aero_export --log DIR/run.log --out FILE.csv [--topic NAME]\n"
-    "       aero_export --log DIR/run.log --out FILE.mcap --format mcap\n\n"
-    "--format mcap: every sample of every topic, one channel per topic (per controller for\n"
-    "commands), its CDR bytes with the IDL as schema (omgidl): Foxglove opens it as is.\n"
-    "Without --topic: one row per period, t,v0,v1,pitch,yaw,pitch_rate,yaw_rate\n"
-    "(the voltages applied over the period, the encoder angles and the estimated rates),\n"
-    "the CSV that `tools/aero sysid` reads. With --topic sensors|state|command|applied:\n"
-    "every sample of that topic with all its fields. Every CSV: a header row, the time in\n"
-    "seconds first, numbers only (PlotJuggler and MATLAB open it as is).\n";
 
 template <class T, class PST>
 T decode(const std::string& cdr) {
@@ -48,38 +38,29 @@ struct Period {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string log_path, out_path, topic, format = "csv";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    }
-    if (i + 1 >= argc) {
-      std::cerr << "aero_export: " << a << " needs a value\n" << kUsage;
-      return 2;
-    }
-    if (a == "--log")
-      log_path = argv[++i];
-    else if (a == "--out")
-      out_path = argv[++i];
-    else if (a == "--topic")
-      topic = argv[++i];
-    else if (a == "--format")
-      format = argv[++i];
-    else {
-      std::cerr << "aero_export: unknown option '" << a << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  if (log_path.empty() || out_path.empty()) {
-    std::cerr << kUsage;
-    return 2;
-  }
-  if (format != "csv" && format != "mcap") {
-    std::cerr << "aero_export: unknown --format '" << format << "'; valid: csv, mcap\n";
-    return 2;
-  }
+  const cli::Args args(
+      argc, argv, "aero_export",
+      "aero_export --log DIR/run.log --out FILE.csv [--topic NAME]\n"
+      "aero_export --log DIR/run.log --out FILE.mcap --format mcap\n\n"
+      "--format mcap: every sample of every topic, one channel per topic (per controller for "
+      "commands), its CDR bytes with the IDL as schema (omgidl): Foxglove opens it as is. Without "
+      "--topic: one row per period, t,v0,v1,pitch,yaw,pitch_rate,yaw_rate (the voltages applied "
+      "over the period, the encoder angles and the estimated rates), the CSV that `tools/aero "
+      "sysid` reads. With --topic sensors|state|command|applied: every sample of that topic with "
+      "all its fields. Every CSV: a header row, the time in seconds first, numbers only "
+      "(PlotJuggler and MATLAB open it as is).",
+      {
+          {"--log", "DIR/run.log", "", "the run log; required"},
+          {"--out", "FILE", "", "the CSV or MCAP file to write; required"},
+          {"--topic", "NAME", "", "sensors, state, command or applied: every sample of it"},
+          {"--format", "csv|mcap", "csv", "what --out is"},
+      });
+  const std::string& log_path = args.get("--log");
+  const std::string& out_path = args.get("--out");
+  if (log_path.empty() || out_path.empty()) args.fail("--log and --out are required");
+  const std::string& format = args.choice("--format", {"csv", "mcap"});
+  const std::string& topic = args.get("--topic");
+  if (!topic.empty()) args.choice("--topic", {"sensors", "state", "command", "applied"});
   if (format == "mcap") {
     try {
       const McapExport e = export_mcap(log_path, out_path);

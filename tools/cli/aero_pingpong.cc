@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "aero/cli/args.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
@@ -181,50 +182,24 @@ int hop(bool is_ping, Answer answer, int count, const std::string& out, const st
 }
 
 int main(int argc, char** argv) {
-  std::string role, out;
-  Answer answer = Answer::kListener;
-  int count = 5000;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help") {
-      std::cout << "usage: aero_pingpong --role ping|pong [--count N] [--answer listener|waitset]\n"
-                   "                     [--out FILE.json]\n"
-                   "Start pong first; ping sends N samples, each after the previous echo.\n"
-                   "--answer: take each sample on the receive thread (listener, the default:\n"
-                   "one wake-up a hop, as the loop) or after a waitset hand-off (two).\n"
-                   "Both ends must be given the same.\n";
-      return 0;
-    }
-    if (i + 1 >= argc) {
-      std::cerr << "aero_pingpong: '" << a << "' needs a value (--help)\n";
-      return 2;
-    }
-    if (a == "--role")
-      role = argv[++i];
-    else if (a == "--count")
-      count = std::atoi(argv[++i]);
-    else if (a == "--out")
-      out = argv[++i];
-    else if (a == "--answer") {
-      const std::string v = argv[++i];
-      if (v != "listener" && v != "waitset") {
-        std::cerr << "aero_pingpong: --answer listener|waitset, not '" << v << "'\n";
-        return 2;
-      }
-      answer = v == "listener" ? Answer::kListener : Answer::kWaitset;
-    } else {
-      std::cerr << "aero_pingpong: unknown option '" << a << "'\n";
-      return 2;
-    }
-  }
-  if (role != "ping" && role != "pong") {
-    std::cerr << "aero_pingpong: --role ping|pong\n";
-    return 2;
-  }
-  if (count < 1) {
-    std::cerr << "aero_pingpong: --count must be at least 1\n";
-    return 2;
-  }
+  const aero::cli::Args args(
+      argc, argv, "aero_pingpong",
+      "Start pong first; ping sends N samples, each after the previous echo, and prints the "
+      "one-way latency's percentiles as JSON.",
+      {
+          {"--role", "ping|pong", "", "this end; required"},
+          {"--count", "N", "5000", "samples ping sends"},
+          {"--answer", "listener|waitset", "listener",
+           "take each sample on the receive thread (listener: one wake-up a hop, as the loop) or "
+           "after a waitset hand-off (two). Both ends must be given the same"},
+          {"--out", "FILE.json", "", "also write the JSON here"},
+      });
+  const std::string& role = args.choice("--role", {"ping", "pong"});
+  const Answer answer = args.choice("--answer", {"listener", "waitset"}) == "listener"
+                            ? Answer::kListener
+                            : Answer::kWaitset;
+  const auto count = static_cast<int>(args.integer("--count", 1, 100000000));
+  const std::string& out = args.get("--out");
   return role == "ping" ? hop<PingTopic, PongTopic>(true, answer, count, out, role)
                         : hop<PongTopic, PingTopic>(false, answer, count, out, role);
 }

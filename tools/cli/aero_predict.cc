@@ -1,5 +1,5 @@
-// aero_predict: any plant model on any record, free run or k-step ahead (issue 14), so
-// anyone can score a model on their own data (docs/SYSID.md).
+// aero_predict: any plant model on any record, free run or k-step ahead, so anyone can score a
+// model on their own data (docs/SYSID.md).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "aero/cli/args.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/sysid/record.h"
@@ -17,55 +18,31 @@
 using namespace aero;
 using namespace aero::sysid;
 
-namespace {
-
-const char* const kUsage =
-    "usage: aero_predict --model M.pbtxt --input CSV --out CSV [--horizon S]\n\n"
-    "Runs a plant model (any PlantConfig with its parts: deploy/config/plant/*.pbtxt or what\n"
-    "tools/aero sysid wrote) with the record's inputs and writes\n"
-    "t,pitch_pred,yaw_pred (rad). Without --horizon: one free run from the first readings at\n"
-    "rest. With --horizon S: each row is predicted S seconds ahead from the state measured\n"
-    "then (angles and their Savitzky-Golay rates; the model's own state where not logged);\n"
-    "the first S seconds are the free run. Prints the NRMSE of each logged axis (n/a when\n"
-    "the axis is not logged).\n\n"
-    "  --model M.pbtxt   deploy/config/plant/*.pbtxt or DIR/model.pbtxt of tools/aero sysid\n"
-    "  --input CSV       t,v0,v1 and any of pitch,yaw,... (tools/aero sysid --help)\n"
-    "  --out CSV         predictions to write (never the input)\n"
-    "  --horizon S       k-step prediction S seconds ahead (default: free run)\n"
-    "exit: 0 done, 1 failure (bad data, unreadable file), 2 bad usage\n";
-
-[[noreturn]] void usage_error(const std::string& what) {
-  std::fprintf(stderr, "aero_predict: %s\n%s", what.c_str(), kUsage);
-  std::exit(2);
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  std::string model_path, input, out;
-  double horizon_s = 0.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
-    if (a != "--model" && a != "--input" && a != "--out" && a != "--horizon")
-      usage_error("unknown option " + a);
-    if (i + 1 >= argc) usage_error(a + " needs a value");
-    const std::string v = argv[++i];
-    if (a == "--model") model_path = v;
-    if (a == "--input") input = v;
-    if (a == "--out") out = v;
-    if (a == "--horizon") {
-      char* end = nullptr;
-      horizon_s = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || !(horizon_s > 0.0))
-        usage_error("--horizon needs a number of seconds > 0, not '" + v + "'");
-    }
+  const cli::Args args(
+      argc, argv, "aero_predict",
+      "Runs a plant model (any PlantConfig with its parts: the configs' plant/*.pbtxt or what "
+      "tools/aero sysid wrote) with the record's inputs and writes t,pitch_pred,yaw_pred (rad). "
+      "Without --horizon: one free run from the first readings at rest. With --horizon S: each "
+      "row is predicted S seconds ahead from the state measured then (angles and their "
+      "Savitzky-Golay rates; the model's own state where not logged); the first S seconds are "
+      "the free run. Prints the NRMSE of each logged axis (n/a when the axis is not logged).",
+      {
+          {"--model", "M.pbtxt", "",
+           "the configs' plant/*.pbtxt or DIR/model.pbtxt of tools/aero sysid; required"},
+          {"--input", "CSV", "",
+           "t,v0,v1 and any of pitch,yaw,... (tools/aero sysid --help); required"},
+          {"--out", "CSV", "", "predictions to write (never the input); required"},
+          {"--horizon", "S", "", "k-step prediction S seconds ahead (default: free run)"},
+      },
+      {}, "exit: 0 done, 1 failure (bad data, unreadable file), 2 bad usage");
+  const std::string& model_path = args.get("--model");
+  const std::string& input = args.get("--input");
+  const std::string& out = args.get("--out");
+  if (model_path.empty() || input.empty() || out.empty()) {
+    args.fail("--model, --input and --out are required");
   }
-  if (model_path.empty() || input.empty() || out.empty())
-    usage_error("--model, --input and --out are required");
+  const double horizon_s = args.given("--horizon") ? args.number("--horizon", 1e-6, 3600.0) : 0.0;
   try {
     namespace fs = std::filesystem;
     std::error_code ec;

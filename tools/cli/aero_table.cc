@@ -22,6 +22,8 @@
 #include <thread>
 #include <vector>
 
+#include "aero/cli/args.h"
+#include "aero/cli/config_dir.h"
 #include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
@@ -37,30 +39,6 @@
 namespace {
 
 using namespace aero;
-
-const char* kUsage =
-    "usage: aero_table --out DIR [--config-dir D] [--controllers a,b,...] [--cases c,...]\n"
-    "                  [--sensors S] [--estimator E] [--seed N] [--no-plots] [--no-bound]\n"
-    "Runs every controller in-process on {linear, nonlinear} x {test1, test2, test1_edited}\n"
-    "and writes DIR/table.md (thesis Tables 5-6 form), DIR/table.json and one PNG per cell.\n"
-    "  --controllers  controller files in D/controllers (default: cascade,lqr,mpc,mrac,\n"
-    "                 mrac_mit,mrac_normalized,mrac_fixed,lqr_self_tuning,mpc_self_tuning\n"
-    "                 and each of cascade_tuned,lqr_tuned,mpc_tuned,mrac_tuned there is)\n"
-    "  --cases        subset of linear_test1,nonlinear_test1,linear_test2,nonlinear_test2,\n"
-    "                 linear_test1_edited,nonlinear_test1_edited\n"
-    "  --sensors      the simulated sensors: a name in D/sensors or a .pbtxt (default: aero,\n"
-    "                 the AERO's encoders and gyro; 'ideal': the true state)\n"
-    "  --estimator    the state estimator: a name in D/estimators or a .pbtxt (default:\n"
-    "                 kalman; 'passthrough' with ideal sensors is the noise-free table)\n"
-    "  --seed         sensor noise seed, the same for every cell (default: the sensor file's)\n"
-    "  --no-bound     skip the performance bound of each case (tools/aero bound, anchored on\n"
-    "                 the case's best row; a nonlinear one takes about a minute), printed\n"
-    "                 beside every PI as a ratio\n"
-    "  --cache DIR    bounds kept by what they depend on (default $AERO_CACHE_DIR or\n"
-    "                 ~/.cache/aero, /bounds; 'none')\n"
-    "  --plant FILE   also the cases identified_test1 and identified_test1_edited on this\n"
-    "                 plant (tools/aero sysid's DIR/model.pbtxt), each LQR and MPC twice: as\n"
-    "                 the thesis designed it, and re-designed on FILE (its linear design)\n";
 
 struct Case {
   std::string plant;                      // linear | nonlinear | identified
@@ -93,16 +71,6 @@ struct Cell {
   bool finite = false;
   std::string error;
 };
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
 
 // The thesis' Tables 5 and 6 (nonlinear Test 2 was not run there).
 std::map<std::string, std::map<std::string, double>> thesis_values() {
@@ -167,80 +135,69 @@ std::string bound_text(const CaseBound& b, int digits) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out_dir, config_dir = AERO_CONFIG_DIR, estimator_name = "kalman",
-                       sensors_name = "aero";
+  const cli::Args args(
+      argc, argv, "aero_table",
+      "Runs every controller in-process on {linear, nonlinear} x {test1, test2, test1_edited} and "
+      "writes DIR/table.md (thesis Tables 5-6 form), DIR/table.json and one PNG per cell.",
+      {
+          {"--out", "DIR", "", "where the table goes; required"},
+          {"--controllers", "a,b,...", "",
+           "controller files in the configs' controllers/ (default: cascade,lqr,mpc,mrac,"
+           "mrac_mit,mrac_normalized,mrac_fixed,lqr_self_tuning,mpc_self_tuning and each of "
+           "cascade_tuned,lqr_tuned,mpc_tuned,mrac_tuned there is)"},
+          {"--cases", "c,...", "",
+           "subset of linear_test1,nonlinear_test1,linear_test2,nonlinear_test2,"
+           "linear_test1_edited,nonlinear_test1_edited"},
+          {"--sensors", "S", "aero",
+           "the simulated sensors: a name in the configs' sensors/ or a .pbtxt (aero: the AERO's "
+           "encoders and gyro; 'ideal': the true state)"},
+          {"--estimator", "E", "kalman",
+           "the state estimator: a name in the configs' estimators/ or a .pbtxt ('passthrough' "
+           "with ideal sensors is the noise-free table)"},
+          {"--seed", "N", "",
+           "sensor noise seed, the same for every cell (default: the sensor file's)"},
+          {"--no-plots", "", "", "no PNG per cell"},
+          {"--no-bound", "", "",
+           "skip the performance bound of each case (tools/aero bound, anchored on the case's "
+           "best row; a nonlinear one takes about a minute), printed beside every PI as a ratio"},
+          {"--cache", "DIR|none", "",
+           "bounds kept by what they depend on (default $AERO_CACHE_DIR or ~/.cache/aero, "
+           "/bounds; 'none')"},
+          {"--plant", "FILE", "",
+           "also the cases identified_test1 and identified_test1_edited on this plant (tools/aero "
+           "sysid's DIR/model.pbtxt), each LQR and MPC twice: as the thesis designed it, and "
+           "re-designed on FILE (its linear design)"},
+          cli::config_dir_option(),
+      });
+  const std::string out_dir = args.get("--out");
+  if (out_dir.empty()) args.fail("--out DIR is required");
+  const std::string config_dir = cli::config_dir(args);
+  const std::string& estimator_name = args.get("--estimator");
+  const std::string& sensors_name = args.get("--sensors");
   std::optional<std::uint64_t> seed;
-  std::vector<std::string> controllers = {"cascade",
-                                          "lqr",
-                                          "mpc",
-                                          "mrac",
-                                          "mrac_mit",
-                                          "mrac_normalized",
-                                          "mrac_fixed",
-                                          "lqr_self_tuning",
-                                          "mpc_self_tuning"};
-  for (const std::string family : {"cascade", "lqr", "mpc", "mrac"}) {
-    // Found in the default config directory; a --config-dir is looked in below.
-    controllers.push_back(family + "_tuned");
-  }
-  bool default_controllers = true;
-  std::string cache = tuner::default_bound_cache();
-  std::vector<std::string> case_filter;
-  std::string identified;  // --plant FILE
-  bool plots = true;
-  bool with_bound = true;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::cerr << "aero_table: " << a << " needs a value\n" << kUsage;
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else if (a == "--out") {
-      out_dir = value();
-    } else if (a == "--config-dir") {
-      config_dir = value();
-    } else if (a == "--controllers") {
-      controllers = split(value());
-      default_controllers = false;
-    } else if (a == "--cache") {
-      cache = value();
-      if (cache == "none") cache.clear();
-    } else if (a == "--cases") {
-      case_filter = split(value());
-    } else if (a == "--estimator") {
-      estimator_name = value();
-    } else if (a == "--sensors") {
-      sensors_name = value();
-    } else if (a == "--seed") {
-      const std::string v = value();
-      char* end = nullptr;
-      const unsigned long long n = std::strtoull(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || v[0] == '-') {
-        std::cerr << "aero_table: --seed must be a non-negative integer\n";
-        return 2;
-      }
-      seed = n;
-    } else if (a == "--no-plots") {
-      plots = false;
-    } else if (a == "--no-bound") {
-      with_bound = false;
-    } else if (a == "--plant") {
-      identified = value();
-    } else {
-      std::cerr << "aero_table: unknown argument '" << a << "'\n" << kUsage;
-      return 2;
+  if (args.given("--seed")) seed = static_cast<std::uint64_t>(args.integer("--seed", 0));
+  const bool default_controllers = !args.given("--controllers");
+  std::vector<std::string> controllers = args.list("--controllers");
+  if (default_controllers) {
+    controllers = {"cascade",
+                   "lqr",
+                   "mpc",
+                   "mrac",
+                   "mrac_mit",
+                   "mrac_normalized",
+                   "mrac_fixed",
+                   "lqr_self_tuning",
+                   "mpc_self_tuning"};
+    for (const std::string family : {"cascade", "lqr", "mpc", "mrac"}) {
+      controllers.push_back(family + "_tuned");
     }
   }
-  if (out_dir.empty()) {
-    std::cerr << "aero_table: --out DIR is required\n" << kUsage;
-    return 2;
-  }
+  std::string cache = args.given("--cache") ? args.get("--cache") : tuner::default_bound_cache();
+  if (cache == "none") cache.clear();
+  const std::vector<std::string> case_filter = args.list("--cases");
+  const std::string& identified = args.get("--plant");
+  const bool plots = !args.flag("--no-plots");
+  const bool with_bound = !args.flag("--no-bound");
   if (default_controllers) {
     // A tuned tuning is a row when it is there (tools/aero tune writes them).
     std::vector<std::string> present;
@@ -286,8 +243,7 @@ int main(int argc, char** argv) {
       }
     }
     if (kept.empty()) {
-      std::cerr << "aero_table: --cases matched no case\n" << kUsage;
-      return 2;
+      args.fail("--cases matched no case");
     }
     cases = kept;
   }

@@ -188,8 +188,7 @@ int main(int argc, char** argv) {
     config::ControllerConfig tuned = r.tuned;
     tuned.set_id(tuned_id);
     std::ostringstream file;
-    std::string command = "tools/aero tune";
-    for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+    const std::string command = "tools/aero tune " + args.arguments();
     file << "# " << tuned_id << ": " << start.id << " (" << input.filename().string()
          << ") tuned by `" << command << "`, docs/CONTROLLERS.md \"The tuner\".\n"
          << "# Objective " << objective_name << " over";
