@@ -60,6 +60,18 @@ awk -F, -v OFS=, 'NR == 1 { print; next } { $1 = $1 * 1000; print }' "$TMP/real.
 expect 1 "$TMP/ms.csv:3: the time step is 2 \(median\).*milliseconds" "$cli/aero_sysid" --input "$TMP/ms.csv" --out "$TMP/sysid_ms"
 awk -F, -v OFS=, 'NR == 51 { $2 = 30 } { print }' "$TMP/real.csv" > "$TMP/v30.csv"
 expect 1 "$TMP/v30.csv:51: column 'v0' is 30 V" "$cli/aero_predict" --model "$AERO_CONFIG_DIR/plant/nonlinear.pbtxt" --input "$TMP/v30.csv" --out "$TMP/p.csv"
+# Every number on a command line is checked before anything runs: the option and its range said.
+expect 2 "aero_bound: option --limit-v must be in \[0.001, 24\], got '30'" \
+  "$cli/aero_bound" --plant linear --scenario short --limit-v 30
+expect 2 "aero_sysid: option --max-steps must be an integer in \[0, 20\], got '2.5'" \
+  "$cli/aero_sysid" --input "$TMP/real.csv" --out "$TMP/sysid_x" --max-steps 2.5
+expect 2 "aero_ctl status: option --timeout must be a number in \[0.001, 86400\], got '5s'" \
+  "$AERO_BUILD_DIR/bin/aero_ctl" status --timeout 5s
+expect 2 "aero_topic hz: option --window must be an integer in \[2, 1000000\], got 'x'" \
+  "$AERO_BUILD_DIR/bin/aero_topic" hz state --window x
+expect 2 "aero_plant: option --period must be in \[0.0001, 0.1\], got '1'" \
+  "$AERO_BUILD_DIR/bin/aero_plant" --period 1 --check
+expect 0 "usage: aero_tune CONTROLLER \[options\]" "$cli/aero_tune" --help
 cp "$TMP/real.csv" "$TMP/keep.csv"
 sum_before=$(md5sum < "$TMP/keep.csv")
 rc=0; "$cli/aero_estimate" --input "$TMP/keep.csv" --out "$TMP/keep.csv" >"$TMP/out" 2>&1 || rc=$?
