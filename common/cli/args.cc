@@ -148,6 +148,10 @@ const Option& Args::option(const std::string& name) const {
 }
 
 const std::string& Args::get(const std::string& name) const {
+  // A positional argument's value, for the checked accessors (number("PERIOD_S", ...)).
+  for (const Positional& p : positionals_) {
+    if (p.name == name && find(name) == nullptr) return positional(name);
+  }
   const Option& o = option(name);
   const auto it = given_.find(name);
   if (it != given_.end()) return it->second.back();
@@ -175,7 +179,7 @@ void Args::fail(const std::string& what) const {
 
 void Args::bad_value(const std::string& name, const std::string& value,
                      const std::string& must) const {
-  fail("option " + name + " must be " + must + ", got '" + value + "'");
+  fail((name[0] == '-' ? "option " : "") + name + " must be " + must + ", got '" + value + "'");
 }
 
 namespace {

@@ -42,6 +42,7 @@ class Args {
   // More options before parse() (a layer that adds its own to every program's).
   void add(Option option) { options_.push_back(std::move(option)); }
 
+  // An option's value (or a positional argument's: number() and the others take either).
   const std::string& get(const std::string& name) const;
   bool given(const std::string& name) const;  // on the command line (not its default)
   bool flag(const std::string& name) const { return get(name) == "true"; }

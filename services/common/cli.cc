@@ -253,6 +253,11 @@ bool secure_as(const Args& args, const std::string& identity) {
   return secure_as(args.get("--secure"), identity);
 }
 
+std::vector<Option> operator_security_options() {
+  return {{"--secure", "DIR", "", "DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)"},
+          {"--identity", "NAME", "operator", "the lab identity to act as"}};
+}
+
 bool secure_as(std::string dir, const std::string& identity) {
   if (dir.empty()) {
     const char* env = std::getenv("AERO_SECURE_DIR");

@@ -88,6 +88,9 @@ void restart_if_handshake_stuck(const dds::Participant& p);
 bool secure_as(const Args& args, const std::string& identity);
 // The same for a program without Args (aero_ctl): `dir` empty means $AERO_SECURE_DIR.
 bool secure_as(std::string dir, const std::string& identity);
+// An operator's tool (aero_ctl, aero_topic): --secure DIR and --identity NAME (default
+// operator), for secure_as(args.get("--secure"), args.get("--identity")).
+std::vector<Option> operator_security_options();
 
 // How long a process's waitset waits: briefly during the start handshake (a match does not
 // wake it, and its peer report should go out soon), longer once the run has begun.

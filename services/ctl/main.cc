@@ -32,13 +32,10 @@ const std::vector<cli::Command> kCommands = {
 };
 constexpr const char* kExit = "Exit: 0 done, 1 refused by the plant or no answer, 2 bad usage.";
 
-// The options of one subcommand, parsed from argv[2...].
+// The options of one subcommand, parsed from the arguments after it.
 cli::Args command_args(const cli::Command& command, int argc, char** argv) {
-  std::vector<cli::Option> options = {
-      {"--timeout", "S", "5", "give up after S s without the plant's answer"},
-      {"--secure", "DIR", "", "DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)"},
-      {"--identity", "NAME", "operator", "the lab identity to act as"},
-  };
+  std::vector<cli::Option> options = service::operator_security_options();
+  options.push_back({"--timeout", "S", "5", "give up after S s without the plant's answer"});
   std::vector<cli::Positional> positionals;
   if (command.name == "select") {
     options.push_back({"--only", "", "", "drop the controllers of the current order not named"});

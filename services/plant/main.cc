@@ -51,12 +51,7 @@ int main(int argc, char** argv) {
     Scenario scenario =
         config::load_scenario(service::resolve_config(args.get("--scenario"), "scenarios"));
     if (!args.get("--rate").empty()) {
-      const double rate = args.number("--rate");
-      if (!(rate >= 10.0 && rate <= 2000.0)) {
-        std::cerr << "aero_plant: --rate must be within [10, 2000] Hz\n";
-        return 2;
-      }
-      scenario = at_rate(scenario, rate);
+      scenario = at_rate(scenario, args.number("--rate", 10.0, 2000.0));
     }
     plant::PlantNodeConfig cfg;
     const std::string mode = args.get("--mode");
@@ -81,14 +76,10 @@ int main(int argc, char** argv) {
     cfg.latency_out = args.get("--latency-out");
     cfg.controllers = args.list("--controllers");
     cfg.order = cfg.controllers;
-    cfg.voltage_limit_v = args.number("--voltage-limit");
-    if (!(cfg.voltage_limit_v > 0.0 && cfg.voltage_limit_v <= rig::kMotorVoltageLimit_v)) {
-      std::cerr << "aero_plant: --voltage-limit must be within (0, " << rig::kMotorVoltageLimit_v
-                << "] V (the AERO's amplifier)\n";
-      return 2;
-    }
-    cfg.step_timeout_s = args.number("--step-timeout");
-    cfg.start_timeout_s = args.number("--start-timeout");
+    // At most what the AERO's amplifier gives.
+    cfg.voltage_limit_v = args.number("--voltage-limit", 0.1, rig::kMotorVoltageLimit_v);
+    cfg.step_timeout_s = args.number("--step-timeout", 1e-3, 3600.0);
+    cfg.start_timeout_s = args.number("--start-timeout", 0.0, 86400.0);
     if (cfg.controllers.empty() || cfg.controllers.size() > 8) {
       std::cerr << "aero_plant: --controllers needs 1 to 8 ids\n";
       return 2;

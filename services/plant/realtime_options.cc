@@ -6,7 +6,7 @@
 namespace aero::plant {
 
 std::string read_realtime_options(const service::Args& args, PlantNodeConfig& cfg) {
-  cfg.hold_limit_s = args.number("--hold-limit") * 1e-3;
+  cfg.hold_limit_s = args.number("--hold-limit", 0.0, 60000.0) * 1e-3;
   const std::string why = loop::hold_limit_error(cfg.hold_limit_s, cfg.timing.period_ns * 1e-9);
   if (!why.empty()) return "--hold-limit: " + why;
   cfg.auto_return = !args.flag("--no-auto-return");

@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
     if (args.check_only()) return 0;
     service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
     std::filesystem::create_directories(cfg.out_dir);
-    if (!args.get("--rate").empty()) cfg.scenario = at_rate(cfg.scenario, args.number("--rate"));
+    if (!args.get("--rate").empty())
+      cfg.scenario = at_rate(cfg.scenario, args.number("--rate", 10.0, 2000.0));
     cfg.mode = args.get("--mode") == "realtime" ? aero::dds::TimingMode::kRealtime
                                                 : aero::dds::TimingMode::kLockstep;
     cfg.plant_name = args.get("--plant");
@@ -58,7 +59,8 @@ int main(int argc, char** argv) {
     cfg.plant_path = service::resolve_config(model, "plant");
     cfg.config_dir = service::config_dir();
     cfg.design_model = args.get("--design-model");
-    cfg.drain_timeout_s = !args.get("--drain-timeout").empty() ? args.number("--drain-timeout")
+    cfg.drain_timeout_s = !args.get("--drain-timeout").empty()
+                              ? args.number("--drain-timeout", 0.0, 3600.0)
                           : cfg.mode == aero::dds::TimingMode::kRealtime ? 1.0
                                                                          : 10.0;
     recorder::RecorderNode node(cfg);

@@ -186,15 +186,12 @@ bool known_topic(const std::string& name) {
   return dds::any_topic([&](auto topic) { return name == decltype(topic)::kName; });
 }
 
-// The options of the command in argv[1], from argv[2...]; exits 2 naming what it refuses.
+// The command and its options, from the arguments after it; exits 2 naming what it refuses.
 Options parse(int argc, char** argv) {
   const cli::Command& command = cli::command(argc, argv, "aero_topic", kCommands, kNames);
   Options o;
   o.verb = command.name;
-  std::vector<cli::Option> options = {
-      {"--secure", "DIR", "", "DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)"},
-      {"--identity", "NAME", "operator", "the lab identity to act as"},
-  };
+  std::vector<cli::Option> options = service::operator_security_options();
   std::vector<cli::Positional> positionals;
   if (o.verb == "list") {
     options.push_back({"--wait", "S", "2", "the time given to discovery"});

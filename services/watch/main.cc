@@ -163,14 +163,10 @@ int main(int argc, char** argv) {
     cfg.plant_path = service::resolve_config(args.get("--model"), "plant");
     cfg.design_model = args.get("--design-model");
     cfg.timing = service::loop_timing(args);
-    cfg.period_s = args.number("--period");
-    cfg.history_s = args.number("--history");
+    cfg.period_s = args.number("--period", 1e-4, 0.1);
+    cfg.history_s = args.number("--history", 1.0, 3600.0);
     cfg.operator_mode = args.flag("--operator");
-    const double frames_per_s = args.number("--frames-per-s");
-    if (!(frames_per_s >= 1 && frames_per_s <= 100)) {
-      spdlog::error("--frames-per-s {} is outside 1..100", frames_per_s);
-      return 2;
-    }
+    const double frames_per_s = args.number("--frames-per-s", 1.0, 100.0);
     const std::string web = web_dir(args.get("--web"));
     const std::string vendor = web + "/node_modules/uplot/dist";
     if (!std::filesystem::exists(web + "/index.html") ||

@@ -15,7 +15,7 @@ target_compile_definitions(aero_hil_emulator_missing PRIVATE AERO_HIL_EMU_WITHOU
 
 # A small loop on the HIL backend, for the signal test (a process is stopped by SIGTERM).
 add_executable(aero_hil_drive hil_drive.cc)
-target_link_libraries(aero_hil_drive PRIVATE aero_hil_backend)
+target_link_libraries(aero_hil_drive PRIVATE aero_hil_backend aero_cli)
 
 file(GLOB HIL_TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 foreach(src ${HIL_TEST_SRCS})

@@ -69,8 +69,10 @@ expect 2 "aero_ctl status: option --timeout must be a number in \[0.001, 86400\]
   "$AERO_BUILD_DIR/bin/aero_ctl" status --timeout 5s
 expect 2 "aero_topic hz: option --window must be an integer in \[2, 1000000\], got 'x'" \
   "$AERO_BUILD_DIR/bin/aero_topic" hz state --window x
-expect 2 "aero_plant: option --period must be in \[0.0001, 0.1\], got '1'" \
-  "$AERO_BUILD_DIR/bin/aero_plant" --period 1 --check
+expect 2 "aero_controller: option --period must be in \[0.0001, 0.1\], got '1'" \
+  "$AERO_BUILD_DIR/bin/aero_controller" --period 1 --check
+expect 2 "aero_plant: option --rate must be in \[10, 2000\], got '5'" \
+  "$AERO_BUILD_DIR/bin/aero_plant" --rate 5 --check
 expect 0 "usage: aero_tune CONTROLLER \[options\]" "$cli/aero_tune" --help
 cp "$TMP/real.csv" "$TMP/keep.csv"
 sum_before=$(md5sum < "$TMP/keep.csv")

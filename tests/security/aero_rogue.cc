@@ -33,6 +33,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "aero/cli/args.h"
@@ -103,15 +104,21 @@ Options parse(int argc, char** argv) {
           {"--seconds", "S", "600", "stop after S s"},
       });
   Options o;
-  o.lab = args.get("--lab");
-  o.as = args.get("--as");
-  o.identity_ca = args.get("--identity-ca");
-  o.cert = args.get("--cert");
-  o.key = args.get("--key");
-  o.permissions_ca = args.get("--permissions-ca");
-  o.governance = args.get("--governance");
-  o.permissions = args.get("--permissions");
-  o.crl = args.get("--crl");
+  // The options that are a name or a file, as given.
+  const std::pair<const char*, std::string Options::*> kText[] = {
+      {"--lab", &Options::lab},
+      {"--as", &Options::as},
+      {"--identity-ca", &Options::identity_ca},
+      {"--cert", &Options::cert},
+      {"--key", &Options::key},
+      {"--permissions-ca", &Options::permissions_ca},
+      {"--governance", &Options::governance},
+      {"--permissions", &Options::permissions},
+      {"--crl", &Options::crl},
+      {"--command", &Options::command_id},
+      {"--partition", &Options::partition},
+      {"--select", &Options::select}};
+  for (const auto& [name, field] : kText) o.*field = args.get(name);
   o.no_shm = args.flag("--no-shm");
   o.announce_ms = static_cast<std::uint32_t>(args.integer("--announce-ms", 1, 3600000));
   o.expect_matches = static_cast<int>(args.integer("--expect-matches", 0, 100));
@@ -119,13 +126,10 @@ Options parse(int argc, char** argv) {
   o.seconds = args.number("--seconds", 0.0, 86400.0);
   o.listen = args.flag("--listen");
   o.finished = args.flag("--finished");
-  o.command_id = args.get("--command");
-  o.partition = args.get("--partition");
   o.fixed_k = args.given("--k");
   if (o.fixed_k) o.k = static_cast<unsigned long long>(args.integer("--k", 0));
   o.volts = args.number("--volts");  // any finite voltage: an attacker is not held to the rig
   o.has_select = args.given("--select");
-  o.select = args.get("--select");
   if (!o.lab.empty()) {
     if (o.as.empty()) args.fail("--lab needs --as NAME");
     const std::string id = o.lab + "/identities/" + o.as + "/";

@@ -113,6 +113,11 @@ TEST(CliArgs, PositionalsAreTakenInOrderAndRequired) {
   EXPECT_EXIT(parsed({"lqr", "mpc"}, {{"CONTROLLER", "the tuning"}}), ExitedWithCode(2),
               "aero_x: unexpected argument 'mpc'");
   EXPECT_EXIT(parsed({"stray"}), ExitedWithCode(2), "unexpected argument 'stray'");
+  // A positional argument takes the checked accessors too.
+  const Args v = parsed({"25"}, {{"V0", "volts"}});
+  EXPECT_DOUBLE_EQ(parsed({"12.5"}, {{"V0", "volts"}}).number("V0", -24.0, 24.0), 12.5);
+  EXPECT_EXIT(v.number("V0", -24.0, 24.0), ExitedWithCode(2),
+              "aero_x: V0 must be in \\[-24, 24\\], got '25'");
 }
 
 TEST(CliArgs, HelpExits0WithEveryOptionItsValueDefaultAndHelp) {

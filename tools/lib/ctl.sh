@@ -14,6 +14,8 @@ if [[ $# -eq 0 || "$1" == "--help" || "$1" == "-h" ]]; then
   "$BUILD/bin/$program" --help
   exit 0
 fi
+# A command's own options (tools/aero ctl select --help) need no run.
+for a in "$@"; do [[ "$a" == "--help" || "$a" == "-h" ]] && exec "$BUILD/bin/$program" "$@"; done
 [[ -f "$run/launcher.pid" ]] || { echo "aero $verb: no run at $run (start one with tools/aero run)" >&2; exit 1; }
 pid=$(cat "$run/launcher.pid")
 export AERO_DOMAIN_ID="$(cat "$run/domain" 2>/dev/null || echo 0)"
