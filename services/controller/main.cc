@@ -58,10 +58,14 @@ int main(int argc, char** argv) {
                                 "process, which DDS-Security's one identity per id does not "
                                 "allow: run it without --secure");
     }
+    // The command line is checked with the files (--check).
+    const auto timing = service::loop_timing(args);
+    const double start_timeout_s = service::start_timeout_s(args);
+    const auto nan_from = args.integer("--inject-nan-from", -1);
     if (args.check_only()) return 0;
-    service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
-    controller::ControllerNode node(loaded.id, std::move(controller), service::loop_timing(args));
-    node.inject_nan_from(args.integer("--inject-nan-from", -1));
+    service::PeerReporter::start_timeout_s() = start_timeout_s;
+    controller::ControllerNode node(loaded.id, std::move(controller), timing);
+    node.inject_nan_from(nan_from);
     return service::bounded_teardown(node.run());
   });
 }

@@ -143,9 +143,12 @@ int main(int argc, char** argv) {
   return service::run_main([&] {
     service::secure_as(args, "estimator");
     auto estimator = make_estimator(args.get("--estimator"), service::config_dir());
+    // The command line is checked with the files (--check).
+    const auto timing = service::loop_timing(args);
+    const double start_timeout_s = service::start_timeout_s(args);
     if (args.check_only()) return 0;
-    service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
-    EstimatorNode node(std::move(estimator), service::loop_timing(args));
+    service::PeerReporter::start_timeout_s() = start_timeout_s;
+    EstimatorNode node(std::move(estimator), timing);
     return service::bounded_teardown(node.run());
   });
 }
