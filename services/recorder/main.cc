@@ -71,7 +71,8 @@ int main(int argc, char** argv) {
     cfg.out_dir = args.get("--out");
     const std::string scenario_path = service::resolve_config(args.get("--scenario"), "scenarios");
     cfg.scenario = config::load_scenario(scenario_path);
-    if (!args.get("--rate").empty()) cfg.scenario = at_rate(cfg.scenario, args.number("--rate"));
+    if (!args.get("--rate").empty())
+      cfg.scenario = at_rate(cfg.scenario, args.number("--rate", 10.0, 2000.0));
     check_log_fits(scenario_path, cfg.scenario, cfg.out_dir);
     if (args.check_only()) return 0;
     service::PeerReporter::start_timeout_s() = service::start_timeout_s(args);
@@ -90,7 +91,8 @@ int main(int argc, char** argv) {
     cfg.plant_path = service::resolve_config(model, "plant");
     cfg.config_dir = service::config_dir();
     cfg.design_model = args.get("--design-model");
-    cfg.drain_timeout_s = !args.get("--drain-timeout").empty() ? args.number("--drain-timeout")
+    cfg.drain_timeout_s = !args.get("--drain-timeout").empty()
+                              ? args.number("--drain-timeout", 0.0, 3600.0)
                           : cfg.mode == aero::dds::TimingMode::kRealtime ? 1.0
                                                                          : 10.0;
     recorder::RecorderNode node(cfg);

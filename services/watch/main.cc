@@ -163,14 +163,10 @@ int main(int argc, char** argv) {
     cfg.plant_path = service::resolve_config(args.get("--model"), "plant");
     cfg.design_model = args.get("--design-model");
     cfg.timing = service::loop_timing(args);
-    cfg.period_s = args.number("--period");
-    cfg.history_s = args.number("--history");
+    cfg.period_s = args.number("--period", 1e-4, 0.1);
+    cfg.history_s = args.number("--history", 1.0, 3600.0);
     cfg.operator_mode = args.flag("--operator");
-    const double frames_per_s = args.number("--frames-per-s");
-    if (!(frames_per_s >= 1 && frames_per_s <= 100)) {
-      spdlog::error("--frames-per-s {} is outside 1..100", frames_per_s);
-      return 2;
-    }
+    const double frames_per_s = args.number("--frames-per-s", 1.0, 100.0);
     const std::string web = web_dir(args.get("--web"));
     const std::string vendor = web + "/node_modules/uplot/dist";
     if (!std::filesystem::exists(web + "/index.html") ||
@@ -181,21 +177,15 @@ int main(int argc, char** argv) {
     // The ports first, in the namespace we were started in (the operator's browser is there);
     // then DDS, and every thread, in the run's. 127.0.0.1 unless told: the page is the lab's,
     // not the network's.
-    for (const char* option : {"--port", "--foxglove-port"}) {
-      if (args.integer(option) < 0 || args.integer(option) > 65535) {
-        spdlog::error("{} {} is not a TCP port", option, args.integer(option));
-        return 2;
-      }
-    }
-    const auto port_of = [&](const char* option) {
-      return static_cast<std::uint16_t>(args.integer(option));
-    };
+    const auto port = static_cast<std::uint16_t>(args.integer("--port", 0, 65535));
+    const auto foxglove_port =
+        static_cast<std::uint16_t>(args.integer("--foxglove-port", 0, 65535));
     const std::string address = args.get("--listen");
     if (!is_ip_address(address)) {
       spdlog::error("--listen {} is not an IPv4 or IPv6 address", address);
       return 2;
     }
-    watch::WebServer server(address, port_of("--port"), web, vendor);
+    watch::WebServer server(address, port, web, vendor);
     std::unique_ptr<watch::FoxgloveServer> foxglove;
     if (args.flag("--foxglove")) {
       watch::FoxgloveServer::Options options;
@@ -206,8 +196,7 @@ int main(int argc, char** argv) {
                           {"mode", args.get("--mode")},
                           {"period_s", args.get("--period")},
                           {"operator", cfg.operator_mode ? "true" : "false"}};
-      foxglove =
-          std::make_unique<watch::FoxgloveServer>(address, port_of("--foxglove-port"), options);
+      foxglove = std::make_unique<watch::FoxgloveServer>(address, foxglove_port, options);
     }
     if (address != "127.0.0.1") {
       spdlog::warn("listening on {}: whoever reaches it sees the run{}", address,
