@@ -1,6 +1,7 @@
 #include "aero/cli/args.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -87,7 +88,12 @@ void Args::parse(int argc, char** argv, int first) {
   arguments_.assign(argv + std::min(first, argc), argv + argc);
   for (int i = first; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (options_end || arg.size() < 2 || arg[0] != '-') {
+    // "-3" or "-.5" is a negative number (a voltage, an offset), never an option: no option's
+    // name starts with a digit.
+    const bool negative_number =
+        arg.size() >= 2 && arg[0] == '-' &&
+        (std::isdigit(static_cast<unsigned char>(arg[1])) || arg[1] == '.');
+    if (options_end || arg.size() < 2 || arg[0] != '-' || negative_number) {
       loose.push_back(arg);
       continue;
     }

@@ -120,6 +120,18 @@ TEST(CliArgs, PositionalsAreTakenInOrderAndRequired) {
               "aero_x: V0 must be in \\[-24, 24\\], got '25'");
 }
 
+// aero_hil_drive CONFIG PERIOD_S 5 -3: a negative voltage is an argument, not an option.
+TEST(CliArgs, ANegativeNumberIsAnArgumentNotAnOption) {
+  const Args a =
+      parsed({"5", "-3", "--json", "-.5"}, {{"V0", "volts"}, {"V1", "volts"}, {"V2", "volts"}});
+  EXPECT_DOUBLE_EQ(a.number("V0"), 5.0);
+  EXPECT_DOUBLE_EQ(a.number("V1"), -3.0);
+  EXPECT_DOUBLE_EQ(a.number("V2"), -0.5);
+  EXPECT_TRUE(a.flag("--json"));
+  EXPECT_DOUBLE_EQ(parsed({"--limit-v", "-3"}).number("--limit-v"), -3.0) << "an option's value";
+  EXPECT_EXIT(parsed({"-x"}), ExitedWithCode(2), "unknown option '-x'");
+}
+
 TEST(CliArgs, HelpExits0WithEveryOptionItsValueDefaultAndHelp) {
   const std::string usage =
       Args("aero_x", "Does x to the AERO.", kOptions, {}, "Exit: 0, 1, 2.").usage();
