@@ -2,9 +2,11 @@
 # The operator's tools on a running loop tell what the loop says: aero_topic list, echo and hz,
 # aero_ctl status --json, a select that keeps the backups and a refused one, ctl watch to the end.
 source "$(dirname "$0")/../fault/lib.sh"
-hover "$TMP/hover120.pbtxt" 120.0
+# Lockstep runs about 9x real time on an idle machine: 120 s of plant time could end before
+# the watch below started (the steps before it take about 20 s of wall time).
+hover "$TMP/hover300.pbtxt" 300.0
 run="$TMP/run"
-start_run "$run" --scenario "$TMP/hover120.pbtxt" --active cascade --shadow lqr
+start_run "$run" --scenario "$TMP/hover300.pbtxt" --active cascade --shadow lqr
 ctl() { in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_ctl" "$@"; }
 topic() { in_run "$run" env AERO_DOMAIN_ID="$AERO_DOMAIN_ID" "$AERO_BUILD_DIR/bin/aero_topic" "$@"; }
 
