@@ -87,12 +87,13 @@ class CommandWriters {
 
   // The plant ignores `writer` as a second writer of `id`: from now on so does this reader. If
   // it is the writer bound here, the samples taken from it count as ignored, and the id's other
-  // writers, ignored here so far, are no longer: the first to write again binds.
-  void ignored_by_plant(const std::string& id, const WriterId& writer) {
-    if (!by_plant_.insert({id, writer}).second) return;
+  // writers, ignored here so far, are no longer: the first to write again binds. Returns
+  // whether it was the writer bound here (the reader heard the two in the other order).
+  bool ignored_by_plant(const std::string& id, const WriterId& writer) {
+    if (!by_plant_.insert({id, writer}).second) return false;
     Slot& s = slots_[id];
     std::uint64_t& n = ignored_[{id, writer}];
-    if (!s.has_writer || s.writer != writer) return;
+    if (!s.has_writer || s.writer != writer) return false;
     n += s.taken;
     s = Slot();
     for (auto it = ignored_.begin(); it != ignored_.end();) {
@@ -100,6 +101,12 @@ class CommandWriters {
       if (other) first_ignored_k_.erase(it->first);
       it = other ? ignored_.erase(it) : std::next(it);
     }
+    return true;
+  }
+
+  // Whether the plant said it ignores `writer` under `id`.
+  bool plant_ignores(const std::string& id, const WriterId& writer) const {
+    return by_plant_.count({id, writer}) != 0;
   }
 
   // Samples ignored, by (id, writer).

@@ -49,7 +49,8 @@ bool RunScorer::add_applied(std::uint64_t k, const std::string& from, const Inpu
   return true;
 }
 
-bool RunScorer::add_command(const std::string& id, std::uint64_t k, const InputVector& u_v) {
+bool RunScorer::add_command(const std::string& id, std::uint64_t k, const InputVector& u_v,
+                            const std::string& writer_guid) {
   const auto it = command_streams_.find(id);
   if (it == command_streams_.end()) {
     ++unknown_writers_[id];
@@ -57,7 +58,32 @@ bool RunScorer::add_command(const std::string& id, std::uint64_t k, const InputV
   }
   if (!add(it->second, k)) return false;
   commands_[id][k] = u_v;
+  taken_from_[id][writer_guid].push_back(k);
   return true;
+}
+
+std::uint64_t RunScorer::retract_commands(const std::string& id, const std::string& writer_guid) {
+  const auto it = command_streams_.find(id);
+  if (it == command_streams_.end()) return 0;
+  Stream& s = it->second;
+  s.writers.erase(writer_guid);
+  const auto from = taken_from_[id].find(writer_guid);
+  if (from == taken_from_[id].end()) return 0;
+  const std::vector<std::uint64_t> ks = std::move(from->second);
+  taken_from_[id].erase(from);
+  for (const std::uint64_t k : ks) {
+    s.seen[k] = false;
+    --s.received;
+    commands_[id].erase(k);
+  }
+  s.newest.reset();
+  for (std::uint64_t k = steps_; k-- > 0;) {
+    if (s.seen[k]) {
+      s.newest = k;
+      break;
+    }
+  }
+  return ks.size();
 }
 
 RunScorer::Stream* RunScorer::stream(const std::string& topic, const std::string& writer) {

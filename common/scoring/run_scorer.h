@@ -65,7 +65,14 @@ class RunScorer {
   void add_truth(std::uint64_t k, std::int64_t t_ns, double pitch_rad, double yaw_rad);
   bool add_state(std::uint64_t k);
   bool add_applied(std::uint64_t k, const std::string& from, const InputVector& u_v);
-  bool add_command(const std::string& id, std::uint64_t k, const InputVector& u_v);
+  // `writer_guid`: the DDS writer it came from, as sent() names it, for retract_commands.
+  bool add_command(const std::string& id, std::uint64_t k, const InputVector& u_v,
+                   const std::string& writer_guid = {});
+  // The commands of `id` taken from `writer_guid` were not the id's: the plant ignores that
+  // writer as the id's second, and the recorder had heard it first (loop/command_writers.h).
+  // They are forgotten, as if never received, with that writer's sequence numbers; the id's
+  // own writer's, held meanwhile, come after. Returns how many were forgotten.
+  std::uint64_t retract_commands(const std::string& id, const std::string& writer_guid);
   // Every sample taken, repeats included: the writer (by its DDS GUID) numbers its samples
   // 1, 2, ...; a number never seen was written and lost. `topic` and `writer` name the stream
   // as the add_* calls do ("aero/command", controller id); unknown streams are ignored.
@@ -121,6 +128,8 @@ class RunScorer {
   std::map<std::uint64_t, Truth> truth_;
   std::map<std::uint64_t, Applied> applied_;
   std::map<std::string, std::map<std::uint64_t, InputVector>> commands_;
+  // The periods taken from each writer, by id then writer GUID (for retract_commands).
+  std::map<std::string, std::map<std::string, std::vector<std::uint64_t>>> taken_from_;
   std::map<std::string, std::uint64_t> unknown_writers_;
   std::uint64_t outside_run_ = 0, repeats_ = 0;
 };

@@ -8,13 +8,20 @@
 //   - a command only as its writer's own id (loop/command_authority.h): a writer bound to
 //     controller B that says "A" is refused, and said to the caller;
 //   - of the writers bound to one id, the first only (loop/command_writers.h, as the plant):
-//     a second one's commands are ignored, counted, and said to the caller once.
+//     a second one's commands are ignored, counted, and said to the caller once. The plant's
+//     word is the last: the commands ignored here are held until it speaks, and when it
+//     ignores the writer taken here, the caller is told to forget that writer's (retracted)
+//     and gets the held ones of the id's writer, so it loses none of the plant's stream.
 // Each sample comes with its CDR bytes as they arrived (dds/raw_topic.h). The readers' QoS is
 // the caller's role: the recorder's (reliable, deep) or a viewer's (best effort, volatile,
 // never holding the loop up).
+#include <algorithm>
+#include <deque>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aero/dds/convert.h"
@@ -48,6 +55,8 @@ class LoopObserver {
     std::function<void(const std::string& id, const loop::WriterId& writer,
                        const std::string& participant)>
         second_writer;
+    // The commands given so far as `id`'s from `writer` were not the id's: the plant ignores it.
+    std::function<void(const std::string& id, const loop::WriterId& writer)> retracted;
     Handler<msg::Applied> applied;
     Handler<msg::Setpoint> setpoint;
     Handler<msg::Status> status;
@@ -84,24 +93,14 @@ class LoopObserver {
       if (h.sensors) h.sensors(r.sample, r.cdr, info);
     });
     take(state_, estimator_state_, h.state);
-    command_.take_all([&](const dds::RawSample<msg::Command>& r, const Info& info) {
-      const std::string id = r.sample.controller_id().to_string();
-      const auto writer = participant_.remote_writer(dds::writer_of(info));
-      const auto bound = writer ? loop::bound_controller(writer->partitions) : std::nullopt;
-      if (loop::authority(bound, id) != loop::Authority::kOwn) {
-        if (h.refused_command) h.refused_command(id, bound.value_or(""));
-        return;
-      }
-      if (r.sample.k() < binding_periods_ && !first_writer(id, r.sample.k(), info, writer, h)) {
-        return;
-      }
-      if (h.command) h.command(r.sample, id, r.cdr, info);
-    });
+    command_.take_all(
+        [&](const dds::RawSample<msg::Command>& r, const Info& info) { take_command(r, info, h); });
     take(applied_, plant_applied_, h.applied);
     setpoint_.take_all([&](const dds::RawSample<msg::Setpoint>& r, const Info& info) {
       if (h.setpoint) h.setpoint(r.sample, r.cdr, info);
     });
     take(status_, plant_status_, h.status);
+    give_held(h);
   }
 
   RawReader<dds::SensorsTopic>& sensors() { return sensors_; }
@@ -122,12 +121,54 @@ class LoopObserver {
                                               const std::string& writer_hex) {
     const auto w = loop::writer_of_hex(writer_hex);
     if (!w) return std::nullopt;
-    command_writers_.ignored_by_plant(id, *w);
+    if (command_writers_.ignored_by_plant(id, *w)) reversed_.emplace_back(id, *w);
+    auto& held = held_[id];
+    held.erase(std::remove_if(held.begin(), held.end(),
+                              [&](const Held& x) { return dds::writer_of(x.info) == *w; }),
+               held.end());
     const auto writer = participant_.remote_writer(*w);
     return writer ? std::optional<std::string>(writer->participant) : std::nullopt;
   }
 
  private:
+  // Commands ignored here as a second writer's, kept for the plant's word: a few seconds of
+  // periods, which it says within one.
+  static constexpr std::size_t kHeldPerId = 4096;
+  struct Held {
+    dds::RawSample<msg::Command> r;
+    Info info;
+  };
+
+  void take_command(const dds::RawSample<msg::Command>& r, const Info& info, const Handlers& h) {
+    const std::string id = r.sample.controller_id().to_string();
+    const auto writer = participant_.remote_writer(dds::writer_of(info));
+    const auto bound = writer ? loop::bound_controller(writer->partitions) : std::nullopt;
+    if (loop::authority(bound, id) != loop::Authority::kOwn) {
+      if (h.refused_command) h.refused_command(id, bound.value_or(""));
+      return;
+    }
+    if (r.sample.k() < binding_periods_ && !first_writer(id, r.sample.k(), info, writer, h)) {
+      if (!command_writers_.plant_ignores(id, dds::writer_of(info))) hold(id, r, info);
+      return;
+    }
+    if (h.command) h.command(r.sample, id, r.cdr, info);
+  }
+
+  void hold(const std::string& id, const dds::RawSample<msg::Command>& r, const Info& info) {
+    auto& held = held_[id];
+    if (held.size() == kHeldPerId) held.pop_front();
+    held.push_back(Held{r, info});
+  }
+
+  // Where the plant's word reversed this reader's: the caller forgets the writer the plant
+  // ignores, and gets the commands held of the id's other writers, in the order they came.
+  void give_held(const Handlers& h) {
+    for (const auto& [id, writer] : std::exchange(reversed_, {})) {
+      if (h.retracted) h.retracted(id, writer);
+      for (const Held& x : std::exchange(held_[id], {})) take_command(x.r, x.info, h);
+    }
+  }
+
   bool first_writer(const std::string& id, std::uint64_t k, const Info& info,
                     const std::optional<dds::RemoteWriter>& writer, const Handlers& h) {
     const loop::WriterId guid = dds::writer_of(info);
@@ -150,6 +191,8 @@ class LoopObserver {
   dds::Participant& participant_;
   std::uint64_t binding_periods_;
   loop::CommandWriters command_writers_;
+  std::map<std::string, std::deque<Held>> held_;
+  std::vector<std::pair<std::string, loop::WriterId>> reversed_;  // (id, writer the plant ignores)
   RawReader<dds::SensorsTopic> sensors_;
   RawReader<dds::StateTopic> state_;
   RawReader<dds::CommandTopic> command_;

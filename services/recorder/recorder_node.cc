@@ -26,13 +26,11 @@ std::string cdr_of(const typename Topic::Type& sample) {
   return std::string(reinterpret_cast<const char*>(payload.data), payload.length);
 }
 
-// The writer's identity as 16 raw bytes: cheap per sample, unique per writer.
-std::string writer_guid(const fdds::SampleInfo& info) {
-  const auto& g = info.sample_identity.writer_guid();
-  std::string out(reinterpret_cast<const char*>(g.guidPrefix.value), 12);
-  out.append(reinterpret_cast<const char*>(g.entityId.value), 4);
-  return out;
+// The writer's identity as 16 raw bytes (its GUID): cheap per sample, unique per writer.
+std::string writer_key(const loop::WriterId& w) {
+  return std::string(reinterpret_cast<const char*>(w.data()), w.size());
 }
+std::string writer_guid(const fdds::SampleInfo& info) { return writer_key(dds::writer_of(info)); }
 
 std::uint64_t sequence_of(const fdds::SampleInfo& info) {
   return static_cast<std::uint64_t>(info.sample_identity.sequence_number().to64long());
@@ -180,12 +178,19 @@ void RecorderNode::set_handlers() {
     spdlog::warn("commands for '{}' from a second writer ({}, participant '{}'): ignored", id,
                  loop::writer_hex(writer), participant);
   };
+  // The plant took the other writer of `id`: what was taken from this one is not id's stream
+  // (it stays in the log, as received; the id's own commands follow it there).
+  handlers_.retracted = [this](const std::string& id, const loop::WriterId& writer) {
+    const std::uint64_t n = scorer_.retract_commands(id, writer_key(writer));
+    spdlog::warn("the plant ignores {} as '{}': its {} command(s) taken here are not scored",
+                 loop::writer_hex(writer), id, n);
+  };
   handlers_.command = [this, sent](const msg::Command& m, const std::string& id, const std::string&,
                                    const Info& info) {
     // A writer's samples outside the run (k = 2^62 from a second writer with a controller's
     // key) say nothing of what the run's stream lost on the way.
     if (m.k() < config_.scenario.steps()) sent(dds::CommandTopic::kName, id, info);
-    if (!scorer_.add_command(id, m.k(), dds::voltages(m))) return;
+    if (!scorer_.add_command(id, m.k(), dds::voltages(m), writer_guid(info))) return;
     record<dds::CommandTopic>(id, m.k(), 0, m, dds::for_digest(m));
   };
   handlers_.applied = [this, sent](const msg::Applied& m, const std::string&, const Info& info) {

@@ -16,11 +16,17 @@ wait_run; rc=$RC
 s="$TMP/run/summary.json"
 has_event "$s" "no controller of the order answered within the hold limit .*: safe output 0 V" ||
   fail "no safe output at the hold limit: $(events "$s")"
-[[ $(json "$s" .failovers) == 0 && $(json "$s" .auto_returns) == 0 ]] ||
-  fail "failovers $(json "$s" .failovers), auto-returns $(json "$s" .auto_returns): $(events "$s")"
 export_applied "$TMP/run" "$TMP/applied.csv"
 "$AERO_BUILD_DIR/tools/cli/aero_export" --log "$TMP/run/run.log" --out "$TMP/cmd.csv" --topic command
 last_cmd=$(awk -F, 'NR > 1 { if ($2 > m) m = $2 } END { print m }' "$TMP/cmd.csv")  # column 2: k
+# The kill is judged from the last command on. Before it the machine is shared: one
+# controller's own stall (CI had cascade late alone at k=1221, lqr answering) is failed over,
+# and a stall of the whole machine past the hold limit is the safe output and the way back.
+# Neither is the kill's.
+since_kill=$(json "$s" '.events[]' | awk -v c="$last_cmd" '{ k = $1; sub(/^k=/, "", k); sub(/:$/, "", k) } k + 0 >= c + 0')
+before=$(($(json "$s" .failovers) - $(grep -c ": failover:" <<<"$since_kill" || true)))
+grep -q ": failover:\|: auto-return:" <<<"$since_kill" &&
+  fail "failed over or returned after the kill: $(tr '\n' ';' <<<"$since_kill")"
 first_safe=$(awk -F, -v c="$last_cmd" 'NR > 1 && $6 == 1 && $2 > c { print $2; exit }' "$TMP/applied.csv")
 [[ -n "$first_safe" ]] || fail "no safe period after the last command ($last_cmd)"
 gap=$((first_safe - last_cmd))
@@ -33,4 +39,4 @@ grep -q "no state from the estimator" "$TMP/run/logs/controller-cascade.log" \
 for f in $segments; do
   [[ ! -e "/dev/shm/$f" ]] || fail "the killed estimator's data-sharing segment $f is still in /dev/shm"
 done
-pass "estimator killed (its $(echo $segments | wc -w) data-sharing segments swept): safe output $gap period(s) after the last command (k=$last_cmd), nobody failed over"
+pass "estimator killed (its $(echo $segments | wc -w) data-sharing segments swept): safe output $gap period(s) after the last command (k=$last_cmd), nobody failed over ($before failover(s) of the machine's own before the kill)"

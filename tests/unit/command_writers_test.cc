@@ -134,14 +134,17 @@ TEST(CommandWriters, ThePlantsWordOverridesTheOrderThisReaderHeard) {
   EXPECT_EQ(w.admit("cascade", writer(1), 0, 0, kThere), V::kNewWriter);
   EXPECT_EQ(w.admit("cascade", writer(1), 0, 1, kThere), V::kTaken);
   EXPECT_EQ(w.admit("cascade", writer(2), 0, 2, kThere), V::kIgnoredFirst);
-  w.ignored_by_plant("cascade", writer(1));
+  EXPECT_FALSE(w.plant_ignores("cascade", writer(1)));
+  EXPECT_TRUE(w.ignored_by_plant("cascade", writer(1))) << "the writer taken here";
+  EXPECT_TRUE(w.plant_ignores("cascade", writer(1)));
+  EXPECT_FALSE(w.plant_ignores("cascade", writer(2)));
   w.opened(1, 2 * kMs);
   EXPECT_EQ(w.admit("cascade", writer(1), 1, 2 * kMs, kThere), V::kIgnored);
   EXPECT_EQ(w.admit("cascade", writer(2), 1, 2 * kMs, kThere), V::kNewWriter);
   EXPECT_EQ(w.admit("cascade", writer(2), 2, 3 * kMs, kThere), V::kTaken);
   ASSERT_EQ(w.ignored().size(), 1u) << "writer 2 is the id's writer, not a second one";
   EXPECT_EQ(w.ignored().at({"cascade", writer(1)}), 3u) << "the two taken before, one after";
-  w.ignored_by_plant("cascade", writer(1));
+  EXPECT_FALSE(w.ignored_by_plant("cascade", writer(1))) << "said again";
   EXPECT_EQ(w.ignored().at({"cascade", writer(1)}), 3u) << "said again: counted once";
 }
 
@@ -150,7 +153,7 @@ TEST(CommandWriters, ThePlantsWordThatAgreesChangesNothing) {
   w.opened(0, 0);
   w.admit("cascade", writer(1), 0, 0, kThere);
   EXPECT_EQ(w.admit("cascade", writer(2), 0, 1, kThere), V::kIgnoredFirst);
-  w.ignored_by_plant("cascade", writer(2));
+  EXPECT_FALSE(w.ignored_by_plant("cascade", writer(2))) << "not the writer taken here";
   EXPECT_EQ(w.admit("cascade", writer(1), 0, 2, kThere), V::kTaken);
   EXPECT_EQ(w.admit("cascade", writer(2), 0, 3, kThere), V::kIgnored);
   EXPECT_EQ(w.ignored().at({"cascade", writer(2)}), 2u);

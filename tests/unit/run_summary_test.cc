@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -152,6 +153,35 @@ TEST(RunSummary, ASampleLostOnTheWayIsAProblemInAnyMode) {
   EXPECT_EQ(s.lost_in_transit(), 1u);
   EXPECT_TRUE(has_problem(s, "lost 1 aero/command samples from lqr on the way")) << problems(s);
   EXPECT_EQ(s.notes_size(), 0);
+}
+
+// The recorder heard a hijack of lqr's id first, the plant lqr's own writer: the plant's word
+// retracts what was taken from the hijack, and lqr's own commands, held meanwhile, count.
+TEST(RunSummary, RetractedCommandsOfTheWriterThePlantIgnoresAreForgotten) {
+  RunScorer r(kSteps, kControllers);
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    r.sent("aero/command", "lqr", "hijack", k + 1);
+    ASSERT_TRUE(r.add_command("lqr", k, InputVector(24, 24), "hijack"));
+  }
+  EXPECT_EQ(r.retract_commands("lqr", "hijack"), 5u);
+  EXPECT_EQ(r.retract_commands("lqr", "hijack"), 0u) << "forgotten once";
+  for (std::uint64_t k = 0; k < kSteps; ++k) {
+    r.add_sensors(k);
+    r.add_truth(k, static_cast<std::int64_t>(k) * 2'000'000, 0.1, 0.0);
+    r.add_state(k);
+    r.add_applied(k, "cascade", InputVector(1, 2));
+    r.add_command("cascade", k, InputVector(1, 2), "cascade");
+    r.sent("aero/command", "lqr", "lqr", k + 1);
+    EXPECT_TRUE(r.add_command("lqr", k, InputVector(1.5, 2), "lqr")) << "not a repeat: " << k;
+  }
+  const RunScore score = r.score(schedule(), kPeriodS);
+  EXPECT_EQ(score.lost(), 0u);
+  for (const auto& l : score.streams)
+    EXPECT_EQ(l.lost_in_transit, 0u) << l.topic << " " << l.writer;
+  ASSERT_TRUE(score.controllers.at("lqr").cmd_rms_diff_v.has_value());
+  EXPECT_NEAR(*score.controllers.at("lqr").cmd_rms_diff_v, std::sqrt(0.5 * 0.5 / 2), kTol)
+      << "lqr's own 0.5 V on one input, not 24 V";
+  EXPECT_TRUE(summarize(score, facts()).ok()) << problems(summarize(score, facts()));
 }
 
 TEST(RunSummary, LostSensorsAndStatesNameTheirWriters) {
