@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace aero {
 // Not anonymous: the solver's templates, of external linkage, hold these.
@@ -121,6 +123,168 @@ double step_to_boundary(const std::vector<Eigen::Vector2d>& v,
   return alpha;
 }
 
+// A Mehrotra predictor-corrector interior point on the box's slacks s = hi − u, u − lo and
+// their multipliers λ; the Newton system is the LQ's own, solved by a Riccati pass.
+template <int NX>
+class InteriorPoint {
+ public:
+  using Problem = typename BoxLq<NX>::Problem;
+  using Input = typename BoxLq<NX>::Input;
+  using State = typename BoxLq<NX>::State;
+  using Z = typename BoxLq<NX>::Z;
+
+  // A strictly interior start: the guess (or the box centre) kept 1 % of the width inside.
+  InteriorPoint(const Problem& p, const std::vector<Input>* u_start)
+      : p_(p),
+        n_(p.stages.size()),
+        u_(n_),
+        s_hi_(n_),
+        s_lo_(n_),
+        l_hi_(n_),
+        l_lo_(n_),
+        grad_(n_),
+        grad_u_(n_),
+        sigma_(n_),
+        w_(n_),
+        du_(n_),
+        ds_hi_(n_),
+        ds_lo_(n_),
+        dl_hi_(n_),
+        dl_lo_(n_) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      const auto& s = p.stages[i];
+      const Input margin = 0.01 * (s.hi - s.lo);
+      const Input guess = u_start ? (*u_start)[i] : Input(0.5 * (s.hi + s.lo));
+      u_[i] = guess.cwiseMax(s.lo + margin).cwiseMin(s.hi - margin);
+    }
+    x_ = rollout<NX>(p, u_);
+    gradients();
+    for (const Input& g : grad_u_) gscale_ = std::max(gscale_, g.cwiseAbs().maxCoeff());
+    // Multipliers start at μ0 / s with μ0 the size of the gradient times the slack, so the
+    // first complementarity residual is on the scale of the problem, not of a unit.
+    for (std::size_t i = 0; i < n_; ++i) {
+      s_hi_[i] = p.stages[i].hi - u_[i];
+      s_lo_[i] = u_[i] - p.stages[i].lo;
+      const double mu0 = std::max(gscale_, 1e-300) * 0.5 * (p.stages[i].hi - p.stages[i].lo).mean();
+      l_hi_[i] = (mu0 / s_hi_[i].array()).matrix();
+      l_lo_[i] = (mu0 / s_lo_[i].array()).matrix();
+    }
+  }
+
+  double gradient_scale() const { return gscale_; }
+  const std::vector<Input>& u() const { return u_; }
+  const std::vector<State>& x() const { return x_; }
+  double cost() const { return cost_of<NX>(p_, x_, u_); }
+
+  // The duality gap Σ s·λ and the stationarity max |∇_u J + λ_hi − λ_lo|.
+  std::pair<double, double> residuals() const {
+    double gap = 0.0, stat = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      gap += s_hi_[i].dot(l_hi_[i]) + s_lo_[i].dot(l_lo_[i]);
+      stat = std::max(stat, (grad_u_[i] + l_hi_[i] - l_lo_[i]).cwiseAbs().maxCoeff());
+    }
+    return {gap, stat};
+  }
+
+  // One predictor-corrector step from the point whose duality gap is `gap`.
+  void step(double gap) {
+    const double count = 4.0 * static_cast<double>(n_);  // two bounds on two inputs
+    const double mu = gap / count;
+    for (std::size_t i = 0; i < n_; ++i) {
+      sigma_[i] =
+          (l_hi_[i].array() / s_hi_[i].array() + l_lo_[i].array() / s_lo_[i].array()).matrix();
+    }
+    factorise<NX>(p_, sigma_, factor_);
+    // Predictor: the affine-scaling direction (σ = 0).
+    std::vector<Input> rc_hi(n_), rc_lo(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      rc_hi[i] = -(s_hi_[i].array() * l_hi_[i].array()).matrix();
+      rc_lo[i] = -(s_lo_[i].array() * l_lo_[i].array()).matrix();
+    }
+    solve_with(rc_hi, rc_lo);
+    const double a_aff = longest_step(1.0);
+    double gap_aff = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      gap_aff += (s_hi_[i] + a_aff * ds_hi_[i]).dot(l_hi_[i] + a_aff * dl_hi_[i]) +
+                 (s_lo_[i] + a_aff * ds_lo_[i]).dot(l_lo_[i] + a_aff * dl_lo_[i]);
+    }
+    const double centring = std::pow(std::max(gap_aff, 0.0) / gap, 3.0);
+    // Corrector: centring σμ and the second-order term δs_aff ∘ δλ_aff.
+    for (std::size_t i = 0; i < n_; ++i) {
+      rc_hi[i] = (centring * mu - s_hi_[i].array() * l_hi_[i].array() -
+                  ds_hi_[i].array() * dl_hi_[i].array())
+                     .matrix();
+      rc_lo[i] = (centring * mu - s_lo_[i].array() * l_lo_[i].array() -
+                  ds_lo_[i].array() * dl_lo_[i].array())
+                     .matrix();
+    }
+    solve_with(rc_hi, rc_lo);
+    // One step length for primal and dual: the problem is a QP, whose stationarity row couples
+    // them.
+    const double alpha = longest_step(0.995);
+    for (std::size_t i = 0; i < n_; ++i) {
+      u_[i] += alpha * du_[i];
+      l_hi_[i] += alpha * dl_hi_[i];
+      l_lo_[i] += alpha * dl_lo_[i];
+      // Slacks from u itself, so the box holds exactly, not only to rounding of the updates.
+      s_hi_[i] = (p_.stages[i].hi - u_[i]).cwiseMax(1e-300);
+      s_lo_[i] = (u_[i] - p_.stages[i].lo).cwiseMax(1e-300);
+    }
+    x_ = rollout<NX>(p_, u_);
+    gradients();
+  }
+
+ private:
+  // The gradient of the cost at (x, u) per stage, and the reduced gradient ∇_u J by an adjoint
+  // pass.
+  void gradients() {
+    for (std::size_t i = 0; i < n_; ++i) {
+      Z z;
+      z << x_[i], u_[i];
+      grad_[i] = p_.stages[i].h * z + p_.stages[i].g;
+    }
+    grad_terminal_ = p_.h_terminal * x_[n_] + p_.g_terminal;
+    State adj = grad_terminal_;
+    for (std::size_t i = n_; i-- > 0;) {
+      grad_u_[i] = grad_[i].template tail<2>() + p_.stages[i].b.transpose() * adj;
+      adj = grad_[i].template head<NX>() + p_.stages[i].a.transpose() * adj;
+    }
+  }
+
+  // δλ = (rc − λ δs) / s with δs_hi = −δu, δs_lo = δu; substituted into the stationarity row
+  // this is the linear term w = λ_hi − λ_lo + rc_hi / s_hi − rc_lo / s_lo.
+  void solve_with(const std::vector<Input>& rc_hi, const std::vector<Input>& rc_lo) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      w_[i] = l_hi_[i] - l_lo_[i] + (rc_hi[i].array() / s_hi_[i].array()).matrix() -
+              (rc_lo[i].array() / s_lo_[i].array()).matrix();
+    }
+    newton_step<NX>(p_, factor_, grad_, grad_terminal_, w_, du_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      ds_hi_[i] = -du_[i];
+      ds_lo_[i] = du_[i];
+      dl_hi_[i] =
+          ((rc_hi[i].array() - l_hi_[i].array() * ds_hi_[i].array()) / s_hi_[i].array()).matrix();
+      dl_lo_[i] =
+          ((rc_lo[i].array() - l_lo_[i].array() * ds_lo_[i].array()) / s_lo_[i].array()).matrix();
+    }
+  }
+
+  double longest_step(double tau) const {
+    return std::min({step_to_boundary(s_hi_, ds_hi_, tau), step_to_boundary(s_lo_, ds_lo_, tau),
+                     step_to_boundary(l_hi_, dl_hi_, tau), step_to_boundary(l_lo_, dl_lo_, tau)});
+  }
+
+  const Problem& p_;
+  std::size_t n_;
+  std::vector<Input> u_, s_hi_, s_lo_, l_hi_, l_lo_;
+  std::vector<State> x_;
+  std::vector<Z> grad_;
+  std::vector<Input> grad_u_, sigma_, w_, du_, ds_hi_, ds_lo_, dl_hi_, dl_lo_;
+  State grad_terminal_;
+  Factor<NX> factor_;
+  double gscale_ = 0.0;
+};
+
 }  // namespace box_lq_detail
 
 using namespace box_lq_detail;
@@ -138,9 +302,6 @@ template <int NX>
 typename BoxLq<NX>::Result solve_box_lq(const typename BoxLq<NX>::Problem& p,
                                         const BoxLqOptions& options,
                                         const std::vector<typename BoxLq<NX>::Input>* u_start) {
-  using LqInput = typename BoxLq<NX>::Input;
-  using LqState = typename BoxLq<NX>::State;
-  using Z = typename BoxLq<NX>::Z;
   const std::size_t n = p.stages.size();
   if (n == 0) throw std::invalid_argument("solve_box_lq: no stages");
   for (const auto& s : p.stages) {
@@ -151,63 +312,17 @@ typename BoxLq<NX>::Result solve_box_lq(const typename BoxLq<NX>::Problem& p,
   if (u_start && u_start->size() != n) {
     throw std::invalid_argument("solve_box_lq: u_start needs one input per stage");
   }
-  // A strictly interior start: the guess (or the box centre) kept 1 % of the width inside.
-  std::vector<LqInput> u(n), s_hi(n), s_lo(n), l_hi(n), l_lo(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto& s = p.stages[i];
-    const LqInput margin = 0.01 * (s.hi - s.lo);
-    const LqInput guess = u_start ? (*u_start)[i] : LqInput(0.5 * (s.hi + s.lo));
-    u[i] = guess.cwiseMax(s.lo + margin).cwiseMin(s.hi - margin);
-  }
-  std::vector<Z> grad(n);
-  std::vector<LqInput> grad_u(n), sigma(n), w(n), du(n), ds_hi(n), ds_lo(n), dl_hi(n), dl_lo(n);
-  LqState grad_terminal;
-  Factor<NX> factor;
+  InteriorPoint<NX> ip(p, u_start);
   typename BoxLq<NX>::Result r;
-
-  // The gradient of the cost at (x, u) per stage, and the reduced gradient ∇_u J by an adjoint
-  // pass.
-  const auto gradients = [&](const std::vector<LqState>& x) {
-    for (std::size_t i = 0; i < n; ++i) {
-      Z z;
-      z << x[i], u[i];
-      grad[i] = p.stages[i].h * z + p.stages[i].g;
-    }
-    grad_terminal = p.h_terminal * x[n] + p.g_terminal;
-    LqState adj = grad_terminal;
-    for (std::size_t i = n; i-- > 0;) {
-      grad_u[i] = grad[i].template tail<2>() + p.stages[i].b.transpose() * adj;
-      adj = grad[i].template head<NX>() + p.stages[i].a.transpose() * adj;
-    }
-  };
-
-  std::vector<LqState> x = rollout<NX>(p, u);
-  gradients(x);
-  double gscale = 0.0;
-  for (const LqInput& g : grad_u) gscale = std::max(gscale, g.cwiseAbs().maxCoeff());
-  r.gradient_scale = gscale;
-  // Multipliers start at μ0 / s with μ0 the size of the gradient times the slack, so the
-  // first complementarity residual is on the scale of the problem, not of a unit.
-  for (std::size_t i = 0; i < n; ++i) {
-    s_hi[i] = p.stages[i].hi - u[i];
-    s_lo[i] = u[i] - p.stages[i].lo;
-    const double mu0 = std::max(gscale, 1e-300) * 0.5 * (p.stages[i].hi - p.stages[i].lo).mean();
-    l_hi[i] = (mu0 / s_hi[i].array()).matrix();
-    l_lo[i] = (mu0 / s_lo[i].array()).matrix();
-  }
-  const double count = 4.0 * static_cast<double>(n);  // two bounds on two inputs
+  r.gradient_scale = ip.gradient_scale();
   for (int it = 0;; ++it) {
-    double gap = 0.0, stat = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      gap += s_hi[i].dot(l_hi[i]) + s_lo[i].dot(l_lo[i]);
-      stat = std::max(stat, (grad_u[i] + l_hi[i] - l_lo[i]).cwiseAbs().maxCoeff());
-    }
+    const auto [gap, stat] = ip.residuals();
     r.iterations = it;
     r.duality_gap = gap;
     r.stationarity = stat;
-    r.cost = cost_of<NX>(p, x, u);
+    r.cost = ip.cost();
     if (gap <= options.tolerance * std::max(std::abs(r.cost), options.cost_floor) &&
-        stat <= options.tolerance * std::max(gscale, 1e-300)) {
+        stat <= options.tolerance * std::max(ip.gradient_scale(), 1e-300)) {
       r.status = BoxLqStatus::kOptimal;
       break;
     }
@@ -215,73 +330,10 @@ typename BoxLq<NX>::Result solve_box_lq(const typename BoxLq<NX>::Problem& p,
       r.status = BoxLqStatus::kIterationLimit;
       break;
     }
-    const double mu = gap / count;
-    for (std::size_t i = 0; i < n; ++i) {
-      sigma[i] = (l_hi[i].array() / s_hi[i].array() + l_lo[i].array() / s_lo[i].array()).matrix();
-    }
-    factorise<NX>(p, sigma, factor);
-    // δλ = (rc − λ δs) / s with δs_hi = −δu, δs_lo = δu; substituted into the stationarity
-    // row this is the linear term w = λ_hi − λ_lo + rc_hi / s_hi − rc_lo / s_lo.
-    const auto solve_with = [&](const std::vector<LqInput>& rc_hi,
-                                const std::vector<LqInput>& rc_lo) {
-      for (std::size_t i = 0; i < n; ++i) {
-        w[i] = l_hi[i] - l_lo[i] + (rc_hi[i].array() / s_hi[i].array()).matrix() -
-               (rc_lo[i].array() / s_lo[i].array()).matrix();
-      }
-      newton_step<NX>(p, factor, grad, grad_terminal, w, du);
-      for (std::size_t i = 0; i < n; ++i) {
-        ds_hi[i] = -du[i];
-        ds_lo[i] = du[i];
-        dl_hi[i] =
-            ((rc_hi[i].array() - l_hi[i].array() * ds_hi[i].array()) / s_hi[i].array()).matrix();
-        dl_lo[i] =
-            ((rc_lo[i].array() - l_lo[i].array() * ds_lo[i].array()) / s_lo[i].array()).matrix();
-      }
-    };
-    // Predictor: the affine-scaling direction (σ = 0).
-    std::vector<LqInput> rc_hi(n), rc_lo(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      rc_hi[i] = -(s_hi[i].array() * l_hi[i].array()).matrix();
-      rc_lo[i] = -(s_lo[i].array() * l_lo[i].array()).matrix();
-    }
-    solve_with(rc_hi, rc_lo);
-    const double a_aff =
-        std::min({step_to_boundary(s_hi, ds_hi, 1.0), step_to_boundary(s_lo, ds_lo, 1.0),
-                  step_to_boundary(l_hi, dl_hi, 1.0), step_to_boundary(l_lo, dl_lo, 1.0)});
-    double gap_aff = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      gap_aff += (s_hi[i] + a_aff * ds_hi[i]).dot(l_hi[i] + a_aff * dl_hi[i]) +
-                 (s_lo[i] + a_aff * ds_lo[i]).dot(l_lo[i] + a_aff * dl_lo[i]);
-    }
-    const double centring = std::pow(std::max(gap_aff, 0.0) / gap, 3.0);
-    // Corrector: centring σμ and the second-order term δs_aff ∘ δλ_aff.
-    for (std::size_t i = 0; i < n; ++i) {
-      rc_hi[i] =
-          (centring * mu - s_hi[i].array() * l_hi[i].array() - ds_hi[i].array() * dl_hi[i].array())
-              .matrix();
-      rc_lo[i] =
-          (centring * mu - s_lo[i].array() * l_lo[i].array() - ds_lo[i].array() * dl_lo[i].array())
-              .matrix();
-    }
-    solve_with(rc_hi, rc_lo);
-    // One step length for primal and dual: the problem is a QP, whose stationarity row couples
-    // them.
-    const double alpha =
-        std::min({step_to_boundary(s_hi, ds_hi, 0.995), step_to_boundary(s_lo, ds_lo, 0.995),
-                  step_to_boundary(l_hi, dl_hi, 0.995), step_to_boundary(l_lo, dl_lo, 0.995)});
-    for (std::size_t i = 0; i < n; ++i) {
-      u[i] += alpha * du[i];
-      l_hi[i] += alpha * dl_hi[i];
-      l_lo[i] += alpha * dl_lo[i];
-      // Slacks from u itself, so the box holds exactly, not only to rounding of the updates.
-      s_hi[i] = (p.stages[i].hi - u[i]).cwiseMax(1e-300);
-      s_lo[i] = (u[i] - p.stages[i].lo).cwiseMax(1e-300);
-    }
-    x = rollout<NX>(p, u);
-    gradients(x);
+    ip.step(gap);
   }
-  r.u = u;
-  r.x = x;
+  r.u = ip.u();
+  r.x = ip.x();
   return r;
 }
 
