@@ -116,9 +116,10 @@ class LoopObserver {
   // Commands of second writers, ignored, by (id, writer).
   const loop::CommandWriters& command_writers() const { return command_writers_; }
   // The plant said it ignores `writer_hex` under `id` (its kSecondWriter event): the observer
-  // follows, whatever order it heard the writers in. Returns the writer's participant, if known.
-  std::optional<std::string> ignored_by_plant(const std::string& id,
-                                              const std::string& writer_hex) {
+  // follows, whatever order it heard the writers in. Returns the writer and its participant
+  // ("" if not known); none if the event names no writer.
+  std::optional<std::pair<loop::WriterId, std::string>> ignored_by_plant(
+      const std::string& id, const std::string& writer_hex) {
     const auto w = loop::writer_of_hex(writer_hex);
     if (!w) return std::nullopt;
     if (command_writers_.ignored_by_plant(id, *w)) reversed_.emplace_back(id, *w);
@@ -127,7 +128,7 @@ class LoopObserver {
                               [&](const Held& x) { return dds::writer_of(x.info) == *w; }),
                held.end());
     const auto writer = participant_.remote_writer(*w);
-    return writer ? std::optional<std::string>(writer->participant) : std::nullopt;
+    return std::make_pair(*w, writer ? writer->participant : std::string());
   }
 
  private:

@@ -116,9 +116,8 @@ void RecorderNode::take_status(const msg::Status& m) {
   }
   if (e.kind == loop::EventKind::kAutoReturn) ++auto_returns_;
   if (e.kind == loop::EventKind::kSecondWriter) {
-    const auto participant = observer_.ignored_by_plant(e.controller, e.next);
-    if (const auto w = loop::writer_of_hex(e.next); w && participant)
-      writer_names_[*w] = *participant;
+    const auto ignored = observer_.ignored_by_plant(e.controller, e.next);
+    if (ignored && !ignored->second.empty()) writer_names_[ignored->first] = ignored->second;
   }
   // The plant no longer waits for a silent controller: neither does our progress.
   const bool silent =
