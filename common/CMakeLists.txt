@@ -39,7 +39,8 @@ set(PROTO_SRC_ROOT ${PROJECT_BINARY_DIR}/proto_src)
 set(PROTO_GEN ${PROJECT_BINARY_DIR}/proto)
 file(MAKE_DIRECTORY ${PROTO_SRC_ROOT}/aero ${PROTO_GEN})
 file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/config ${PROTO_SRC_ROOT}/aero/config SYMBOLIC)
-set(PROTOS rules aero_config control_tuning log_record summary estimation hil)
+set(PROTOS rules aero_config control_tuning log_record summary estimation hil sysid_report bench
+           table tool_output)
 set(PROTO_SRCS)
 foreach(p ${PROTOS})
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/config/${p}.proto)
@@ -83,7 +84,7 @@ aero_layer(util SOURCES ${util_SRCS} DEPENDS aero_model Threads::Threads)  # the
 aero_layer(config SOURCES ${config_SRCS}
            DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation)
 aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)
-aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
+aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util aero_report)
 # The offline tuner and what the table, the bound and the tuner share: cases, runs, anchored
 # bounds, the search over a controller family's weights.
 aero_layer(tuner SOURCES ${tuner_SRCS} DEPENDS aero_config aero_sim aero_bound aero_util)
@@ -97,6 +98,10 @@ aero_layer(cli SOURCES cli/args.cc cli/config_dir.cc DEPENDS aero_config)
 find_package(nlohmann_json 3 REQUIRED)
 aero_sources(foxglove_SRCS foxglove)
 aero_layer(foxglove SOURCES ${foxglove_SRCS} DEPENDS nlohmann_json::nlohmann_json)
+
+# The one output kit: any message as JSON by reflection (numbers as numbers, null for what could
+# not be computed) and the strict reader that checks a JSON text against its schema.
+aero_layer(report SOURCES report/json.cc DEPENDS aero_proto nlohmann_json::nlohmann_json)
 
 # DDS-Security material: the lab's files and their checks (OpenSSL), no DDS.
 aero_sources(secure_SRCS secure)

@@ -17,6 +17,8 @@ foreach(src ${UNIT_SRCS})
     AERO_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endforeach()
+# The output kit of every program and tool.
+target_link_libraries(report_json_test PRIVATE aero_report)
 # The command-line kit of every program and tool.
 target_link_libraries(cli_args_test PRIVATE aero_cli)
 # The one unit test of a service helper: it needs the DDS message types.
