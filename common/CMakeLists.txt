@@ -101,7 +101,7 @@ aero_layer(foxglove SOURCES ${foxglove_SRCS} DEPENDS nlohmann_json::nlohmann_jso
 
 # The one output kit: any message as JSON by reflection (numbers as numbers, null for what could
 # not be computed) and the strict reader that checks a JSON text against its schema.
-aero_layer(report SOURCES report/json.cc DEPENDS aero_proto nlohmann_json::nlohmann_json)
+aero_layer(report SOURCES report/json.cc report/schemas.cc DEPENDS aero_proto nlohmann_json::nlohmann_json)
 
 # DDS-Security material: the lab's files and their checks (OpenSSL), no DDS.
 aero_sources(secure_SRCS secure)

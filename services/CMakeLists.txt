@@ -29,18 +29,18 @@ function(aero_service name)
   add_dependencies(programs aero_${name})
 endfunction()
 
-aero_service(plant aero_config aero_loop aero_sim aero_hil_backend)
+aero_service(plant aero_config aero_loop aero_sim aero_hil_backend aero_report)
 aero_service(estimator aero_config)
 aero_service(controller aero_config)
 aero_service(setpoint aero_config)
-aero_service(recorder aero_config aero_log aero_scoring aero_sim)
-aero_service(ctl)
+aero_service(recorder aero_config aero_log aero_scoring aero_sim aero_report)
+aero_service(ctl aero_report)
 aero_service(topic)
 # The live view: a web server (Boost.Beast, header-only from Debian's libboost-dev) and the
 # page's files from web/ (uPlot from npm, installed by tools/aero setup).
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
-aero_service(watch aero_config aero_sim aero_log aero_foxglove Boost::boost Threads::Threads)
+aero_service(watch aero_config aero_sim aero_log aero_foxglove aero_report Boost::boost Threads::Threads)
 # The page is found beside the program (share/aero/web), never by a compiled-in path: in the
 # build tree a link to web/, installed a copy with uPlot from node_modules (tools/aero setup).
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share/aero)

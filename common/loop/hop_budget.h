@@ -35,9 +35,8 @@ class HopBudget {
   }
   // A period whose times are not all there, or run backwards, is left out.
   void add(const HopTimes& t) {
-    const std::array<std::int64_t, 6> at = {t.sensors_written, t.sensors_taken,
-                                            t.state_written,   t.state_taken,
-                                            t.command_written, t.command_taken};
+    const std::array<std::int64_t, 6> at = {t.sensors_written, t.sensors_taken,   t.state_written,
+                                            t.state_taken,     t.command_written, t.command_taken};
     for (std::size_t i = 0; i < at.size(); ++i) {
       if (at[i] <= 0 || (i > 0 && at[i] < at[i - 1])) return;
     }
@@ -45,17 +44,6 @@ class HopBudget {
   }
   std::size_t periods() const { return hops_ns_[0].size(); }
 
-  // {"periods": n, "sensors_transit": {"p50_us": .., "p99_us": ..}, ...}
-  std::string json() const {
-    std::ostringstream o;
-    o << "{\"periods\":" << periods();
-    for (std::size_t i = 0; i < kHops.size(); ++i) {
-      o << ",\"" << kHops[i] << "\":{\"p50_us\":" << percentile_us(i, 0.5)
-        << ",\"p99_us\":" << percentile_us(i, 0.99) << "}";
-    }
-    o << "}";
-    return o.str();
-  }
   // "sensors_transit 40 / 75 us, estimator ..." (p50 / p99).
   std::string line() const {
     std::ostringstream o;

@@ -8,6 +8,7 @@
 
 #include "aero/config/plant_loader.h"
 #include "aero/model/linearise.h"
+#include "aero/report/json.h"
 #include "aero/sysid/simulate.h"
 #include "aero/util/output_file.h"
 #include "aero/util/plot.h"
@@ -15,135 +16,115 @@
 namespace aero::sysid {
 namespace {
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
-}
-
-std::string str(const std::string& s) {
-  std::ostringstream out;
-  out << '"';
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') {
-      out << '\\' << c;
-    } else if (c == '\n') {
-      out << "\\n";
-    } else if (c < 0x20) {
-      out << "\\u00" << "0123456789abcdef"[c >> 4] << "0123456789abcdef"[c & 15];
-    } else {
-      out << c;
-    }
-  }
-  out << '"';
-  return out.str();
-}
-
-std::string boolean(bool b) { return b ? "true" : "false"; }
-
-std::string axis_json(const AxisScore& a) {
-  return "{\"pitch\": " + num(a.pitch) + ", \"yaw\": " + num(a.yaw) + "}";
-}
-
-template <class T, class F>
-std::string list(const std::vector<T>& v, F f) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + f(v[i]);
-  return out + "]";
+report::AxisNrmse axis(const AxisScore& a) {
+  report::AxisNrmse out;
+  out.set_pitch(a.pitch);
+  out.set_yaw(a.yaw);
+  return out;
 }
 
 std::string pair(const AxisScore& a) { return fmt(a.pitch) + " / " + fmt(a.yaw); }
 
-std::string record_json(const RecordReport& rep) {
-  std::ostringstream o;
-  o << "{\"name\": " << str(rep.name) << ", \"primary\": " << boolean(rep.primary)
-    << ", \"feedback\": " << boolean(rep.feedback) << ", \"samples\": " << rep.samples
-    << ", \"period_s\": " << num(rep.period_s) << ", \"t_split_s\": " << num(rep.t_split_s)
-    << ", \"split_why\": " << str(rep.split_why) << ",\n     \"angles\": {\"pitch\": "
-    << str(rep.grid[0]) << ", \"yaw\": " << str(rep.grid[1])
-    << "}, \"held\": {\"pitch\": " << boolean(rep.held.pitch)
-    << ", \"yaw\": " << boolean(rep.held.yaw) << "},\n     \"notes\": " << list(rep.notes, str)
-    << ",\n     \"held_out\": "
-    << list(rep.rows,
-            [](const PredictorRow& p) {
-              return "{\"name\": " + str(p.name) + ", \"free_run_nrmse\": " +
-                     axis_json(p.free_run) + ", \"k_step_nrmse\": " + list(p.k_step, axis_json) +
-                     "}";
-            })
-    << ",\n     \"windows\": "
-    << list(rep.windows,
-            [](const WindowRow& w) {
-              return "{\"what\": " + str(w.what) + ", \"t0_s\": " + num(w.t0_s) +
-                     ", \"t1_s\": " + num(w.t1_s) + ", \"held_out\": " + boolean(w.held_out) +
-                     ", \"free_run_nrmse\": {" +
-                     [&] {
-                       std::string s;
-                       for (std::size_t i = 0; i < w.free_run.size(); ++i) {
-                         s += (i ? ", " : "") + str(w.free_run[i].first) + ": " +
-                              axis_json(w.free_run[i].second);
-                       }
-                       return s;
-                     }() +
-                     "}}";
-            })
-    << ",\n     \"plant_change\": {\"detected\": " << boolean(rep.change.detected)
-    << ", \"axis\": " << (rep.change.axis.empty() ? std::string("null") : str(rep.change.axis))
-    << ", \"t_s\": " << num(rep.change.detected ? rep.change.t_s : NAN)
-    << ", \"statistic\": " << num(rep.change.statistic)
-    << "},\n     \"verdicts\": " << list(rep.verdicts, str) << "}";
-  return o.str();
+report::RecordReport record_message(const RecordReport& rep) {
+  report::RecordReport o;
+  o.set_name(rep.name);
+  o.set_primary(rep.primary);
+  o.set_feedback(rep.feedback);
+  o.set_samples(static_cast<std::uint32_t>(rep.samples));
+  o.set_period_s(rep.period_s);
+  o.set_t_split_s(rep.t_split_s);
+  o.set_split_why(rep.split_why);
+  o.mutable_angles()->set_pitch(rep.grid[0]);
+  o.mutable_angles()->set_yaw(rep.grid[1]);
+  o.mutable_held()->set_pitch(rep.held.pitch);
+  o.mutable_held()->set_yaw(rep.held.yaw);
+  for (const auto& n : rep.notes) o.add_notes(n);
+  for (const PredictorRow& p : rep.rows) {
+    report::PredictorReport* row = o.add_held_out();
+    row->set_name(p.name);
+    *row->mutable_free_run_nrmse() = axis(p.free_run);
+    for (const AxisScore& k : p.k_step) *row->add_k_step_nrmse() = axis(k);
+  }
+  for (const WindowRow& w : rep.windows) {
+    report::WindowReport* win = o.add_windows();
+    win->set_what(w.what);
+    win->set_t0_s(w.t0_s);
+    win->set_t1_s(w.t1_s);
+    win->set_held_out(w.held_out);
+    for (const auto& [name, score] : w.free_run)
+      (*win->mutable_free_run_nrmse())[name] = axis(score);
+  }
+  report::PlantChangeReport* change = o.mutable_plant_change();
+  change->set_detected(rep.change.detected);
+  if (!rep.change.axis.empty()) change->set_axis(rep.change.axis);
+  change->set_t_s(rep.change.detected ? rep.change.t_s : kNotComputed);
+  change->set_statistic(rep.change.statistic);
+  for (const auto& v : rep.verdicts) o.add_verdicts(v);
+  return o;
 }
 
 }  // namespace
 
-std::string report_json(const SysidResult& r, const std::string& cmd) {
-  std::ostringstream o;
-  o << "{\n  \"method\": \"output error with priors over the one model (docs/SYSID.md)\",\n";
-  o << "  \"command\": " << str(cmd) << ",\n";
-  o << "  \"declared\": " << str(r.declared_name) << ",\n";
-  o << "  \"search\": " << str(r.search) << ",\n";
-  o << "  \"seconds\": " << num(r.seconds) << ",\n";
-  o << "  \"final\": " << str(r.kept_as_given ? "as_given" : "identified") << ",\n";
-  o << "  \"final_why\": " << str(r.kept_why) << ",\n";
-  o << "  \"guard\": {\"identified\": " << num(r.guard_identified)
-    << ", \"as_given\": " << num(r.guard_as_given) << "},\n";
-  o << "  \"horizons_s\": " << list(r.horizons_s, num) << ",\n";
-  o << "  \"parts_added\": " << list(r.parts, str) << ",\n";
-  o << "  \"decisions\": " << list(r.decisions, [](const PartDecision& d) {
-    return "{\"part\": " + str(d.part) + ", \"round\": " + std::to_string(d.round) +
-           ", \"accepted\": " + boolean(d.accepted) + ", \"delta_bic\": " + num(d.delta_bic) +
-           ", \"selection_neg2ll\": " + num(d.est_cost) +
-           ", \"validation_cost\": " + num(d.val_cost) + ", \"why\": " + str(d.why) + "}";
-  }) << ",\n";
-  o << "  \"parameters\": " << list(r.params, [](const ParamReport& p) {
-    return "{\"name\": " + str(p.name) + ", \"unit\": " + str(p.unit) +
-           ", \"part\": " + str(p.part.empty() ? "body" : p.part) + ", \"value\": " + num(p.value) +
-           ", \"posterior_sd\": " + num(p.posterior_sd) + ", \"prior\": " + num(p.prior) +
-           ", \"prior_sd\": " + num(p.prior_sd) + ", \"physical_range\": [" + num(p.phys_lo) +
-           ", " + num(p.phys_hi) + "], \"plausible\": " + boolean(p.plausible) +
-           ", \"identified_by_data\": " + boolean(p.identified) +
-           ", \"prior_source\": " + str(p.source) + "}";
-  }) << ",\n";
-  o << "  \"unexplained\": " << list(r.unexplained, [](const Unexplained& u) {
-    return "{\"record\": " + str(u.record) + ", \"axis\": " + str(u.axis) +
-           ", \"k_step_0_5s_nrmse\": " + num(u.nrmse) +
-           ", \"signal\": " + (u.signal.empty() ? std::string("null") : str(u.signal)) +
-           ", \"correlation\": " + num(u.signal.empty() ? NAN : u.correlation) +
-           ", \"lag_s\": " + num(u.signal.empty() ? NAN : u.lag_s) + ", \"windows_s\": " +
-           list(u.windows_s,
-                [](const std::pair<double, double>& w) {
-                  return "[" + num(w.first) + ", " + num(w.second) + "]";
-                }) +
-           ", \"text\": " + str(u.text) + "}";
-  }) << ",\n";
-  o << "  \"records\": [\n";
-  for (std::size_t k = 0; k < r.records.size(); ++k) {
-    o << "    " << record_json(r.records[k]) << (k + 1 < r.records.size() ? "," : "") << "\n";
+report::SysidReport report_message(const SysidResult& r, const std::string& cmd) {
+  report::SysidReport o;
+  o.set_method("output error with priors over the one model (docs/SYSID.md)");
+  o.set_command(cmd);
+  o.set_declared(r.declared_name);
+  o.set_search(r.search);
+  o.set_seconds(r.seconds);
+  o.set_final(r.kept_as_given ? "as_given" : "identified");
+  o.set_final_why(r.kept_why);
+  o.mutable_guard()->set_identified(r.guard_identified);
+  o.mutable_guard()->set_as_given(r.guard_as_given);
+  for (double h : r.horizons_s) o.add_horizons_s(h);
+  for (const auto& p : r.parts) o.add_parts_added(p);
+  for (const PartDecision& d : r.decisions) {
+    report::PartDecisionReport* m = o.add_decisions();
+    m->set_part(d.part);
+    m->set_round(d.round);
+    m->set_accepted(d.accepted);
+    m->set_delta_bic(d.delta_bic);
+    m->set_selection_neg2ll(d.est_cost);
+    m->set_validation_cost(d.val_cost);
+    m->set_why(d.why);
   }
-  o << "  ]\n}\n";
-  return o.str();
+  for (const ParamReport& p : r.params) {
+    report::ParameterReport* m = o.add_parameters();
+    m->set_name(p.name);
+    m->set_unit(p.unit);
+    m->set_part(p.part.empty() ? "body" : p.part);
+    m->set_value(p.value);
+    m->set_posterior_sd(p.posterior_sd);
+    m->set_prior(p.prior);
+    m->set_prior_sd(p.prior_sd);
+    m->add_physical_range(p.phys_lo);
+    m->add_physical_range(p.phys_hi);
+    m->set_plausible(p.plausible);
+    m->set_identified_by_data(p.identified);
+    m->set_prior_source(p.source);
+  }
+  for (const Unexplained& u : r.unexplained) {
+    report::UnexplainedReport* m = o.add_unexplained();
+    m->set_record(u.record);
+    m->set_axis(u.axis);
+    m->set_k_step_0_5s_nrmse(u.nrmse);
+    const bool signal = !u.signal.empty();
+    if (signal) m->set_signal(u.signal);
+    m->set_correlation(signal ? u.correlation : kNotComputed);
+    m->set_lag_s(signal ? u.lag_s : kNotComputed);
+    for (const auto& [from, to] : u.windows_s) {
+      report::TimeWindow* w = m->add_windows_s();
+      w->set_from_s(from);
+      w->set_to_s(to);
+    }
+    m->set_text(u.text);
+  }
+  for (const RecordReport& rep : r.records) *o.add_records() = record_message(rep);
+  return o;
+}
+
+std::string report_json(const SysidResult& r, const std::string& cmd) {
+  return report::to_json(report_message(r, cmd)) + "\n";
 }
 
 std::string report_markdown(const SysidResult& r, const std::string& cmd) {
@@ -177,7 +158,8 @@ std::string report_markdown(const SysidResult& r, const std::string& cmd) {
     o << "\n";
     for (const auto& v : rep.verdicts) o << "- " << v << "\n";
     if (!rep.windows.empty()) {
-      o << "\nWindows (free run from the measured state at their start), pitch / yaw:\n\n| window |";
+      o << "\nWindows (free run from the measured state at their start), pitch / yaw:\n\n| window "
+           "|";
       for (const auto& [name, s] : rep.windows.front().free_run) o << " " << name << " |";
       o << "\n|---|";
       for (std::size_t i = 0; i < rep.windows.front().free_run.size(); ++i) o << "---|";
@@ -190,27 +172,25 @@ std::string report_markdown(const SysidResult& r, const std::string& cmd) {
       }
     }
     o << "\nPlant change within the record: "
-      << (rep.change.detected ? "**detected** on " + rep.change.axis + " at " +
-                                    fmt(rep.change.t_s) + " s (t² = " +
-                                    fmt(rep.change.statistic) + ")"
-                              : "none detected (largest t² " + fmt(rep.change.statistic) +
-                                    ", threshold 40)")
+      << (rep.change.detected
+              ? "**detected** on " + rep.change.axis + " at " + fmt(rep.change.t_s) +
+                    " s (t² = " + fmt(rep.change.statistic) + ")"
+              : "none detected (largest t² " + fmt(rep.change.statistic) + ", threshold 40)")
       << "\n\n";
   }
   o << "## Values\n\n| name | value | ± (posterior σ) | prior ± σ | physical range | note |\n"
        "|---|---|---|---|---|---|\n";
   for (const ParamReport& p : r.params) {
-    o << "| " << p.name << " [" << p.unit << "] | " << fmt(p.value) << " | "
-      << fmt(p.posterior_sd) << " | " << fmt(p.prior) << " ± " << fmt(p.prior_sd) << " | "
-      << fmt(p.phys_lo) << "-" << fmt(p.phys_hi) << " | "
-      << (p.plausible ? "" : "**implausible** ") << (p.identified ? "" : "held by the prior")
-      << " |\n";
+    o << "| " << p.name << " [" << p.unit << "] | " << fmt(p.value) << " | " << fmt(p.posterior_sd)
+      << " | " << fmt(p.prior) << " ± " << fmt(p.prior_sd) << " | " << fmt(p.phys_lo) << "-"
+      << fmt(p.phys_hi) << " | " << (p.plausible ? "" : "**implausible** ")
+      << (p.identified ? "" : "held by the prior") << " |\n";
   }
   o << "\n## Parts tried (fitted on the selection part, judged on its validation part)\n\n"
        "| round | part | ΔBIC | validation cost | decision |\n|---|---|---|---|---|\n";
   for (const PartDecision& d : r.decisions) {
-    o << "| " << d.round << " | " << d.part << " | " << fmt(d.delta_bic) << " | "
-      << fmt(d.val_cost) << " | " << d.why << " |\n";
+    o << "| " << d.round << " | " << d.part << " | " << fmt(d.delta_bic) << " | " << fmt(d.val_cost)
+      << " | " << d.why << " |\n";
   }
   o << "\n## Unexplained\n\n";
   if (r.unexplained.empty()) o << "Nothing beyond the threshold.\n";
@@ -224,8 +204,8 @@ std::string design_text(const PlantParams& p, const std::string& from) {
   const LinearDesign d = linear_design(PlantModel(p));
   PlantParams lin = linear_params(d.a, d.b);
   std::ostringstream desc;
-  desc << "linear design model of " << from << " (regression over a box; R² pitch "
-       << fmt(d.r2[0]) << ", yaw " << fmt(d.r2[1]) << ")";
+  desc << "linear design model of " << from << " (regression over a box; R² pitch " << fmt(d.r2[0])
+       << ", yaw " << fmt(d.r2[1]) << ")";
   return config::plant_text(lin, "identified_design", desc.str());
 }
 
@@ -244,7 +224,8 @@ void plot_fits(const SysidResult& r, const std::vector<Record>& records, const s
       b = static_cast<std::size_t>(std::lround((rep.t_split_s - rec.t_s[0]) / rec.period_s));
     }
     const PlantModel fin = record_model(r.written, rec), given = record_model(r.declared, rec);
-    const std::vector<ModelState> own_f = own_states(fin, rec, b + 1), own_g = own_states(given, rec, b + 1);
+    const std::vector<ModelState> own_f = own_states(fin, rec, b + 1),
+                                  own_g = own_states(given, rec, b + 1);
     const Trajectory tf = simulate(fin, rec, b, e, measured_state(rec, b, own_f[b]));
     const Trajectory tg = simulate(given, rec, b, e, measured_state(rec, b, own_g[b]));
     const std::size_t stride = std::max<std::size_t>(1, (e - b) / 1500);
@@ -258,10 +239,14 @@ void plot_fits(const SysidResult& r, const std::vector<Record>& records, const s
       }
       panels.push_back({rec.name + ": " + (a == 0 ? "pitch" : "yaw") +
                             (rep.feedback ? " (the step)" : " (held out)"),
-                        "t [s]", "rad", {meas, final, as_given}});
+                        "t [s]",
+                        "rad",
+                        {meas, final, as_given}});
     }
   }
-  if (!panels.empty()) plot_png(path, "Free runs of the final model and the model as given", panels, 1000, 260 * static_cast<int>(panels.size()));
+  if (!panels.empty())
+    plot_png(path, "Free runs of the final model and the model as given", panels, 1000,
+             260 * static_cast<int>(panels.size()));
 }
 
 }  // namespace
@@ -270,7 +255,7 @@ void write_report(const SysidResult& r, const std::vector<Record>& records, cons
                   const std::string& cmd, const ReportOptions& options) {
   namespace fs = std::filesystem;
   fs::create_directories(dir);
-  const std::vector<std::string> names = {"report.json", "report.md", "identified.pbtxt",
+  const std::vector<std::string> names = {"report.json", "report.md",          "identified.pbtxt",
                                           "model.pbtxt", "design_model.pbtxt", "fit.png"};
   // Every output refused before any is written: a refusal leaves nothing half-replaced.
   for (const auto& n : names) refuse_if_input((fs::path(dir) / n).string());

@@ -10,10 +10,13 @@
 #include <string>
 #include <vector>
 
+#include "aero/config/sysid_report.pb.h"
 #include "aero/sysid/identify.h"
 
 namespace aero::sysid {
 
+// report.json's message; its schema is common/config/sysid_report.proto.
+report::SysidReport report_message(const SysidResult& r, const std::string& command_line);
 std::string report_json(const SysidResult& r, const std::string& command_line);
 std::string report_markdown(const SysidResult& r, const std::string& command_line);
 
@@ -23,8 +26,7 @@ struct ReportOptions {
 
 // Writes every file into dir (created if needed); refuses to write over an input (before any
 // is written). Throws std::runtime_error on I/O failure.
-void write_report(const SysidResult& r, const std::vector<Record>& records,
-                  const std::string& dir, const std::string& command_line,
-                  const ReportOptions& options = {});
+void write_report(const SysidResult& r, const std::vector<Record>& records, const std::string& dir,
+                  const std::string& command_line, const ReportOptions& options = {});
 
 }  // namespace aero::sysid

@@ -11,10 +11,12 @@
 #include <thread>
 
 #include "aero/cli/args.h"
+#include "aero/config/tool_output.pb.h"
 #include "aero/dds/convert.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
+#include "aero/report/json.h"
 #include "aero/service/cli.h"
 
 namespace aero {
@@ -62,35 +64,17 @@ void print_status(const msg::Status& s) {
       loop::describe(dds::from_msg(s.event())).c_str());
 }
 
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char esc[8];
-      std::snprintf(esc, sizeof esc, "\\u%04x", c);
-      out += esc;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
 void print_status_json(const msg::Status& s) {
-  std::string order;
-  for (const auto& id : s.order())
-    order += (order.empty() ? "" : ",") + json_string(id.to_string());
+  report::LoopStatus out;
   // No one in charge is null (the safe output), never "".
-  const std::string active = s.active().size() == 0 ? "null" : json_string(s.active().to_string());
-  std::printf(
-      "{\"in_charge\": %s, \"order\": [%s], \"mode\": %s, \"period\": %llu, "
-      "\"deadline_misses\": %u, \"failovers\": %u, \"last_event\": %s}\n",
-      active.c_str(), order.c_str(), json_string(dds::to_string(s.mode())).c_str(),
-      static_cast<unsigned long long>(s.k()), s.deadline_misses(), s.failovers(),
-      json_string(loop::describe(dds::from_msg(s.event()))).c_str());
+  if (s.active().size() > 0) out.set_in_charge(s.active().to_string());
+  for (const auto& id : s.order()) out.add_order(id.to_string());
+  out.set_mode(dds::to_string(s.mode()));
+  out.set_period(s.k());
+  out.set_deadline_misses(s.deadline_misses());
+  out.set_failovers(s.failovers());
+  out.set_last_event(loop::describe(dds::from_msg(s.event())));
+  std::puts(report::to_json(out, report::JsonLayout::kCompact).c_str());
 }
 
 // The newest status of the plant, once its writer has matched and its history is in.

@@ -1,11 +1,11 @@
 #include "recorder_node.h"
 
-#include <google/protobuf/util/json_util.h>
 #include <spdlog/spdlog.h>
 
 #include <fstream>
 
 #include "aero/dds/convert.h"
+#include "aero/report/json.h"
 #include "aero/scoring/run_summary.h"
 #include "aero/service/cli.h"
 #include "aero/service/notify.h"
@@ -330,13 +330,11 @@ int RecorderNode::run() {
       scorer_.score(SetpointSchedule(setpoints_.steps()), config_.scenario.period_s);
   report::Summary summary = summarize(score, facts);
   predict_shadows(summary);
-  std::string json;
-  google::protobuf::util::JsonPrintOptions options;
-  options.add_whitespace = true;
-  options.preserve_proto_field_names = true;
-  options.always_print_primitive_fields = true;
-  google::protobuf::util::MessageToJsonString(summary, &json, options);
-  std::ofstream(config_.out_dir + "/summary.json") << json;
+  try {
+    report::write_json(config_.out_dir + "/summary.json", summary);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+  }
   for (const auto& p : summary.problems()) spdlog::error("{}", p);
   if (score.repeats > 0) spdlog::info("{} repeated samples, logged once", score.repeats);
   std::fputs(summary_table(summary, config_.controllers).c_str(), stdout);

@@ -19,6 +19,8 @@
 #include <filesystem>
 #include <thread>
 
+#include "aero/config/tool_output.pb.h"
+#include "aero/report/json.h"
 #include "aero/service/cli.h"
 #include "foxglove_feed.h"
 #include "foxglove_server.h"
@@ -39,13 +41,26 @@ std::string program_dir() {
   return std::filesystem::path(std::string(buf, n)).parent_path().string();
 }
 
-// {"select":"lqr,cascade"} → "lqr,cascade"; anything else → "". The page sends nothing else.
+// What the page sent, read against its schema (WatchSelect): the order of a select, or "" for
+// anything else.
 std::string select_of(const std::string& text) {
-  const std::string key = "{\"select\":\"";
-  if (text.compare(0, key.size(), key) != 0 || text.size() < key.size() + 2) return "";
-  const auto end = text.find('"', key.size());
-  if (end == std::string::npos || text.substr(end) != "\"}") return "";
-  return text.substr(key.size(), end - key.size());
+  aero::report::WatchSelect select;
+  try {
+    aero::report::parse_strict(text, &select);
+  } catch (const aero::report::JsonSchemaError& e) {
+    spdlog::warn("ignored a message from the page: {}", e.what());
+    return "";
+  }
+  return select.select();
+}
+
+std::string select_answer(const std::string& order, int exit_code, const std::string& text) {
+  aero::report::WatchSelectAnswer answer;
+  answer.set_type("select_answer");
+  answer.set_order(order);
+  answer.set_exit(exit_code);
+  answer.set_text(text);
+  return aero::report::to_json(answer, aero::report::JsonLayout::kCompact);
 }
 
 // setns(2) into the network namespace of `file` for this thread and every thread it makes.
@@ -61,19 +76,6 @@ void join_netns(const std::string& file) {
 bool is_ip_address(const std::string& s) {
   unsigned char buf[sizeof(in6_addr)];
   return inet_pton(AF_INET, s.c_str(), buf) == 1 || inet_pton(AF_INET6, s.c_str(), buf) == 1;
-}
-
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (c == '\n') {
-      out += "\\n";
-      continue;
-    }
-    if (static_cast<unsigned char>(c) >= 0x20) out += c;
-  }
-  return out + "\"";
 }
 
 // A Foxglove client's publish (only offered with --operator): a select on aero/select, through
@@ -217,15 +219,13 @@ int main(int argc, char** argv) {
       const std::string order = select_of(text);
       if (order.empty()) return;
       if (!cfg.operator_mode) {
-        reply("{\"type\":\"select_answer\",\"order\":" + quoted(order) +
-              ",\"exit\":2,\"text\":\"read-only: this watch was started without --operator\"}");
+        reply(select_answer(order, 2, "read-only: this watch was started without --operator"));
         return;
       }
       spdlog::info("select {} from the page", order);
       selects.select(order, [reply](const watch::SelectAnswer& a) {
         spdlog::info("select {}: exit {}: {}", a.order, a.exit_code, a.text);
-        reply("{\"type\":\"select_answer\",\"order\":" + quoted(a.order) +
-              ",\"exit\":" + std::to_string(a.exit_code) + ",\"text\":" + quoted(a.text) + "}");
+        reply(select_answer(a.order, a.exit_code, a.text));
       });
     };
     server.start(handlers);

@@ -4,10 +4,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <set>
 
+#include "aero/config/tool_output.pb.h"
 #include "aero/dds/convert.h"
 #include "aero/loop/command_authority.h"
+#include "aero/report/json.h"
 #include "aero/service/shadow_prediction.h"
 
 namespace aero::watch {
@@ -16,31 +19,13 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 constexpr double kDegPerRad = 180.0 / M_PI;
 
-// JSON numbers: a number that cannot be computed is null, never 0 or NaN.
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
+// Six significant digits: what the page shows and plots, and a frame a third the size of one
+// with every digit of a double.
+double sig6(double v) {
+  if (!std::isfinite(v)) return v;
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-std::string num(const std::optional<double>& v) { return v ? num(*v) : "null"; }
-
-// A JSON string of text made by the plant or by us (ids are [A-Za-z0-9_-]; describe()'s words).
-std::string str(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) continue;
-    out += c;
-  }
-  return out + "\"";
-}
-
-template <class T, class F>
-std::string array(const T& items, F&& each) {
-  std::string out = "[";
-  for (const auto& item : items) out += (out.size() > 1 ? "," : "") + each(item);
-  return out + "]";
+  return std::strtod(buf, nullptr);
 }
 
 }  // namespace
@@ -79,11 +64,10 @@ void WatchNode::start_prediction() {
   // the others' predictions.
   for (std::size_t i = 0; i < config_.controllers.size(); ++i) {
     try {
-      scores_.set_predictor(
-          config_.controllers[i],
-          service::make_shadow_predictor(config_.controller_configs[i], model,
-                                         SetpointSchedule(setpoints_.steps()), config_.period_s,
-                                         config_.design_model));
+      scores_.set_predictor(config_.controllers[i],
+                            service::make_shadow_predictor(config_.controller_configs[i], model,
+                                                           SetpointSchedule(setpoints_.steps()),
+                                                           config_.period_s, config_.design_model));
       predicting_ = true;
     } catch (const std::exception& e) {
       spdlog::warn("no shadow prediction for {}: {}", config_.controllers[i], e.what());
@@ -208,58 +192,64 @@ void WatchNode::take_period(const LivePeriod& p) {
 
 std::string WatchNode::json(const std::deque<Point>& points, const std::vector<Event>& events,
                             const char* type) {
+  report::WatchFrame f;
+  f.set_type(type);
+  f.set_seq(frames_++);
+  for (const auto& id : config_.controllers) f.add_controllers(id);
   const std::string active = status_now_ ? status_now_->active().to_string() : "";
-  std::string run =
-      "{\"mode\":" + str(status_now_ ? dds::to_string(status_now_->mode()) : "") +
-      ",\"k\":" + std::to_string(newest_k_) + ",\"t_s\":" + num(newest_t_ns_ * 1e-9) +
-      ",\"active\":" + str(active) + ",\"order\":" +
-      (status_now_ ? array(status_now_->order(), [](const auto& id) { return str(id.to_string()); })
-                   : "[]") +
-      ",\"deadline_misses\":" + std::to_string(status_now_ ? status_now_->deadline_misses() : 0) +
-      ",\"failovers\":" + std::to_string(status_now_ ? status_now_->failovers() : 0) +
-      ",\"operator\":" + (config_.operator_mode ? "true" : "false") +
-      ",\"predicting\":" + (predicting_ ? "true" : "false") + "}";
-  const std::string board = array(config_.controllers, [&](const std::string& id) {
+  report::WatchRun* run = f.mutable_run();
+  run->set_mode(status_now_ ? dds::to_string(status_now_->mode()) : "");
+  run->set_k(newest_k_);
+  run->set_t_s(sig6(newest_t_ns_ * 1e-9));
+  run->set_active(active);
+  if (status_now_) {
+    for (const auto& id : status_now_->order()) run->add_order(id.to_string());
+  }
+  run->set_deadline_misses(status_now_ ? status_now_->deadline_misses() : 0);
+  run->set_failovers(status_now_ ? status_now_->failovers() : 0);
+  run->set_operator_(config_.operator_mode);
+  run->set_predicting(predicting_);
+  const auto pi = scores_.performance_index();
+  if (pi) f.set_pi(sig6(*pi));
+  f.set_pi_from_k(scores_.first_k());
+  for (const auto& id : config_.controllers) {
     const LiveControllerScore& c = scores_.controller(id);
     const bool in_charge = id == active;
-    return "{\"id\":" + str(id) + ",\"in_charge\":" + (in_charge ? "true" : "false") +
-           ",\"commands\":" + std::to_string(c.commands) +
-           ",\"periods_in_charge\":" + std::to_string(c.periods_in_charge) +
-           ",\"pi\":" + num(in_charge ? scores_.performance_index() : std::nullopt) +
-           ",\"predicted_pi\":" + num(in_charge ? std::nullopt : c.predicted_pi) +
-           ",\"rms_diff_v\":" + num(c.difference.rms_v()) +
-           ",\"max_diff_v\":" + num(c.difference.compared() ? c.difference.max_v() : NAN) +
-           ",\"deadline_misses\":" + std::to_string(misses_[id]) +
-           ",\"failovers\":" + std::to_string(failovers_[id]) + "}";
-  });
-  const auto series = [&](auto field) {
-    return array(points, [&](const Point& p) { return num(field(p)); });
-  };
-  std::string commands = "{";
-  for (const auto& id : config_.controllers) {
-    commands += (commands.size() > 1 ? "," : "") + str(id) +
-                ":{\"v0\":" + series([&](const Point& p) { return p.commands_v.at(id).first; }) +
-                ",\"v1\":" + series([&](const Point& p) { return p.commands_v.at(id).second; }) +
-                "}";
+    report::WatchBoardRow* row = f.add_board();
+    row->set_id(id);
+    row->set_in_charge(in_charge);
+    row->set_commands(c.commands);
+    row->set_periods_in_charge(c.periods_in_charge);
+    if (in_charge && pi) row->set_pi(sig6(*pi));
+    if (!in_charge && c.predicted_pi) row->set_predicted_pi(sig6(*c.predicted_pi));
+    if (const auto rms = c.difference.rms_v()) row->set_rms_diff_v(sig6(*rms));
+    row->set_max_diff_v(c.difference.compared() ? sig6(c.difference.max_v()) : NAN);
+    row->set_deadline_misses(misses_[id]);
+    row->set_failovers(failovers_[id]);
   }
-  commands += "}";
-  const std::string points_json =
-      "{\"t_s\":" + series([](const Point& p) { return p.t_s; }) +
-      ",\"pitch_ref_deg\":" + series([](const Point& p) { return p.pitch_ref_deg; }) +
-      ",\"pitch_deg\":" + series([](const Point& p) { return p.pitch_deg; }) +
-      ",\"yaw_ref_deg\":" + series([](const Point& p) { return p.yaw_ref_deg; }) +
-      ",\"yaw_deg\":" + series([](const Point& p) { return p.yaw_deg; }) +
-      ",\"v0_v\":" + series([](const Point& p) { return p.v0_v; }) +
-      ",\"v1_v\":" + series([](const Point& p) { return p.v1_v; }) + ",\"commands_v\":" + commands +
-      "}";
-  const std::string events_json = array(events, [](const Event& e) {
-    return "{\"k\":" + std::to_string(e.k) + ",\"text\":" + str(e.text) + "}";
-  });
-  return std::string("{\"type\":\"") + type + "\",\"seq\":" + std::to_string(frames_++) +
-         ",\"controllers\":" + array(config_.controllers, [](const auto& id) { return str(id); }) +
-         ",\"run\":" + run + ",\"pi\":" + num(scores_.performance_index()) +
-         ",\"pi_from_k\":" + std::to_string(scores_.first_k()) + ",\"board\":" + board +
-         ",\"events\":" + events_json + ",\"points\":" + points_json + "}";
+  for (const Event& e : events) {
+    report::WatchEvent* event = f.add_events();
+    event->set_k(e.k);
+    event->set_text(e.text);
+  }
+  report::WatchPoints* series = f.mutable_points();
+  for (const Point& p : points) {
+    series->add_t_s(sig6(p.t_s));
+    series->add_pitch_ref_deg(sig6(p.pitch_ref_deg));
+    series->add_pitch_deg(sig6(p.pitch_deg));
+    series->add_yaw_ref_deg(sig6(p.yaw_ref_deg));
+    series->add_yaw_deg(sig6(p.yaw_deg));
+    series->add_v0_v(sig6(p.v0_v));
+    series->add_v1_v(sig6(p.v1_v));
+  }
+  for (const auto& id : config_.controllers) {
+    report::CommandSeries& commands = (*series->mutable_commands_v())[id];
+    for (const Point& p : points) {
+      commands.add_v0(sig6(p.commands_v.at(id).first));
+      commands.add_v1(sig6(p.commands_v.at(id).second));
+    }
+  }
+  return report::to_json(f, report::JsonLayout::kCompact);
 }
 
 std::string WatchNode::frame() {

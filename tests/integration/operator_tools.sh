@@ -32,6 +32,8 @@ rate=$(sed -n 's/^average rate: \([0-9.]*\) Hz.*/\1/p' "$TMP/hz" | tail -n1)
 awk -v r="$rate" 'BEGIN { exit !(r > 10) }' || fail "hz said '$(cat "$TMP/hz")'"
 
 ctl status --json > "$TMP/status.json" || fail "status --json: $(cat "$TMP/status.json")"
+"$AERO_BUILD_DIR/tools/cli/aero_json_check" ctl_status "$TMP/status.json" > /dev/null 2> "$TMP/check" \
+  || fail "status --json breaks its schema: $(cat "$TMP/check")"
 [[ $(jq -r .in_charge "$TMP/status.json") == cascade ]] || fail "status: $(cat "$TMP/status.json")"
 [[ $(jq -c .order "$TMP/status.json") == '["cascade","lqr"]' ]] || fail "status: $(cat "$TMP/status.json")"
 [[ $(jq -r .mode "$TMP/status.json") == running ]] || fail "status: $(cat "$TMP/status.json")"

@@ -28,8 +28,6 @@ TEST(HopBudget, SplitsEachPeriodIntoItsFiveHops) {
   EXPECT_DOUBLE_EQ(b.percentile_us(0, 0.5), 10.0);
   EXPECT_DOUBLE_EQ(b.percentile_us(4, 0.5), 50.0);
   EXPECT_DOUBLE_EQ(b.percentile_us(3, 0.99), 400.0);
-  EXPECT_EQ(b.json().rfind("{\"periods\":100,\"sensors_transit\":{\"p50_us\":10,", 0), 0u)
-      << b.json();
 }
 
 TEST(HopBudget, LeavesOutPeriodsWithAMissingOrBackwardTime) {

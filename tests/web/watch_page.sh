@@ -23,6 +23,12 @@ CLEANUP_PIDS+=($!)
 for _ in $(seq 1 100); do grep -q "aero_watch: http://" "$TMP/watch.log" && break; sleep 0.1; done
 grep -q "aero_watch: http://127.0.0.1:8470/ (operator" "$TMP/watch.log" || fail "the watch did not start: $(cat "$TMP/watch.log")"
 
+# The frames the page reads hold to their schema (WatchFrame, common/config/tool_output.proto).
+node "$ROOT/web/tests/watch_frames.mjs" ws://127.0.0.1:8470/ws "$TMP" 2>"$TMP/frames.err" \
+  || fail "frames: $(cat "$TMP/frames.err")"
+"$AERO_BUILD_DIR/tools/cli/aero_json_check" watch_frame "$TMP/hello.json" "$TMP/update.json" \
+  >/dev/null 2>"$TMP/frames.err" || fail "a frame breaks its schema: $(cat "$TMP/frames.err")"
+
 node "$ROOT/web/tests/watch_page.mjs" http://127.0.0.1:8470/ "$artefacts/watch_page.png" lqr \
   >"$TMP/page.json" 2>"$TMP/page.err" || fail "the page: $(cat "$TMP/page.err") (watch log: $(tail -n 5 "$TMP/watch.log"))"
 cp "$TMP/page.json" "$artefacts/watch_page.json"

@@ -10,7 +10,7 @@ foreach(src ${CLI_SRCS})
   string(REPLACE "aero_" "tool_" target ${name})
   add_executable(${target} ${src})
   set_target_properties(${target} PROPERTIES OUTPUT_NAME ${name})
-  target_link_libraries(${target} PRIVATE aero_cli aero_config)
+  target_link_libraries(${target} PRIVATE aero_cli aero_config aero_report)
   add_dependencies(programs ${target})
 endforeach()
 # What each tool uses beyond the configuration.

@@ -20,6 +20,7 @@
 
 #include "aero/cli/args.h"
 #include "aero/cli/config_dir.h"
+#include "aero/config/bench.pb.h"
 #include "aero/config/controller_loader.h"
 #include "aero/config/estimator_loader.h"
 #include "aero/config/plant_loader.h"
@@ -29,6 +30,7 @@
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"
 #include "aero/model/parts.h"
+#include "aero/report/json.h"
 #include "aero/sim/closed_loop.h"
 #include "aero/studies/evaluation.h"
 #include "aero/sysid/experiment.h"
@@ -72,12 +74,14 @@ std::string num(double v, int digits = 3) {
   return buf;
 }
 
-std::string json(const Stats& s, int digits = 3) {
-  std::ostringstream o;
-  o << "{\"p50\": " << num(s.p50, digits) << ", \"p99\": " << num(s.p99, digits)
-    << ", \"max\": " << num(s.max, digits) << ", \"mean\": " << num(s.mean, digits)
-    << ", \"samples\": " << s.samples << "}";
-  return o.str();
+aero::report::TimingStats timing(const Stats& s) {
+  aero::report::TimingStats out;
+  out.set_p50(s.p50);
+  out.set_p99(s.p99);
+  out.set_max(s.max);
+  out.set_mean(s.mean);
+  out.set_samples(s.samples);
+  return out;
 }
 
 // Times every step() of the wrapped controller; for the MPC also records, in the periods it
@@ -126,11 +130,11 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-std::string load_average() {
+double load_average() {  // NaN (null) where /proc/loadavg cannot be read
   std::ifstream f("/proc/loadavg");
   double one = NAN;
   f >> one;
-  return num(one, 2);
+  return f ? one : NAN;
 }
 
 }  // namespace
@@ -164,27 +168,27 @@ int main(int argc, char** argv) {
   const double sysid_duration_s = args.number("--sysid-duration", 10.0, 3600.0);
   const std::string config_dir = cli::config_dir(args);
 
-  std::ostringstream js;
+  aero::report::BenchCore js;
   try {
-    const unsigned nproc = std::thread::hardware_concurrency();
-    js << "{\n  \"machine\": {\"nproc\": " << nproc << ", \"load_average_1min\": " << load_average()
-       << "},\n";
+    js.mutable_machine()->set_nproc(std::thread::hardware_concurrency());
+    js.mutable_machine()->set_load_average_1min(load_average());
     {
       std::vector<double> us(100000);
       for (double& v : us) {
         const auto t0 = Clock::now();
         v = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
       }
-      js << "  \"clock_overhead_us\": " << json(stats(us)) << ",\n";
+      *js.mutable_clock_overhead_us() = timing(stats(us));
     }
 
     // Controllers over nonlinear Test 1.
     const auto plant = config::load_plant(config_dir + "/plant/nonlinear.pbtxt");
     const Scenario test1 = config::load_scenario(config_dir + "/scenarios/test1.pbtxt");
     const PlantSimulator sim(plant.model, test1.period_s);
-    js << "  \"scenario\": {\"name\": \"" << test1.name << "\", \"plant\": \"nonlinear\", "
-       << "\"periods\": " << test1.steps() << ", \"period_s\": " << num(test1.period_s, 4)
-       << "},\n";
+    js.mutable_scenario()->set_name(test1.name);
+    js.mutable_scenario()->set_plant("nonlinear");
+    js.mutable_scenario()->set_steps(static_cast<std::uint32_t>(test1.steps()));
+    js.mutable_scenario()->set_period_s(test1.period_s);
     // One controller over Test 1 on `on`, every step() timed; `more` sees the timings.
     const auto timed_run = [&](const std::string& name, const PlantSimulator& on,
                                const std::string& case_name, const auto& more) {
@@ -201,40 +205,35 @@ int main(int argc, char** argv) {
       more(timed);
       return s;
     };
-    std::ostringstream steps_js, mpc_js;
     const std::vector<std::string> names = {"cascade", "lqr", "mpc", "mrac"};
     for (std::size_t n = 0; n < names.size(); ++n) {
       const Stats s = timed_run(names[n], sim, "Test 1", [&](const TimedController& timed) {
         if (timed.qp_iterations_.empty()) return;
         const Stats q = stats(timed.qp_iterations_);
-        mpc_js << "  \"mpc_sample_step_us\": " << json(stats(timed.sample_us_)) << ",\n"
-               << "  \"mpc_qp_iterations\": " << json(q, 1) << ",\n";
+        *js.mutable_mpc_sample_step_us() = timing(stats(timed.sample_us_));
+        *js.mutable_mpc_qp_iterations() = timing(q);
         std::cerr << "aero_bench_core: mpc QP iterations p50 " << num(q.p50, 0) << ", p99 "
                   << num(q.p99, 0) << ", max " << num(q.max, 0) << " over " << q.samples
                   << " MPC samples\n";
       });
-      steps_js << "    \"" << names[n] << "\": " << json(s) << (n + 1 < names.size() ? "," : "")
-               << "\n";
+      (*js.mutable_controller_step_us())[names[n]] = timing(s);
     }
-    js << "  \"controller_step_us\": {\n" << steps_js.str() << "  },\n" << mpc_js.str();
 
     // The self-tuning controllers where they re-tune: linear Test 2 (both slots, the RLS, and
     // the periods that copy a slot or install a design), beside the fixed designs.
     const auto damaged = config::load_plant(config_dir + "/plant/linear_damaged.pbtxt");
     const PlantSimulator dsim(damaged.model, test1.period_s);
     const std::vector<std::string> tuned = {"lqr", "lqr_self_tuning", "mpc", "mpc_self_tuning"};
-    js << "  \"controller_step_us_linear_test2\": {\n";
     for (std::size_t n = 0; n < tuned.size(); ++n) {
       const Stats s = timed_run(tuned[n], dsim, "linear Test 2", [](const TimedController&) {});
-      js << "    \"" << tuned[n] << "\": " << json(s) << (n + 1 < tuned.size() ? "," : "") << "\n";
+      (*js.mutable_controller_step_us_linear_test2())[tuned[n]] = timing(s);
     }
-    js << "  },\n";
 
     // Estimators on the AERO sensor stream.
     const auto sensors =
         config::load_sensors(config::resolve_config_path("aero", config_dir, "sensors"));
     const std::vector<SensorReading> readings = bench_readings(40000, sensors.config);
-    js << "  \"estimator_sensors\": \"aero\",\n  \"estimator_update_us\": {\n";
+    js.set_estimator_sensors("aero");
     const std::vector<std::string> estimators = {"passthrough", "kalman"};
     for (std::size_t e = 0; e < estimators.size(); ++e) {
       auto estimator = make_estimator(estimators[e], config_dir);
@@ -249,10 +248,8 @@ int main(int argc, char** argv) {
       const Stats s = stats(us);
       std::cerr << "aero_bench_core: " << estimators[e] << " update p50 " << num(s.p50)
                 << " us, p99 " << num(s.p99) << " us, max " << num(s.max) << " us\n";
-      js << "    \"" << estimators[e] << "\": " << json(s) << (e + 1 < estimators.size() ? "," : "")
-         << "\n";
+      (*js.mutable_estimator_update_us())[estimators[e]] = timing(s);
     }
-    js << "  }";
 
     if (sysid_on) {
       const auto dir = std::filesystem::temp_directory_path() /
@@ -285,7 +282,7 @@ int main(int argc, char** argv) {
       // Reading, identifying and writing the report, timed in wall and in CPU (the fit's
       // Jacobian uses both cores; CPU is what the target is about).
       const auto analyse = [&](const std::string& name, std::vector<sysid::Record> records,
-                               const std::string& declared_name, const std::string& json_key,
+                               const std::string& declared_name, aero::report::SysidTiming* into,
                                double target_cpu_s) {
         std::cerr << "aero_bench_core: identifying " << records.front().size()
                   << " samples (declared: " << declared_name << ") ...\n";
@@ -304,15 +301,19 @@ int main(int argc, char** argv) {
         const double wall_s = seconds_since(t0), cpu_s = process_cpu_s() - cpu0;
         std::cerr << "aero_bench_core: " << name << " " << num(wall_s, 2) << " s wall, "
                   << num(cpu_s, 2) << " s CPU, " << result.parts.size() << " parts added\n";
-        js << ",\n  \"" << json_key << "\": {\"log_duration_s\": " << num(exp.duration_s, 1)
-           << ", \"rate_hz\": 500, \"samples\": " << records.front().size() << ", \"declared\": \""
-           << declared_name << "\", \"search\": \"" << result.search
-           << "\", \"parts_added\": " << result.parts.size() << ", \"analysis_s\": " << num(wall_s)
-           << ", \"analysis_cpu_s\": " << num(cpu_s) << ", \"target_cpu_s\": " << num(target_cpu_s)
-           << ", \"plots\": false}";
+        into->set_log_duration_s(exp.duration_s);
+        into->set_rate_hz(1.0 / exp.period_s);
+        into->set_samples(static_cast<std::uint32_t>(records.front().size()));
+        into->set_declared(declared_name);
+        into->set_search(result.search);
+        into->set_parts_added(static_cast<std::uint32_t>(result.parts.size()));
+        into->set_analysis_s(wall_s);
+        into->set_analysis_cpu_s(cpu_s);
+        into->set_target_cpu_s(target_cpu_s);
+        into->set_plots(report.plots);
       };
-      js << ",\n  \"sysid_generate_s\": " << num(generate_s);
-      analyse("closed_loop", {sysid::load_record(csv)}, "linear", "sysid", 0.0);
+      js.set_sysid_generate_s(generate_s);
+      analyse("closed_loop", {sysid::load_record(csv)}, "linear", js.mutable_sysid(), 0.0);
       // A 120 s open-loop record like the AERO's own: the thesis model with rotor reaction on
       // both motors, 2048/4096-count encoders, declared nonlinear.
       PlantParams truth = plant.params;
@@ -322,18 +323,17 @@ int main(int argc, char** argv) {
       }
       sysid::OpenLoopConfig oc;
       oc.duration_s = sysid_duration_s;
-      analyse("open_loop", {sysid::open_loop_record(truth, oc)}, "nonlinear", "sysid_open_loop",
-              10.0);
+      analyse("open_loop", {sysid::open_loop_record(truth, oc)}, "nonlinear",
+              js.mutable_sysid_open_loop(), 10.0);
     }
-    js << "\n}\n";
   } catch (const std::exception& e) {
     std::cerr << "aero_bench_core: " << e.what() << "\n";
     return 1;
   }
-  std::ofstream f(out);
-  f << js.str();
-  if (!f) {
-    std::cerr << "aero_bench_core: cannot write " << out << "\n";
+  try {
+    aero::report::write_json(out, js);
+  } catch (const std::exception& e) {
+    std::cerr << "aero_bench_core: " << e.what() << "\n";
     return 1;
   }
   std::cerr << "aero_bench_core: wrote " << out << "\n";

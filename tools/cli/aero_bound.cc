@@ -18,6 +18,8 @@
 #include "aero/cli/config_dir.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
+#include "aero/config/tool_output.pb.h"
+#include "aero/report/json.h"
 #include "aero/tuner/cases.h"
 
 using namespace aero;
@@ -189,43 +191,45 @@ int main(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const bool exact = tuner::bound_is_exact(cs.plant.params);
     if (args.flag("--json")) {
-      std::cout << "{\"plant\": \"" << plant_name << "\", \"scenario\": \"" << scenario_name
-                << "\", \"period_s\": " << num(scenario.period_s)
-                << ", \"hold_s\": " << num(options.hold_periods * scenario.period_s)
-                << ", \"tail_s\": " << num(options.tail_periods * scenario.period_s)
-                << ", \"voltage_limit_v\": " << num(limit_v)
-                << ", \"seed_plant\": " << (seed_file.empty() ? "null" : "\"" + seed_name + "\"")
-                << ", \"anchor\": " << (bound.anchor.empty() ? "null" : "\"" + bound.anchor + "\"")
-                << ", \"anchor_performance_index\": "
-                << (bound.anchor.empty() ? "null" : num(bound.anchor_index, 10))
-                << ", \"anchored_performance_index\": " << num(bound.anchored_index, 10)
-                << ", \"chained_performance_index\": " << num(bound.chained_index, 10)
-                << ", \"anchors\": {";
+      aero::report::BoundResult out;
+      out.set_plant(plant_name);
+      out.set_scenario(scenario_name);
+      out.set_period_s(scenario.period_s);
+      out.set_hold_s(options.hold_periods * scenario.period_s);
+      out.set_tail_s(options.tail_periods * scenario.period_s);
+      out.set_voltage_limit_v(limit_v);
+      if (!seed_file.empty()) out.set_seed_plant(seed_name);
+      if (!bound.anchor.empty()) {
+        out.set_anchor(bound.anchor);
+        out.set_anchor_performance_index(bound.anchor_index);
+      }
+      out.set_anchored_performance_index(bound.anchored_index);
+      out.set_chained_performance_index(bound.chained_index);
       for (std::size_t i = 0; i < runs.size(); ++i) {
-        std::cout << (i ? ", " : "") << "\"" << anchors[i]
-                  << "\": " << num(runs[i].performance_index, 10);
+        (*out.mutable_anchors())[anchors[i]] = runs[i].performance_index;
       }
-      std::cout << "}, \"performance_index\": " << num(bound.performance_index, 10)
-                << ", \"converged\": " << (bound.converged ? "true" : "false")
-                << ", \"gap\": " << num(bound.gap, 4)
-                << ", \"relative_gap\": " << num(bound.relative_gap(), 4)
-                << ", \"exact\": " << (exact ? "true" : "false")
-                << ", \"seconds\": " << num(seconds, 4) << ", \"segments\": [";
-      for (std::size_t i = 0; i < bound.segments.size(); ++i) {
-        const SegmentBound& s = bound.segments[i];
-        std::cout << (i ? ", " : "") << "{\"t_start_s\": " << num(s.t_start_s)
-                  << ", \"pitch_ref_deg\": " << num(rad_to_deg(s.reference.pitch_rad))
-                  << ", \"yaw_ref_deg\": " << num(rad_to_deg(s.reference.yaw_rad))
-                  << ", \"performance_index\": " << num(s.performance_index, 10)
-                  << ", \"anchor_performance_index\": " << num(s.anchor_performance_index, 10)
-                  << ", \"seed_performance_index\": " << num(s.seed_performance_index, 10)
-                  << ", \"seed\": \"" << s.seed << "\", \"sqp_iterations\": " << s.sqp_iterations
-                  << ", \"qp_iterations\": " << s.qp_iterations
-                  << ", \"last_predicted_decrease\": " << num(s.last_predicted_decrease, 3)
-                  << ", \"converged\": " << (s.converged ? "true" : "false") << ", \"status\": \""
-                  << s.status << "\"}";
+      out.set_performance_index(bound.performance_index);
+      out.set_converged(bound.converged);
+      out.set_gap(bound.gap);
+      out.set_relative_gap(bound.relative_gap());
+      out.set_exact(exact);
+      out.set_seconds(seconds);
+      for (const SegmentBound& s : bound.segments) {
+        aero::report::BoundSegment* seg = out.add_segments();
+        seg->set_t_start_s(s.t_start_s);
+        seg->set_pitch_ref_deg(rad_to_deg(s.reference.pitch_rad));
+        seg->set_yaw_ref_deg(rad_to_deg(s.reference.yaw_rad));
+        seg->set_performance_index(s.performance_index);
+        seg->set_anchor_performance_index(s.anchor_performance_index);
+        seg->set_seed_performance_index(s.seed_performance_index);
+        seg->set_seed(s.seed);
+        seg->set_sqp_iterations(s.sqp_iterations);
+        seg->set_qp_iterations(s.qp_iterations);
+        seg->set_last_predicted_decrease(s.last_predicted_decrease);
+        seg->set_converged(s.converged);
+        seg->set_status(s.status);
       }
-      std::cout << "]}\n";
+      std::cout << aero::report::to_json(out, aero::report::JsonLayout::kCompact) << "\n";
     } else {
       std::printf("bound on %s, %s: PI %.4f (%s)\n", plant_name.c_str(), scenario_name.c_str(),
                   bound.performance_index,

@@ -9,122 +9,119 @@
 #include "aero/cli/config_dir.h"
 #include "aero/config/controller_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/config/tool_output.pb.h"
 #include "aero/control/cascade.h"
 #include "aero/control/lqr.h"
 #include "aero/control/mpc.h"
 #include "aero/control/mrac.h"
+#include "aero/report/json.h"
 
 namespace {
 
 using namespace aero;
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";  // JSON has no inf or nan
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
-
-std::string matrix(const Eigen::MatrixXd& m) {
-  std::string s = "[";
+report::Matrix matrix(const Eigen::MatrixXd& m) {
+  report::Matrix out;
+  out.set_rows(static_cast<std::uint32_t>(m.rows()));
+  out.set_cols(static_cast<std::uint32_t>(m.cols()));
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    s += (r ? ", [" : "[");
-    for (Eigen::Index c = 0; c < m.cols(); ++c) s += (c ? ", " : "") + num(m(r, c));
-    s += "]";
+    for (Eigen::Index c = 0; c < m.cols(); ++c) out.add_row_major(m(r, c));
   }
-  return s + "]";
+  return out;
 }
 
-std::string poles(const Eigen::VectorXcd& p) {
-  std::string s = "[";
+void poles(const Eigen::VectorXcd& p, google::protobuf::RepeatedPtrField<report::Pole>* out) {
   for (Eigen::Index i = 0; i < p.size(); ++i) {
-    s += (i ? ", " : "") + std::string("{\"re\": ") + num(p(i).real()) +
-         ", \"im\": " + num(p(i).imag()) + "}";
+    report::Pole* pole = out->Add();
+    pole->set_re(p(i).real());
+    pole->set_im(p(i).imag());
   }
-  return s + "]";
 }
 
-std::string lqr_json(const LqrController& c) {
+report::LqrDesignReport lqr_report(const LqrController& c) {
   const LqrControllerDesign& d = c.design();
-  std::ostringstream os;
-  os << "  \"method\": \"CARE by matrix sign function + Newton-Kleinman; observer by pole "
-        "placement on the ZOH model\",\n"
-     << "  \"a_aug\": " << matrix(d.a_aug) << ",\n  \"b_aug\": " << matrix(d.b_aug) << ",\n"
-     << "  \"k\": " << matrix(d.lqr.k) << ",\n  \"k_x\": " << matrix(d.k_x) << ",\n"
-     << "  \"k_z\": " << matrix(d.k_z) << ",\n  \"riccati_s\": " << matrix(d.lqr.s) << ",\n"
-     << "  \"riccati_relative_residual\": " << num(d.lqr.relative_residual) << ",\n"
-     << "  \"closed_loop_poles\": " << poles(d.lqr.poles) << ",\n"
-     << "  \"prefilter\": " << matrix(d.prefilter) << ",\n"
-     << "  \"plant_only_k\": " << matrix(d.plant_lqr.k) << ",\n"
-     << "  \"plant_only_poles\": " << poles(d.plant_lqr.poles) << ",\n"
-     << "  \"observer_period_s\": " << num(d.observer_model.period_s) << ",\n"
-     << "  \"observer_ad\": " << matrix(d.observer_model.a) << ",\n"
-     << "  \"observer_bd\": " << matrix(d.observer_model.b) << ",\n"
-     << "  \"observer_gain\": " << matrix(d.observer_gain) << ",\n"
-     << "  \"observer_poles_continuous\": " << poles(d.observer_poles_continuous) << ",\n"
-     << "  \"observer_poles_discrete\": " << poles(d.observer_poles_discrete) << "\n";
-  return os.str();
+  report::LqrDesignReport o;
+  o.set_method(
+      "CARE by matrix sign function + Newton-Kleinman; observer by pole placement on "
+      "the ZOH model");
+  *o.mutable_a_aug() = matrix(d.a_aug);
+  *o.mutable_b_aug() = matrix(d.b_aug);
+  *o.mutable_k() = matrix(d.lqr.k);
+  *o.mutable_k_x() = matrix(d.k_x);
+  *o.mutable_k_z() = matrix(d.k_z);
+  *o.mutable_riccati_s() = matrix(d.lqr.s);
+  o.set_riccati_relative_residual(d.lqr.relative_residual);
+  poles(d.lqr.poles, o.mutable_closed_loop_poles());
+  *o.mutable_prefilter() = matrix(d.prefilter);
+  *o.mutable_plant_only_k() = matrix(d.plant_lqr.k);
+  poles(d.plant_lqr.poles, o.mutable_plant_only_poles());
+  o.set_observer_period_s(d.observer_model.period_s);
+  *o.mutable_observer_ad() = matrix(d.observer_model.a);
+  *o.mutable_observer_bd() = matrix(d.observer_model.b);
+  *o.mutable_observer_gain() = matrix(d.observer_gain);
+  poles(d.observer_poles_continuous, o.mutable_observer_poles_continuous());
+  poles(d.observer_poles_discrete, o.mutable_observer_poles_discrete());
+  return o;
 }
 
-std::string mpc_json(const MpcController& c) {
+report::MpcDesignReport mpc_report(const MpcController& c) {
   const MpcDesign& d = c.design();
   const MpcConfig& k = c.config();
-  const auto pair = [](const auto& v) {
-    return "[" + num(static_cast<double>(v[0])) + ", " + num(static_cast<double>(v[1])) + "]";
-  };
-  std::ostringstream os;
-  // The tuning beside what it produced, so a table of designs needs no second file.
-  os << "  \"method\": \"Laguerre MPC (Wang ch. 3), augmented model Eq. 57\",\n"
-     << "  \"period_s\": " << num(d.plant.period_s) << ",\n"
-     << "  \"prediction_horizon\": " << k.prediction_horizon << ",\n"
-     << "  \"prediction_horizon_s\": " << num(k.prediction_horizon * k.sample_time_s) << ",\n"
-     << "  \"laguerre_n\": " << pair(k.laguerre_n) << ",\n"
-     << "  \"laguerre_a\": " << pair(k.laguerre_a) << ",\n"
-     << "  \"output_weight_1_rad2\": " << pair(k.output_weight) << ",\n"
-     << "  \"input_weight_1_v2\": " << pair(k.input_weight) << ",\n"
-     << "  \"u_min_v\": " << num(k.u_min_v) << ",\n  \"u_max_v\": " << num(k.u_max_v) << ",\n"
-     << "  \"du_max_v_per_sample\": " << num(k.du_max_v) << ",\n"
-     << "  \"constraint_samples\": " << k.constraint_samples << ",\n"
-     << "  \"voltage_limit_v\": " << num(k.voltage_limit_v) << ",\n"
-     << "  \"qp_solver\": \"" << (k.qp_solver == QpSolver::kActiveSet ? "active_set" : "hildreth")
-     << "\",\n  \"qp_max_iterations\": " << k.qp_max_iterations << ",\n"
-     << "  \"qp_tolerance\": " << num(k.qp_tolerance) << ",\n"
-     << "  \"am\": " << matrix(d.plant.a) << ",\n  \"bm\": " << matrix(d.plant.b) << ",\n"
-     << "  \"a_aug\": " << matrix(d.a) << ",\n  \"b_aug\": " << matrix(d.b) << ",\n"
-     << "  \"c_aug\": " << matrix(d.c) << ",\n  \"omega\": " << matrix(d.omega) << ",\n"
-     << "  \"psi\": " << matrix(d.psi) << ",\n  \"l0\": " << matrix(d.l0) << ",\n"
-     << "  \"k_mpc\": " << matrix(d.k_mpc) << ",\n"
-     << "  \"closed_loop_poles\": " << poles(d.closed_loop_poles) << ",\n"
-     << "  \"observer_gain\": " << matrix(d.observer_gain) << ",\n"
-     << "  \"observer_poles\": " << poles(d.observer_poles) << ",\n"
-     << "  \"constraint_matrix_rows\": " << d.m.rows() << ",\n"
-     << "  \"constraint_matrix\": " << matrix(d.m) << "\n";
-  return os.str();
+  report::MpcDesignReport o;
+  o.set_method("Laguerre MPC (Wang ch. 3), augmented model Eq. 57");
+  o.set_period_s(d.plant.period_s);
+  o.set_prediction_horizon(k.prediction_horizon);
+  o.set_prediction_horizon_s(k.prediction_horizon * k.sample_time_s);
+  for (int a = 0; a < 2; ++a) {
+    o.add_laguerre_n(k.laguerre_n[a]);
+    o.add_laguerre_a(k.laguerre_a[a]);
+    o.add_output_weight_1_rad2(k.output_weight[a]);
+    o.add_input_weight_1_v2(k.input_weight[a]);
+  }
+  o.set_u_min_v(k.u_min_v);
+  o.set_u_max_v(k.u_max_v);
+  o.set_du_max_v_per_sample(k.du_max_v);
+  o.set_constraint_samples(k.constraint_samples);
+  o.set_voltage_limit_v(k.voltage_limit_v);
+  o.set_qp_solver(k.qp_solver == QpSolver::kActiveSet ? "active_set" : "hildreth");
+  o.set_qp_max_iterations(k.qp_max_iterations);
+  o.set_qp_tolerance(k.qp_tolerance);
+  *o.mutable_am() = matrix(d.plant.a);
+  *o.mutable_bm() = matrix(d.plant.b);
+  *o.mutable_a_aug() = matrix(d.a);
+  *o.mutable_b_aug() = matrix(d.b);
+  *o.mutable_c_aug() = matrix(d.c);
+  *o.mutable_omega() = matrix(d.omega);
+  *o.mutable_psi() = matrix(d.psi);
+  *o.mutable_l0() = matrix(d.l0);
+  *o.mutable_k_mpc() = matrix(d.k_mpc);
+  poles(d.closed_loop_poles, o.mutable_closed_loop_poles());
+  *o.mutable_observer_gain() = matrix(d.observer_gain);
+  poles(d.observer_poles, o.mutable_observer_poles());
+  *o.mutable_constraint_matrix() = matrix(d.m);
+  return o;
 }
 
-std::string mrac_json(const MracController& c) {
+report::MracDesignReport mrac_report(const MracController& c) {
   const MracConfig& k = c.config();
-  const char* law = k.law == MracLaw::kMit             ? "MIT"
-                    : k.law == MracLaw::kNormalizedMit ? "NORMALIZED_MIT"
-                                                       : "LYAPUNOV";
-  std::ostringstream os;
-  os << "  \"law\": \"" << law << "\",\n";
-  const auto axis = [&](const char* name, const MracAxisConfig& a, bool last) {
+  report::MracDesignReport o;
+  o.set_law(k.law == MracLaw::kMit             ? "MIT"
+            : k.law == MracLaw::kNormalizedMit ? "NORMALIZED_MIT"
+                                               : "LYAPUNOV");
+  const auto axis = [](const MracAxisConfig& a, report::MracAxisReport* out) {
+    out->set_kp_outer_1_s(a.kp_outer_1_s);
+    out->set_ki_outer_1_s2(a.ki_outer_1_s2);
+    out->set_reference_pole_1_s(a.reference_pole_1_s);
+    out->set_theta1_initial(a.theta1_initial);
+    out->set_theta2_initial(a.theta2_initial);
     // Model-following values of Eq. 126: b θ1 = a_m, a + b θ2 = a_m.
-    os << "  \"" << name << "\": {\"kp_outer_1_s\": " << num(a.kp_outer_1_s)
-       << ", \"ki_outer_1_s2\": " << num(a.ki_outer_1_s2)
-       << ", \"reference_pole_1_s\": " << num(a.reference_pole_1_s)
-       << ", \"theta1_initial\": " << num(a.theta1_initial)
-       << ", \"theta2_initial\": " << num(a.theta2_initial)
-       << ", \"theta1_model_following\": " << num(a.reference_pole_1_s / a.model_gain)
-       << ", \"theta2_model_following\": "
-       << num((a.reference_pole_1_s - a.model_damping_1_s) / a.model_gain)
-       << ", \"gamma\": " << num(a.gamma) << "}" << (last ? "\n" : ",\n");
+    out->set_theta1_model_following(a.reference_pole_1_s / a.model_gain);
+    out->set_theta2_model_following((a.reference_pole_1_s - a.model_damping_1_s) / a.model_gain);
+    out->set_gamma(a.gamma);
   };
-  axis("pitch", k.pitch, false);
-  axis("yaw", k.yaw, true);
-  return os.str();
+  axis(k.pitch, o.mutable_pitch());
+  axis(k.yaw, o.mutable_yaw());
+  return o;
 }
 
 }  // namespace
@@ -133,8 +130,8 @@ int main(int argc, char** argv) {
   const cli::Args args(
       argc, argv, "aero_design",
       "Builds controller NAME of the configs' controllers/ (lqr, mpc, mrac, cascade, ...) and "
-      "prints its design as JSON: gains, observer gains, poles and the matrices used (row-major "
-      "nested arrays).",
+      "prints its design as JSON (common/config/tool_output.proto, DesignReport): gains, observer "
+      "gains, poles and the matrices used ({rows, cols, row_major}), under the algorithm's name.",
       {
           {"--plant", "FILE", "",
            "design LQR or MPC against this plant file instead of the tuning's design model (an "
@@ -156,20 +153,21 @@ int main(int argc, char** argv) {
       return 2;
     }
     const auto controller = make_controller(loaded, config_dir, plant);
-    std::string body;
+    report::DesignReport out;
+    out.set_controller(loaded.id);
+    out.set_algorithm(loaded.algorithm);
+    out.set_file(loaded.path);
+    out.set_design_model(plant.empty() ? "the tuning's" : plant);
     if (const auto* lqr = dynamic_cast<const LqrController*>(controller.get())) {
-      body = lqr_json(*lqr);
+      *out.mutable_lqr() = lqr_report(*lqr);
     } else if (const auto* mpc = dynamic_cast<const MpcController*>(controller.get())) {
-      body = mpc_json(*mpc);
+      *out.mutable_mpc() = mpc_report(*mpc);
     } else if (const auto* mrac = dynamic_cast<const MracController*>(controller.get())) {
-      body = mrac_json(*mrac);
+      *out.mutable_mrac() = mrac_report(*mrac);
     } else {
-      body = "  \"note\": \"no model-based design: the tuning is the design\"\n";
+      out.set_note("no model-based design: the tuning is the design");
     }
-    std::cout << "{\n  \"controller\": \"" << loaded.id << "\",\n  \"algorithm\": \""
-              << loaded.algorithm << "\",\n  \"file\": \"" << loaded.path << "\",\n"
-              << "  \"design_model\": \"" << (plant.empty() ? "the tuning's" : plant) << "\",\n"
-              << body << "}\n";
+    std::cout << report::to_json(out) << "\n";
   } catch (const std::exception& e) {
     std::cerr << "aero_design: " << e.what() << "\n";
     return 1;

@@ -17,9 +17,11 @@
 #include <vector>
 
 #include "aero/cli/args.h"
+#include "aero/config/bench.pb.h"
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
+#include "aero/report/json.h"
 
 using namespace aero;
 namespace fdds = eprosima::fastdds::dds;
@@ -44,15 +46,17 @@ enum class Answer { kListener, kWaitset };
 struct Percentiles {
   std::vector<double> one_way_us;
   int lost = 0;
-  std::string json() const {
+  aero::report::BareHop report() const {
     std::vector<double> v = one_way_us;
     std::sort(v.begin(), v.end());
     const auto pct = [&](double q) { return v[static_cast<std::size_t>(q * (v.size() - 1))]; };
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "{\"samples\":%zu,\"lost\":%d,\"p50_us\":%.1f,\"p99_us\":%.1f,\"max_us\":%.1f}\n",
-                  v.size(), lost, pct(0.5), pct(0.99), v.back());
-    return buf;
+    aero::report::BareHop out;
+    out.set_samples(v.size());
+    out.set_lost(lost);
+    out.set_p50_us(pct(0.5));
+    out.set_p99_us(pct(0.99));
+    out.set_max_us(v.back());
+    return out;
   }
 };
 
@@ -176,8 +180,8 @@ int hop(bool is_ping, Answer answer, int count, const std::string& out, const st
     std::cerr << "aero_pingpong: every ping was lost\n";
     return 1;
   }
-  std::cout << result.json();
-  if (!out.empty()) std::ofstream(out) << result.json();
+  std::cout << aero::report::to_json(result.report(), aero::report::JsonLayout::kCompact) << "\n";
+  if (!out.empty()) aero::report::write_json(out, result.report());
   return 0;
 }
 

@@ -17,6 +17,8 @@
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/config/tool_output.pb.h"
+#include "aero/report/json.h"
 #include "aero/sim/closed_loop.h"
 #include "aero/util/csv.h"
 
@@ -73,7 +75,8 @@ int main(int argc, char** argv) {
           {"--controller", "NAME", "cascade", "controllers/NAME.pbtxt"},
           {"--sensors", "NAME", "ideal", "sensors/NAME.pbtxt"},
           {"--estimator", "NAME", "passthrough", "estimators/NAME.pbtxt"},
-          {"--json", "", "", "print {\"pi\":...,\"steps\":...} with 17 significant digits"},
+          {"--json", "", "",
+           "print the result as JSON (common/config/tool_output.proto: pi, steps, ...)"},
           {"--design-model", "FILE", "",
            "design an lqr or mpc controller on this plant file instead of the one its tuning "
            "names (a linear model as it is, a nonlinear one, aero_sysid's DIR/model.pbtxt too, by "
@@ -111,11 +114,14 @@ int main(int argc, char** argv) {
     const ClosedLoopResult r = run_closed_loop(s, sim, measured, *estimator, *c, options);
     if (!trace_csv.empty()) write_trace_csv(trace_csv, r, recording.readings());
     if (args.flag("--json")) {
-      std::printf(
-          "{\"scenario\":\"%s\",\"plant\":\"%s\",\"controller\":\"%s\",\"pi\":%.17g,"
-          "\"steps\":%llu,\"max_abs_pitch_deg\":%.6g}\n",
-          s.name.c_str(), p.name.c_str(), controller.c_str(), r.performance_index,
-          static_cast<unsigned long long>(r.steps), rad_to_deg(r.max_abs_pitch_rad));
+      aero::report::SimulateResult out;
+      out.set_scenario(s.name);
+      out.set_plant(p.name);
+      out.set_controller(controller);
+      out.set_pi(r.performance_index);
+      out.set_steps(r.steps);
+      out.set_max_abs_pitch_deg(rad_to_deg(r.max_abs_pitch_rad));
+      std::puts(aero::report::to_json(out, aero::report::JsonLayout::kCompact).c_str());
     } else {
       std::printf("%s on %s with %s: PI %.6f rad^2 s over %llu periods, max |pitch| %.1f deg\n",
                   s.name.c_str(), p.name.c_str(), controller.c_str(), r.performance_index,

@@ -29,9 +29,11 @@
 #include "aero/config/plant_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
+#include "aero/config/table.pb.h"
 #include "aero/config/text_proto.h"
 #include "aero/estimation/estimator.h"
 #include "aero/estimation/sensor_model.h"
+#include "aero/report/json.h"
 #include "aero/sim/closed_loop.h"
 #include "aero/tuner/bound_cache.h"
 #include "aero/util/plot.h"
@@ -500,49 +502,34 @@ int main(int argc, char** argv) {
      << "° → " << fmt(settled_of("mrac_fixed", "nonlinear_test2"), 2) << "°.\n";
   md << "\nSee docs/CONTROLLERS.md for why the numbers differ from the thesis.\n";
 
-  std::ofstream js(out_dir + "/table.json");
-  const auto num = [](double v) { return std::isfinite(v) ? fmt(v, 6) : std::string("null"); };
-  const auto gnum = [](double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3g", v);
-    return std::isfinite(v) ? std::string(buf) : std::string("null");
-  };
-  js << "{\n  \"bounds\": {";
-  {
-    bool first = true;
-    for (const Case& c : cases) {
-      const auto it = bounds.find(c.name());
-      js << (first ? "" : ", ") << "\"" << c.name()
-         << "\": {\"performance_index\": " << (it == bounds.end() ? "null" : num(it->second.pi))
-         << ", \"converged\": "
-         << (it == bounds.end()     ? "null"
-             : it->second.converged ? "true"
-                                    : "false")
-         << ", \"exact\": "
-         << (it == bounds.end() ? "null"
-             : it->second.exact ? "true"
-                                : "false")
-         << ", \"relative_gap\": " << (it == bounds.end() ? "null" : gnum(it->second.relative_gap))
-         << ", \"anchor\": " << (it == bounds.end() ? "null" : "\"" + it->second.anchor + "\"")
-         << "}";
-      first = false;
-    }
+  aero::report::Table js;
+  for (const Case& c : cases) {
+    aero::report::CaseBound& b = (*js.mutable_bounds())[c.name()];
+    const auto it = bounds.find(c.name());
+    if (it == bounds.end()) continue;
+    b.set_performance_index(it->second.pi);
+    b.set_converged(it->second.converged);
+    b.set_exact(it->second.exact);
+    b.set_relative_gap(it->second.relative_gap);
+    b.set_anchor(it->second.anchor);
   }
-  js << "},\n  \"sensors\": \"" << sensors_name << "\",\n  \"sensor_seed\": " << seed_used
-     << ",\n  \"estimator\": \"" << estimator_name << "\",\n  \"cells\": [\n";
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    const Cell& c = cells[i];
-    js << "    {\"controller\": \"" << c.controller << "\", \"plant\": \"" << c.plant
-       << "\", \"test\": \"" << c.test << "\", \"performance_index\": " << num(c.pi)
-       << ", \"ratio_to_bound\": " << num(c.pi / bound_of(c.plant + "_" + c.test))
-       << ", \"thesis_performance_index\": " << num(thesis_of(c.controller, c.plant + "_" + c.test))
-       << ", \"max_abs_pitch_deg\": " << num(c.max_pitch_deg)
-       << ", \"saturated_fraction\": " << num(c.saturated_fraction)
-       << ", \"settled_error_deg\": " << num(c.settled_error_deg)
-       << ", \"run_seconds\": " << num(c.seconds) << "}" << (i + 1 < cells.size() ? "," : "")
-       << "\n";
+  js.set_sensors(sensors_name);
+  js.set_sensor_seed(seed_used);
+  js.set_estimator(estimator_name);
+  for (const Cell& c : cells) {
+    aero::report::TableCell* row = js.add_cells();
+    row->set_controller(c.controller);
+    row->set_plant(c.plant);
+    row->set_test(c.test);
+    row->set_performance_index(c.pi);
+    row->set_ratio_to_bound(c.pi / bound_of(c.plant + "_" + c.test));
+    row->set_thesis_performance_index(thesis_of(c.controller, c.plant + "_" + c.test));
+    row->set_max_abs_pitch_deg(c.max_pitch_deg);
+    row->set_saturated_fraction(c.saturated_fraction);
+    row->set_settled_error_deg(c.settled_error_deg);
+    row->set_run_seconds(c.seconds);
   }
-  js << "  ]\n}\n";
+  aero::report::write_json(out_dir + "/table.json", js);
   std::cerr << "aero_table: wrote " << out_dir << "/table.md, table.json"
             << (plots ? " and plots" : "") << "\n";
   return 0;

@@ -16,6 +16,8 @@
 #include "aero/cli/args.h"
 #include "aero/cli/config_dir.h"
 #include "aero/config/text_proto.h"
+#include "aero/config/tool_output.pb.h"
+#include "aero/report/json.h"
 #include "aero/tuner/bound_cache.h"
 #include "aero/tuner/tune.h"
 
@@ -28,13 +30,6 @@ std::string num(double v, int digits = 4) {
   if (!std::isfinite(v)) return "n/a";
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
-std::string jnum(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
   return buf;
 }
 
@@ -215,32 +210,37 @@ int main(int argc, char** argv) {
     std::filesystem::rename(tmp, out_file);
     load_controller_config(out_file);  // what was written loads
     if (json) {
-      std::cout << "{\"controller\": \"" << start.id << "\", \"out\": \"" << out_file
-                << "\", \"objective\": \"" << objective_name << "\", \"seed\": " << o.search.seed
-                << ", \"evaluations\": " << r.search.evaluations
-                << ", \"generations\": " << r.search.generations
-                << ", \"seconds\": " << jnum(seconds) << ", \"bound_seconds\": " << jnum(bound_s)
-                << ", \"start_objective\": " << jnum(r.start.objective)
-                << ", \"tuned_objective\": " << jnum(r.best.objective) << ", \"cases\": [";
+      aero::report::TuneReport out;
+      out.set_controller(start.id);
+      out.set_out(out_file);
+      out.set_objective(objective_name);
+      out.set_seed(o.search.seed);
+      out.set_evaluations(r.search.evaluations);
+      out.set_generations(r.search.generations);
+      out.set_seconds(seconds);
+      out.set_bound_seconds(bound_s);
+      out.set_start_objective(r.start.objective);
+      out.set_tuned_objective(r.best.objective);
       for (std::size_t j = 0; j < cases.size(); ++j) {
         const TuneCase& c = cases[j];
-        std::cout << (j ? ", " : "") << "{\"case\": \"" << c.loaded.spec.name
-                  << "\", \"tuned_on\": " << (c.tuned_on ? "true" : "false")
-                  << ", \"bound\": " << jnum(c.bound)
-                  << ", \"bound_exact\": " << (c.bound_exact ? "true" : "false")
-                  << ", \"bound_converged\": " << (c.bound_converged ? "true" : "false")
-                  << ", \"start_pi\": " << jnum(r.start.cases[j].pi)
-                  << ", \"start_ratio\": " << jnum(r.start.cases[j].ratio)
-                  << ", \"tuned_pi\": " << jnum(r.best.cases[j].pi)
-                  << ", \"tuned_ratio\": " << jnum(r.best.cases[j].ratio) << "}";
+        aero::report::TuneCaseReport* row = out.add_cases();
+        row->set_case_(c.loaded.spec.name);
+        row->set_tuned_on(c.tuned_on);
+        row->set_bound(c.bound);
+        row->set_bound_exact(c.bound_exact);
+        row->set_bound_converged(c.bound_converged);
+        row->set_start_pi(r.start.cases[j].pi);
+        row->set_start_ratio(r.start.cases[j].ratio);
+        row->set_tuned_pi(r.best.cases[j].pi);
+        row->set_tuned_ratio(r.best.cases[j].ratio);
       }
-      std::cout << "], \"parameters\": [";
       for (std::size_t i = 0; i < r.space.size(); ++i) {
-        std::cout << (i ? ", " : "") << "{\"name\": \"" << r.space[i].name
-                  << "\", \"start\": " << jnum(r.start_values[i])
-                  << ", \"tuned\": " << jnum(r.tuned_values[i]) << "}";
+        aero::report::TuneParameter* p = out.add_parameters();
+        p->set_name(r.space[i].name);
+        p->set_start(r.start_values[i]);
+        p->set_tuned(r.tuned_values[i]);
       }
-      std::cout << "]}\n";
+      std::cout << aero::report::to_json(out, aero::report::JsonLayout::kCompact) << "\n";
     } else {
       std::printf(
           "%s tuned (%s over %zu cases, seed %llu): %s %.4f -> %.4f, %d candidates, "
