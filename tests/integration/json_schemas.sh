@@ -33,7 +33,7 @@ no_nan "$TMP/run/summary.json"
 # unknown field, a "nan".
 jq '.steps = (.steps | tostring)' "$TMP/run/summary.json" > "$TMP/bad1.json"
 jq '.bogus = 1' "$TMP/run/summary.json" > "$TMP/bad2.json"
-jq '.wall_s = "nan"' "$TMP/run/summary.json" > "$TMP/bad3.json"
+jq '.wall_s = "NaN"' "$TMP/run/summary.json" > "$TMP/bad3.json"
 refused() {  # FILE MESSAGE
   local rc=0
   "$CLI/aero_json_check" summary "$1" > "$TMP/bad.txt" 2>&1 || rc=$?

@@ -195,6 +195,8 @@ TEST(ReportJson, StrictReaderRefusesWhatTheSchemaDoesNotAllow) {
   expect_refused(R"({"lost_samples": -1})", "lost_samples: a non-negative integer");
   expect_refused(R"({"steps": 1.5})", "steps: a non-negative integer");
   expect_refused(R"({"wall_s": "nan"})", "wall_s: a number or null, got string");
+  expect_refused(R"({"wall_s": "NaN"})", "wall_s: a number or null, got string");  // json_util's
+  expect_refused(R"({"steps": 5.0})", "steps: a non-negative integer");
   expect_refused(R"({"ok": 1})", "ok: true or false");
   expect_refused(R"({"scenario": null})", "scenario: a string, got null");
   expect_refused(R"({"events": "one"})", "events: an array");
