@@ -26,7 +26,7 @@ grep -q "aero_watch: http://127.0.0.1:8470/ (operator" "$TMP/watch.log" || fail 
 # The frames the page reads hold to their schema (WatchFrame, common/config/tool_output.proto).
 node "$ROOT/web/tests/watch_frames.mjs" ws://127.0.0.1:8470/ws "$TMP" 2>"$TMP/frames.err" \
   || fail "frames: $(cat "$TMP/frames.err")"
-"$AERO_BUILD_DIR/tools/cli/aero_json_check" watch_frame "$TMP/hello.json" "$TMP/update.json" \
+"$AERO_BUILD_DIR/tools/cli/aero_json_check" watch_frame "$TMP/hello.json" "$TMP/frame.json" \
   >/dev/null 2>"$TMP/frames.err" || fail "a frame breaks its schema: $(cat "$TMP/frames.err")"
 
 node "$ROOT/web/tests/watch_page.mjs" http://127.0.0.1:8470/ "$artefacts/watch_page.png" lqr \
