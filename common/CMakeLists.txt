@@ -39,7 +39,7 @@ set(PROTO_SRC_ROOT ${PROJECT_BINARY_DIR}/proto_src)
 set(PROTO_GEN ${PROJECT_BINARY_DIR}/proto)
 file(MAKE_DIRECTORY ${PROTO_SRC_ROOT}/aero ${PROTO_GEN})
 file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/config ${PROTO_SRC_ROOT}/aero/config SYMBOLIC)
-set(PROTOS rules aero_config control_tuning log_record summary estimation hil)
+set(PROTOS rules aero_config control_tuning log_record summary estimation hil run)
 set(PROTO_SRCS)
 foreach(p ${PROTOS})
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/config/${p}.proto)
@@ -81,7 +81,8 @@ aero_layer(log SOURCES ${log_SRCS} ${CMAKE_CURRENT_BINARY_DIR}/aero_idl_text.cc
            DEPENDS aero_proto aero_util ZLIB::ZLIB)
 aero_layer(util SOURCES ${util_SRCS} DEPENDS aero_model Threads::Threads)  # the rig's ranges for data checks
 aero_layer(config SOURCES ${config_SRCS}
-           DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation)
+           DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation
+                   aero_loop)
 aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)
 aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util)
 # The offline tuner and what the table, the bound and the tuner share: cases, runs, anchored

@@ -16,6 +16,11 @@ bool valid_controller_id(const std::string& id) {
 
 std::string command_partition(const std::string& id) { return kCommandPartitionPrefix + id; }
 
+std::vector<std::string> wire_ids(const std::string& id, bool self_tuning) {
+  if (!self_tuning) return {id};
+  return {id + "-a", id + "-b"};
+}
+
 std::optional<std::string> bound_controller(const std::vector<std::string>& partitions) {
   if (partitions.size() != 1) return std::nullopt;
   const std::string& p = partitions.front();

@@ -24,6 +24,11 @@ bool valid_controller_id(const std::string& id);
 
 std::string command_partition(const std::string& id);
 
+// The ids a controller answers under on the loop: its own, or for a self-tuning controller one
+// per slot, "<id>-a" (in charge at the start) and "<id>-b" (its shadow), from one process. Said
+// here only: the run's loader, the planner and the controller process ask this.
+std::vector<std::string> wire_ids(const std::string& id, bool self_tuning);
+
 // The controller id a writer is bound to by its partitions: exactly one partition, of the form
 // aero.controller.<valid id>; otherwise none (no partition, several, a wildcard, another form).
 std::optional<std::string> bound_controller(const std::vector<std::string>& partitions);

@@ -46,8 +46,7 @@ struct ControllerNode::SecondSlot {
 
 std::vector<std::string> ControllerNode::wire_ids(const std::string& id,
                                                   const Controller& controller) {
-  if (!dynamic_cast<const SelfTuningController*>(&controller)) return {id};
-  return {id + "-a", id + "-b"};
+  return loop::wire_ids(id, dynamic_cast<const SelfTuningController*>(&controller) != nullptr);
 }
 
 // The receive thread must be done with us before any member goes.

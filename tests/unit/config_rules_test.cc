@@ -23,6 +23,7 @@
 #include "aero/config/hil.pb.h"
 #include "aero/config/plant_loader.h"
 #include "aero/config/rules.h"
+#include "aero/config/run_loader.h"
 #include "aero/config/scenario_loader.h"
 #include "aero/config/sensor_loader.h"
 #include "aero/model/rig.h"
@@ -56,6 +57,7 @@ std::vector<Schema> schemas() {
       {EstimatorConfig::descriptor(), "estimators",
        [](const std::string& p) { load_estimator_config(p, kConfigDir); }},
       {HilConfig::descriptor(), "hil", [](const std::string& p) { hil::load_hil_config(p); }},
+      {RunConfig::descriptor(), "runs", [](const std::string& p) { load_run(p, {}, kConfigDir); }},
   };
 }
 
