@@ -93,6 +93,11 @@ aero_layer(tuner SOURCES ${tuner_SRCS} DEPENDS aero_config aero_sim aero_bound a
 # config-directory resolver: no DDS.
 aero_layer(cli SOURCES cli/args.cc cli/config_dir.cc DEPENDS aero_config)
 
+# The planner: a run's processes, their command lines, the start barrier and the grants, from
+# its RunConfig and the loop's topology (plan/topology.h), said once. Pure: no I/O.
+aero_sources(plan_SRCS plan)
+aero_layer(plan SOURCES ${plan_SRCS} DEPENDS aero_config aero_loop aero_secure)
+
 # Foxglove's live protocol and the rig's 3D scene in Foxglove's schemas: pure, JSON by Debian's
 # nlohmann-json (header-only), no socket (services/watch serves them).
 find_package(nlohmann_json 3 REQUIRED)

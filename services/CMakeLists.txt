@@ -6,7 +6,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 aero_layer(service DIR ${CMAKE_CURRENT_SOURCE_DIR}/common
            SOURCES common/cli.cc common/shadow_prediction.cc common/notify.cc
-           DEPENDS aero_cli aero_dds aero_config aero_sim spdlog::spdlog PkgConfig::SYSTEMD)
+           DEPENDS aero_cli aero_dds aero_config aero_plan aero_sim spdlog::spdlog PkgConfig::SYSTEMD)
 # No config path is compiled in (common/cli.h, config_dir): a program finds etc/aero beside
 # its bin/. In the build tree that is this link to deploy/config; installed, <prefix>/etc/aero.
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/etc)

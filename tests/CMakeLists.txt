@@ -41,6 +41,9 @@ target_link_libraries(data_sharing_test PRIVATE aero_dds)
 target_link_libraries(bounded_types_test PRIVATE aero_dds)
 # Every config schema's rules through its loader, the HIL board's too.
 target_link_libraries(config_rules_test PRIVATE aero_hil_backend)
+# The planner: a run's processes, barrier and grants from its RunConfig.
+target_link_libraries(start_barrier_test PRIVATE aero_plan)
+target_link_libraries(run_plan_test PRIVATE aero_plan)
 # Foxglove's live protocol and the rig's 3D messages (a layer of its own, linked by the watch).
 target_link_libraries(foxglove_protocol_test PRIVATE aero_foxglove)
 

@@ -21,6 +21,7 @@
 #include "aero/dds/topics.h"
 #include "aero/loop/start_barrier.h"
 #include "aero/msg/aeroPubSubTypes.h"
+#include "aero/plan/topology.h"
 #include "aero/service/cli.h"
 
 namespace aero::service {
@@ -82,7 +83,7 @@ class PeerReporter {
     std::vector<std::string> who;
     for (const auto& e : endpoints_) {
       if (e.last != 0 && e.last != ~0u) continue;
-      for (auto& p : loop::StartBarrier::counterparts(e.topic, e.is_writer)) {
+      for (auto& p : plan::counterparts(e.topic, e.is_writer)) {
         if (std::find(who.begin(), who.end(), p) == who.end()) who.push_back(std::move(p));
       }
     }

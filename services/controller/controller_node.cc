@@ -7,6 +7,7 @@
 #include "aero/dds/convert.h"
 #include "aero/loop/command_authority.h"
 #include "aero/loop/start_barrier.h"
+#include "aero/plan/topology.h"
 #include "aero/service/cli.h"
 #include "aero/service/hop_clock.h"
 #include "aero/service/notify.h"
@@ -47,6 +48,11 @@ struct ControllerNode::SecondSlot {
 std::vector<std::string> ControllerNode::wire_ids(const std::string& id,
                                                   const Controller& controller) {
   return loop::wire_ids(id, dynamic_cast<const SelfTuningController*>(&controller) != nullptr);
+}
+
+// Who must read a controller's commands before it answers: the plant and the recorder.
+std::uint32_t ControllerNode::command_readers() {
+  return plan::peers_needed(plan::Role::kController, "aero/command", true, 1);
 }
 
 // The receive thread must be done with us before any member goes.
@@ -182,9 +188,9 @@ void ControllerNode::take_setpoints() {
 // before that are let go, and it joins at the first one after.
 bool ControllerNode::heard() {
   if (!heard_) {
-    heard_ =
-        command_.matched_readers() >= loop::StartBarrier::kCommandReaders &&
-        (!second_ || second_->command.matched_readers() >= loop::StartBarrier::kCommandReaders);
+    const auto readers = command_readers();
+    heard_ = command_.matched_readers() >= readers &&
+             (!second_ || second_->command.matched_readers() >= readers);
   }
   return heard_;
 }
@@ -229,7 +235,7 @@ void ControllerNode::say_why_silent() {
   spdlog::warn(
       "the loop runs, and not answering yet: aero/state from {} writer(s), "
       "aero/command read by {} of {}, setpoint schedule {}",
-      state_.matched_writers(), command_.matched_readers(), loop::StartBarrier::kCommandReaders,
+      state_.matched_writers(), command_.matched_readers(), command_readers(),
       schedule_complete_ ? "whole" : "not whole");
 }
 

@@ -34,6 +34,7 @@ class ControllerNode {
   // The ids a controller of this config answers under on the loop: its own, or its two
   // slots' for a self-tuning controller.
   static std::vector<std::string> wire_ids(const std::string& id, const Controller& controller);
+  static std::uint32_t command_readers();
   int run();
   // Fault injection (tests only): publish a non-finite command from period k on.
   void inject_nan_from(std::int64_t k) { inject_nan_from_k_ = k; }

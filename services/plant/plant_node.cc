@@ -10,6 +10,7 @@
 #include "aero/dds/convert.h"
 #include "aero/dds/data_sharing.h"
 #include "aero/loop/command_authority.h"
+#include "aero/plan/topology.h"
 #include "aero/service/cli.h"
 #include "aero/service/hop_clock.h"
 #include "aero/service/notify.h"
@@ -78,7 +79,7 @@ PlantNode::PlantNode(PlantNodeConfig config, std::unique_ptr<PlantBackend> backe
       auto_return_(auto_return_of(config_, *backend_)),
       arbiter_(arbiter_config(config_, auto_return_)),
       ledger_(config_.timing.period_ns),
-      barrier_(loop::StartBarrier::for_loop(config_.controllers)),
+      barrier_(plan::start_barrier(config_.controllers)),
       recorder_(config_.timing.mode == dds::TimingMode::kLockstep && backend_->can_pause()
                     ? config_.recorder_window
                     : 0),

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "aero/plan/topology.h"
+
 namespace aero::loop {
 namespace {
 
@@ -58,7 +60,7 @@ std::string joined(const std::vector<std::string>& v) {
 }
 
 TEST(StartBarrier, NotReadyWithoutReportsAndSaysWhatIsMissing) {
-  const StartBarrier b = StartBarrier::for_loop(kControllers);
+  const StartBarrier b = plan::start_barrier(kControllers);
   EXPECT_FALSE(b.ready());
   const auto missing = b.missing();
   EXPECT_TRUE(mentions(missing, "recorder reads aero/state: not reported")) << joined(missing);
@@ -74,7 +76,7 @@ TEST(StartBarrier, NotReadyWithoutReportsAndSaysWhatIsMissing) {
 }
 
 TEST(StartBarrier, ReadyOnlyWhenEveryProcessHasReportedEnoughPeers) {
-  StartBarrier b = StartBarrier::for_loop(kControllers);
+  StartBarrier b = plan::start_barrier(kControllers);
   const auto reports = full_reports();
   std::size_t left = reports.size();
   for (const auto& [process, report] : reports) {
@@ -90,7 +92,7 @@ TEST(StartBarrier, ReadyOnlyWhenEveryProcessHasReportedEnoughPeers) {
 }
 
 TEST(StartBarrier, EachControllerProcessIsNeeded) {
-  StartBarrier b = StartBarrier::for_loop(kControllers);
+  StartBarrier b = plan::start_barrier(kControllers);
   for (const auto& [process, report] : full_reports()) {
     if (process != "controller/lqr") b.report(process, report);
   }
@@ -101,7 +103,7 @@ TEST(StartBarrier, EachControllerProcessIsNeeded) {
 }
 
 TEST(StartBarrier, MorePeersThanNeededIsEnough) {
-  StartBarrier b = StartBarrier::for_loop(kControllers);
+  StartBarrier b = plan::start_barrier(kControllers);
   for (auto [process, report] : full_reports()) {
     for (auto& [key, n] : report) n += 1;  // e.g. an `aero ctl` reading the status too
     b.report(process, report);
@@ -110,7 +112,7 @@ TEST(StartBarrier, MorePeersThanNeededIsEnough) {
 }
 
 TEST(StartBarrier, OneCountTooLowKeepsItNotReadyAndNamesThatLink) {
-  StartBarrier b = StartBarrier::for_loop(kControllers);
+  StartBarrier b = plan::start_barrier(kControllers);
   auto reports = full_reports();
   reports["controller/cascade"][{"controller/cascade", "aero/command", true}] = 1;
   for (const auto& [process, report] : reports) b.report(process, report);
@@ -125,7 +127,7 @@ TEST(StartBarrier, OneCountTooLowKeepsItNotReadyAndNamesThatLink) {
 }
 
 TEST(StartBarrier, ReaderCountTooLowIsNamedInWriters) {
-  StartBarrier b = StartBarrier::for_loop(kControllers);
+  StartBarrier b = plan::start_barrier(kControllers);
   auto reports = full_reports();
   reports["recorder"][{"recorder", "aero/command", false}] = 1;
   for (const auto& [process, report] : reports) b.report(process, report);
@@ -135,7 +137,7 @@ TEST(StartBarrier, ReaderCountTooLowIsNamedInWriters) {
 }
 
 TEST(StartBarrier, AProcessCannotReportForAnother) {
-  StartBarrier b = StartBarrier::for_loop(kControllers);
+  StartBarrier b = plan::start_barrier(kControllers);
   auto reports = full_reports();
   // The plant's report carries every other process's endpoints too, all complete.
   Report everything;
@@ -152,7 +154,7 @@ TEST(StartBarrier, AProcessCannotReportForAnother) {
 }
 
 TEST(StartBarrier, ALaterLowerReportUndoesTheReady) {
-  StartBarrier b = StartBarrier::for_loop(kControllers);
+  StartBarrier b = plan::start_barrier(kControllers);
   for (const auto& [process, report] : full_reports()) b.report(process, report);
   ASSERT_TRUE(b.ready());
   b.report_one({"estimator", "aero/sensors", false}, 0);
@@ -161,7 +163,7 @@ TEST(StartBarrier, ALaterLowerReportUndoesTheReady) {
 }
 
 TEST(StartBarrier, OneControllerLoopNeedsOnePeerPerControllerLink) {
-  StartBarrier b = StartBarrier::for_loop({"lqr"});
+  StartBarrier b = plan::start_barrier({"lqr"});
   b.report_one({"plant", "aero/command", false}, 1);
   b.report_one({"recorder", "aero/command", false}, 1);
   b.report_one({"estimator", "aero/state", true}, 2);
@@ -176,15 +178,15 @@ TEST(StartBarrier, OneControllerLoopNeedsOnePeerPerControllerLink) {
 // What a process with no peer on a link says it waits for (peer_reporter.h).
 TEST(StartBarrier, CounterpartsAreTheOtherEndsOfALink) {
   using V = std::vector<std::string>;
-  EXPECT_EQ(StartBarrier::counterparts("aero/state", false), V{"the estimator"});
-  EXPECT_EQ(StartBarrier::counterparts("aero/sensors", false), V{"the plant"});
-  EXPECT_EQ(StartBarrier::counterparts("aero/command", true), (V{"the plant", "the recorder"}));
-  EXPECT_EQ(StartBarrier::counterparts("aero/command", false), V{"a controller"});
-  const V state_readers = StartBarrier::counterparts("aero/state", true);
+  EXPECT_EQ(plan::counterparts("aero/state", false), V{"the estimator"});
+  EXPECT_EQ(plan::counterparts("aero/sensors", false), V{"the plant"});
+  EXPECT_EQ(plan::counterparts("aero/command", true), (V{"the plant", "the recorder"}));
+  EXPECT_EQ(plan::counterparts("aero/command", false), V{"a controller"});
+  const V state_readers = plan::counterparts("aero/state", true);
   EXPECT_EQ(state_readers.size(), 2u);
   EXPECT_NE(std::find(state_readers.begin(), state_readers.end(), "a controller"),
             state_readers.end());
-  EXPECT_TRUE(StartBarrier::counterparts("aero/nothing", false).empty());
+  EXPECT_TRUE(plan::counterparts("aero/nothing", false).empty());
 }
 
 }  // namespace
