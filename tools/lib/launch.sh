@@ -19,6 +19,9 @@ the setpoint generator and the recorder, each its own process, in lockstep by de
 Prints a short table; writes OUT/summary.json, OUT/run.log and OUT/logs/*.log.
 
 options:
+  --run NAME          the run's description, deploy/config/runs/NAME.pbtxt or a path
+                      (aero.config.RunConfig, common/config/run.proto); every option below
+                      is an override of its field (default: none, the defaults below)
   --scenario NAME     command signal, deploy/config/scenarios/NAME.pbtxt (default: test1)
   --plant NAME        plant model, deploy/config/plant/NAME.pbtxt or a path (an identified
                       model: tools/aero sysid's DIR/model.pbtxt) (default: nonlinear);
@@ -66,21 +69,21 @@ controller, or a process failed; 2 for bad options or configuration.
 USAGE
 }
 
-list_names() { ls "$CONFIG/$1" 2>/dev/null | sed -n 's/\.pbtxt$//p' | tr '\n' ' '; }
-
-scenario=test1 plant=nonlinear controller=cascade estimator=passthrough out="" netns=1
-design_model=""
-shadow="" mode=lockstep rate="" deadline="" sensors=ideal hil_config=aero
-hold_limit="" auto_return=1 auto_return_periods=""
-step_timeout=1 start_timeout=30 secure="${AERO_SECURE_DIR:-}"
+# The options, each passed on to the planner only when given: what is not given is the run
+# file's (--run), else the RunConfig's default (common/config/run.proto).
+run_file="" scenario="" plant="" controller="" estimator="" sensors="" hil_config="" out="" netns=1
+design_model="" shadow="" realtime=0 rate="" deadline="" hold_limit="" auto_return=1
+auto_return_periods="" step_timeout="" start_timeout="" secure="${AERO_SECURE_DIR:-}"
+given=("$@")
 while [[ $# -gt 0 ]]; do
   case "$1" in
+    --run) run_file="$2"; shift 2 ;;
     --scenario) scenario="$2"; shift 2 ;;
     --plant) plant="$2"; shift 2 ;;
     --design-model) design_model="$2"; shift 2 ;;
     --controller|--active) controller="$2"; shift 2 ;;
     --shadow) shadow="$2"; shift 2 ;;
-    --realtime) mode=realtime; shift ;;
+    --realtime) realtime=1; shift ;;
     --rate) rate="$2"; shift 2 ;;
     --deadline) deadline="$2"; shift 2 ;;
     --hold-limit) hold_limit="$2"; shift 2 ;;
@@ -99,107 +102,69 @@ while [[ $# -gt 0 ]]; do
     *) echo "aero run: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
+[[ -n "$secure" && -d "$secure" ]] && secure="$(cd "$secure" && pwd)"
 
-check_name() {  # kind value (a path is taken as it is)
-  [[ "$2" == */* || -f "$CONFIG/$1/$2.pbtxt" ]] && return 0
-  echo "aero run: unknown $1 '$2'; valid: $(list_names "$1")" >&2
-  exit 2
+plan_opts=(--bin "$BIN" --config-dir "$CONFIG")
+opt() { [[ -z "$2" ]] || plan_opts+=("$1" "$2"); }
+opt --run "$run_file"; opt --scenario "$scenario"; opt --plant "$plant"
+opt --design-model "$design_model"; opt --controller "$controller"; opt --shadow "$shadow"
+opt --rate "$rate"; opt --deadline "$deadline"; opt --hold-limit "$hold_limit"
+opt --auto-return-periods "$auto_return_periods"; opt --estimator "$estimator"
+opt --sensors "$sensors"; opt --hil-config "$hil_config"; opt --step-timeout "$step_timeout"
+opt --start-timeout "$start_timeout"; opt --secure "$secure"
+opt --domain "${AERO_DOMAIN_ID:-}"; opt --profile "${AERO_DDS_PROFILE:-}"
+((realtime)) && plan_opts+=(--realtime)
+((auto_return)) || plan_opts+=(--no-auto-return)
+
+# The run's plan (tools/cli/aero_plan.cc, common/plan/run_plan.h): its processes with their
+# command lines, its controllers' ids; a bad run is refused here naming file, line and field.
+PLAN_TOOL="$BUILD/tools/cli/aero_plan"
+plan=""
+make_plan() {  # out
+  local err; err=$(mktemp)
+  plan=$("$PLAN_TOOL" run "${plan_opts[@]}" --out "$1" 2>"$err") || {
+    echo "aero run: $(sed 's/^aero_plan[a-z ]*: //' "$err")" >&2
+    rm -f "$err"
+    exit 2
+  }
+  rm -f "$err"
+  mapfile -t proc_names < <(jq -r '.processes[].name' <<< "$plan")
 }
-check_name scenarios "$scenario"
-backend=(--backend sim)
-if [[ "$plant" == hil ]]; then
-  check_name hil "$hil_config"
-  backend=(--backend hil --hil-config "$hil_config")
-  [[ $step_timeout == 1 ]] && step_timeout=0.02  # the board's buffer holds only 50 periods
-else
-  check_name plant "$plant"
-fi
-check_name estimators "$estimator"
-check_name sensors "$sensors"
-IFS=',' read -r -a shadows <<< "$shadow"
-for c in "$controller" "${shadows[@]}"; do check_name controllers "$c"; done
-((${#shadows[@]} + 1 <= 8)) || { echo "aero run: at most 8 controllers" >&2; exit 2; }
-[[ -z "$rate" || $mode == realtime ]] || { echo "aero run: --rate needs --realtime" >&2; exit 2; }
-if [[ -n "$secure" ]]; then
-  [[ -f "$secure/ca/identity_ca.pem" && -f "$secure/governance.p7s" ]] ||
-    { echo "aero run: --secure $secure is not a lab (tools/aero secure init --out DIR)" >&2; exit 2; }
-  secure="$(cd "$secure" && pwd)"
-fi
-# A controller's id is the one its file declares (or its name); the plant and recorder need them.
-controller_id() {
-  local f="$1"; [[ "$f" == */* ]] || f="$CONFIG/controllers/$1.pbtxt"
-  local id; id=$(sed -n 's/^id: *"\(.*\)".*/\1/p' "$f" 2>/dev/null | head -n1)
-  echo "${id:-$(basename "$1" .pbtxt)}"
-}
-# A self-tuning controller answers on the loop as two ids, "<id>-a" (in charge at the start)
-# and "<id>-b" (its shadow), from one process (services/controller/controller_node.h).
-self_tuning() {
-  local f="$1"; [[ "$f" == */* ]] || f="$CONFIG/controllers/$1.pbtxt"
-  grep -q '^algorithm: *"self_tuning"' "$f" 2>/dev/null
-}
-names=("$controller" "${shadows[@]}")
-ids=() wire_ids=() wire_names=()
-for c in "${names[@]}"; do
-  ids+=("$(controller_id "$c")")
-  if self_tuning "$c"; then
-    wire_ids+=("${ids[-1]}-a" "${ids[-1]}-b") wire_names+=("$c" "$c")
-  else
-    wire_ids+=("${ids[-1]}") wire_names+=("$c")
-  fi
-done
-((${#wire_ids[@]} <= 8)) || { echo "aero run: at most 8 controller ids (a self-tuning controller is two)" >&2; exit 2; }
+make_plan "$out"
+field() { jq -r "$1" <<< "$plan"; }
+scenario=$(field .scenario) plant=$(field .plant) mode=$(field .mode)
+secure=$(field '.secure // empty')
+first=$(field '.controllers[0].config')
+order=$(field '.wire_ids | join(",")')
+configs=$(field '.wire_configs | join(",")')
 # Secured: every process's identity must be in the lab, or it would stop at start.
-sec=()
 if [[ -n "$secure" ]]; then
-  for c in "${names[@]}"; do
-    ! self_tuning "$c" || { echo "aero run: $c is a self-tuning controller: two ids from one process, which DDS-Security's one identity per id cannot secure; run it without --secure" >&2; exit 2; }
-  done
-  sec=(--secure "$secure")
-  for who in plant estimator setpoint recorder "${ids[@]/#/controller.}"; do
+  for who in $(field '.processes[].identity'); do
     [[ -d "$secure/identities/$who" ]] || {
       echo "aero run: the lab $secure has no identity '$who' (tools/aero secure add --dir $secure --controller ${who#controller.})" >&2
       exit 2
     }
   done
 fi
-order=$(IFS=,; echo "${wire_ids[*]}")
-timing=(--mode "$mode")
-[[ -n "$rate" ]] && timing+=(--rate "$rate")
-plant_timing=()
-[[ -n "$deadline" ]] && plant_timing=(--deadline "$deadline")
-[[ -n "$hold_limit" ]] && plant_timing+=(--hold-limit "$hold_limit")
-((auto_return)) || plant_timing+=(--no-auto-return)
-[[ -n "$auto_return_periods" ]] && plant_timing+=(--auto-return-periods "$auto_return_periods")
-period=0.002
-[[ -n "$rate" ]] && period=$(awk -v r="$rate" 'BEGIN { printf "%.9g", 1 / r }')
-plant_model=(--plant "$plant")
-[[ "$plant" == hil ]] && plant_model=()
-redesign=()
-[[ -n "$design_model" ]] && redesign=(--design-model "$design_model")
+# What every process's environment holds (the domain, the DDS profile).
+while IFS='=' read -r k v; do export "$k=$v"; done < <(field '.env | to_entries[] | "\(.key)=\(.value)"')
 
-# Every process of the run, in start order: CALLBACK NAME COMMAND... for each. The same
-# commands are checked (--check) before anything starts and then started.
+# Every process of the run, in start order: CALLBACK NAME COMMAND... for each, as the plan
+# says them. The same commands are checked (--check) before anything starts and then started.
 procs() {
-  local each="$1" i fault late
-  "$each" recorder "$BIN/aero_recorder" --out "$out" --scenario "$scenario" --plant "$plant" \
-    --estimator "$estimator" --controllers "$order" --controller-configs "$(IFS=,; echo "${wire_names[*]}")" \
-    "${redesign[@]}" "${timing[@]}" "${sec[@]}"
-  "$each" setpoint "$BIN/aero_setpoint" --scenario "$scenario" "${sec[@]}"
-  "$each" estimator "$BIN/aero_estimator" --estimator "$estimator" --mode "$mode" --period "$period" "${sec[@]}"
-  # Fault injection for the tests: AERO_FAULT_NAN=ID:K makes controller ID send NaN from K on;
-  # AERO_FAULT_LATE=ID:S starts controller ID S seconds after the others.
-  for i in "${!names[@]}"; do
+  local each="$1" i name fault late argv
+  for i in "${!proc_names[@]}"; do
+    name=${proc_names[$i]}
+    mapfile -d '' -t argv < <(jq -j --argjson i "$i" '.processes[$i].argv[] | . + "\u0000"' <<< "$plan")
+    # Fault injection for the tests: AERO_FAULT_NAN=ID:K makes controller ID send NaN from K
+    # on; AERO_FAULT_LATE=ID:S starts controller ID S seconds after the others.
     fault=() late=()
-    [[ "${AERO_FAULT_NAN:-}" == "${ids[$i]}:"* ]] && fault=(--inject-nan-from "${AERO_FAULT_NAN#*:}")
-    [[ $each == start && "${AERO_FAULT_LATE:-}" == "${ids[$i]}:"* ]] &&
+    [[ -n "${AERO_FAULT_NAN:-}" && $name == "controller-${AERO_FAULT_NAN%%:*}" ]] &&
+      fault=(--inject-nan-from "${AERO_FAULT_NAN#*:}")
+    [[ $each == start && -n "${AERO_FAULT_LATE:-}" && $name == "controller-${AERO_FAULT_LATE%%:*}" ]] &&
       late=(bash -c 'sleep "$0"; exec "$@"' "${AERO_FAULT_LATE#*:}")
-    "$each" "controller-${ids[$i]}" "${late[@]}" "$BIN/aero_controller" --controller "${names[$i]}" \
-      --id "${ids[$i]}" --mode "$mode" --period "$period" "${redesign[@]}" "${fault[@]}" "${sec[@]}"
+    "$each" "$name" "${late[@]}" "${argv[@]}" "${fault[@]}"
   done
-  "$each" plant "$BIN/aero_plant" "${plant_model[@]}" "${backend[@]}" --sensors "$sensors" \
-    --scenario "$scenario" --controllers "$order" "${timing[@]}" "${plant_timing[@]}" \
-    --latency-out "$out/latency.json" --step-timeout "$step_timeout" \
-    --start-timeout "$start_timeout" "${sec[@]}"
 }
 
 # Fail fast, once: each process loads and validates what it would use (--check, no DDS), all
@@ -228,27 +193,18 @@ check_all() {
 [[ $netns == 2 ]] || check_all
 
 default_out=0
-[[ -n "$out" ]] || { out="$ROOT/out/$(basename "$scenario" .pbtxt)-$(basename "$plant" .pbtxt)-$(basename "$controller" .pbtxt)"; default_out=1; }
+[[ -n "$out" ]] || { out="$ROOT/out/$(basename "$scenario" .pbtxt)-$(basename "$plant" .pbtxt)-$(basename "$first" .pbtxt)"; default_out=1; }
 # A bad --out is an error, never a run written somewhere else.
 [[ ! -e "$out" || -d "$out" ]] || { echo "aero run: --out $out exists and is not a directory" >&2; exit 2; }
 mkdir -p "$out/logs" 2>/dev/null || { echo "aero run: cannot create $out/logs" >&2; exit 2; }
 [[ -w "$out" && -w "$out/logs" ]] || { echo "aero run: --out $out is not writable" >&2; exit 2; }
 out="$(cd "$out" && pwd)"
+make_plan "$out"  # the recorder's and the plant's files are in the run's directory
 
 if [[ $netns == 1 ]]; then
   if unshare -n true 2>/dev/null; then
-    args=(--inside-netns --scenario "$scenario" --plant "$plant" --controller "$controller"
-          --estimator "$estimator" --sensors "$sensors" --hil-config "$hil_config" --out "$out" --step-timeout "$step_timeout"
-          --start-timeout "$start_timeout")
-    [[ -n "$secure" ]] && args+=(--secure "$secure")
-    [[ -n "$shadow" ]] && args+=(--shadow "$shadow")
-    [[ $mode == realtime ]] && args+=(--realtime)
-    [[ -n "$deadline" ]] && args+=(--deadline "$deadline")
-    [[ -n "$hold_limit" ]] && args+=(--hold-limit "$hold_limit")
-    ((auto_return)) || args+=(--no-auto-return)
-    [[ -n "$auto_return_periods" ]] && args+=(--auto-return-periods "$auto_return_periods")
-    [[ -n "$rate" ]] && args+=(--rate "$rate")
-    [[ -n "$design_model" ]] && args+=(--design-model "$design_model")
+    # The same options, the run's directory made: a later --out is the one taken.
+    args=(--inside-netns "${given[@]}" --out "$out")
     exec unshare -n "$0" "${args[@]}"
   fi
   echo "aero run: cannot make a private network namespace (not root?); running on the host" \
@@ -270,12 +226,14 @@ fi
 
 # For `tools/aero ctl`: where this run lives (its network namespace and DDS domain).
 echo $$ > "$out/launcher.pid"
-echo "${AERO_DOMAIN_ID:-0}" > "$out/domain"
+echo "$AERO_DOMAIN_ID" > "$out/domain"
 if [[ -n "$secure" ]]; then echo "$secure" > "$out/secure"; else rm -f "$out/secure"; fi
 # For `tools/aero watch`: what the run is, as aero_watch's options, one a line.
 model="$plant"; [[ "$plant" == hil ]] && model=nonlinear
-printf '%s\n' --controllers "$order" --controller-configs "$(IFS=,; echo "${wire_names[*]}")" \
-  --model "$model" --mode "$mode" --period "$period" "${redesign[@]}" > "$out/watch.args"
+redesign=()
+[[ -n "$(field '.design_model // empty')" ]] && redesign=(--design-model "$(field .design_model)")
+printf '%s\n' --controllers "$order" --controller-configs "$configs" \
+  --model "$model" --mode "$mode" --period "$(field .period_s)" "${redesign[@]}" > "$out/watch.args"
 # out/current: the newest run in the project's own out/ (what `aero ctl` talks to by default);
 # a run written elsewhere (a test's temporary directory) never repoints it.
 if [[ $default_out == 1 || "$out" == "$ROOT/out/"* ]]; then
@@ -349,7 +307,8 @@ recorder=${pid_of[recorder]}
 plant_pid=${pid_of[plant]}
 
 security="unsecured"; [[ -n "$secure" ]] && security="secured ($secure)"
-echo "aero run: $scenario on the $plant plant, ${ids[0]} in charge${shadow:+, shadows $shadow}, $mode, $security; logs in $out/logs" >&2
+shadows=$(field '[.controllers[1:][].config] | join(",")')
+echo "aero run: $scenario on the $plant plant, $(field '.controllers[0].id') in charge${shadows:+, shadows $shadows}, $mode, $security; logs in $out/logs" >&2
 # On a terminal, a progress line from the plant's log (it says each tenth of the run).
 if [[ -t 2 ]]; then
   while kill -0 "$plant_pid" 2>/dev/null; do
