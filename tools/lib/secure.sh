@@ -7,7 +7,8 @@ set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 CONFIG="${AERO_CONFIG_DIR:-$ROOT/deploy/config}"
-ROLES=(plant estimator setpoint recorder operator)
+# Who may do what, and which identities a lab holds, are the planner's (common/plan/topology.h).
+PLAN_TOOL="${AERO_BUILD_DIR:-$ROOT/build}/tools/cli/aero_plan"
 DOMAINS_MIN=0 DOMAINS_MAX=232  # AERO_DOMAIN_ID's range
 
 die() { echo "aero secure: $*" >&2; exit 2; }
@@ -133,27 +134,23 @@ command_rule() {  # publish|subscribe pattern
   echo "      </allow_rule>"
 }
 
-# What each role may do: only the plant writes sensors, applied and status; only the
-# estimator state; only the operator select; controller X commands in aero.controller.X only.
+# What each role may do, as the planner grants it (aero_plan grant): only the plant writes
+# sensors, applied and status; only the estimator state; only the operator select; controller
+# X commands in aero.controller.X only.
 grant_rules() {  # name
-  case "$1" in
-    plant)
-      rule "aero/sensors aero/applied aero/status aero/peers" "aero/select aero/peers"
-      command_rule subscribe "aero.controller.*" ;;
-    estimator) rule "aero/state aero/peers" "aero/sensors aero/status" ;;
-    setpoint) rule "aero/setpoint aero/peers" "aero/status" ;;
-    recorder)
-      rule "aero/peers" "aero/sensors aero/state aero/applied aero/setpoint aero/status"
-      command_rule subscribe "aero.controller.*" ;;
-    operator) rule "aero/select" "aero/status" ;;
-    controller.*)
-      rule "aero/peers" "aero/state aero/applied aero/setpoint aero/status"
-      command_rule publish "aero.controller.${1#controller.}" ;;
-    *) die "no permissions for role '$1'" ;;
-  esac
+  [[ -x "$PLAN_TOOL" ]] || die "$PLAN_TOOL is not built (tools/aero build)"
+  local g pub sub part
+  g=$("$PLAN_TOOL" grant "$1") || exit 2
+  pub=$(jq -r '.publish | join(" ")' <<< "$g")
+  sub=$(jq -r '.subscribe | join(" ")' <<< "$g")
+  rule "$pub" "$sub"
+  part=$(jq -r '.command_publish // empty' <<< "$g")
+  if [[ -n "$part" ]]; then command_rule publish "$part"; fi
+  part=$(jq -r '.command_subscribe // empty' <<< "$g")
+  if [[ -n "$part" ]]; then command_rule subscribe "$part"; fi
 }
 
-permissions_xml() {  # name subject not_before not_after
+permissions_xml() {  # name subject not_before not_after rules
   cat <<EOF
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- $1's permissions in the AERO lab $LAB; made by tools/aero secure, signed by the permissions CA. -->
@@ -163,7 +160,7 @@ permissions_xml() {  # name subject not_before not_after
     <grant name="$1">
       <subject_name>$2</subject_name>
       <validity><not_before>$3</not_before><not_after>$4</not_after></validity>
-$(grant_rules "$1")
+$5
       <default>DENY</default>
     </grant>
   </permissions>
@@ -226,7 +223,8 @@ subject_of() { openssl x509 -in "$1" -noout -subject -nameopt RFC2253 | sed 's/^
 
 issue() {  # name: a new key, a certificate from the identity CA, signed permissions
   local name="$1" id="$DIR/identities/$1" priv="$DIR/ca/private/identity_ca"
-  grant_rules "$name" >/dev/null  # a role without permissions stops here, not in a document
+  local rules
+  rules=$(grant_rules "$name") || exit 2  # a role without permissions stops here, not in a document
   mkdir -p "$id"
   new_key "$id/key.pem"
   openssl req -new -config "$priv/openssl.cnf" -key "$id/key.pem" \
@@ -237,24 +235,13 @@ issue() {  # name: a new key, a certificate from the identity CA, signed permiss
   local start end
   start=$(utc "$(openssl x509 -in "$id/cert.pem" -noout -startdate | cut -d= -f2)")
   end=$(utc "$(openssl x509 -in "$id/cert.pem" -noout -enddate | cut -d= -f2)")
-  permissions_xml "$name" "$(subject_of "$id/cert.pem")" "$start" "$end" > "$id/permissions.xml"
+  permissions_xml "$name" "$(subject_of "$id/cert.pem")" "$start" "$end" "$rules" > "$id/permissions.xml"
   sign "$id/permissions.xml" "$id/permissions.p7s"
 }
 
-check_id() {
-  [[ "$1" =~ ^[A-Za-z0-9_-]{1,32}$ ]] ||
-    die "controller id '$1' must be 1 to 32 characters of A-Z a-z 0-9 _ - (it names a DDS partition)"
-}
-
-config_controller_ids() {
-  local f id
-  for f in "$CONFIG"/controllers/*.pbtxt; do
-    # A self-tuning controller answers as two ids from one participant, which one identity
-    # per id cannot secure: it runs unsecured only (aero_controller refuses --secure).
-    grep -q '^algorithm: *"self_tuning"' "$f" && continue
-    id=$(sed -n 's/^id: *"\(.*\)".*/\1/p' "$f" | head -n1)
-    echo "${id:-$(basename "$f" .pbtxt)}"
-  done
+check_id() {  # a controller id the planner grants (it names a DDS partition)
+  [[ -x "$PLAN_TOOL" ]] || die "$PLAN_TOOL is not built (tools/aero build)"
+  "$PLAN_TOOL" grant "controller.$1" >/dev/null || exit 2
 }
 
 lab_of() {  # DIR: the lab's name, from its identity CA
@@ -308,11 +295,14 @@ cmd_init() {
   governance_xml > "$DIR/governance.xml"
   sign "$DIR/governance.xml" "$DIR/governance.p7s"
   crl
-  local ids=() name
-  mapfile -t ids < <(config_controller_ids)
-  for name in "${ROLES[@]}"; do issue "$name"; done
-  for name in "${ids[@]}" "${controllers[@]}"; do
-    [[ -d "$DIR/identities/controller.$name" ]] || issue "controller.$name"
+  # Every role, and a controller.ID for each controller of the configs (not a self-tuning
+  # one: two ids from one participant, which one identity per id cannot secure) and each
+  # --controller ID.
+  local names name extra=()
+  for name in "${controllers[@]}"; do extra+=(--controller "$name"); done
+  names=$("$PLAN_TOOL" lab --config-dir "$CONFIG" "${extra[@]}" | jq -r '.identities[]') || exit 2
+  for name in $names; do
+    [[ -d "$DIR/identities/$name" ]] || issue "$name"
   done
   chmod -R go+rX "$DIR/ca"/*.pem "$DIR/governance.p7s" "$DIR/governance.xml" 2>/dev/null || true
   echo "aero secure: lab '$LAB' in $DIR: $(ls "$DIR/identities" | wc -l) identities, valid $DAYS days" >&2
