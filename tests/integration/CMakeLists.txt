@@ -2,7 +2,7 @@
 # domain; they share the CPU, so they never run at the same time (RESOURCE_LOCK).
 set(AERO_INTEGRATION_TESTS lockstep_deterministic dds_equals_inprocess bad_input
     stop_leaves_nothing recover hil_loop lockstep_repeat operator_tools self_tuning
-    identified_plant bound_and_tune waiting_for_peers readme_outputs data_sharing)
+    identified_plant bound_and_tune waiting_for_peers readme_outputs data_sharing run_plan)
 set(domain 10)
 foreach(t ${AERO_INTEGRATION_TESTS})
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh)
