@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <stdexcept>
 
 #include "aero/secure/security_files.h"
 
@@ -147,6 +148,45 @@ RunPlan plan_run(const config::LoadedRun& loaded, const Places& places) {
   p.barrier = start_barrier(p.wire_ids);
   for (const auto& proc : p.processes) p.grants.push_back(grant(proc.identity));
   return p;
+}
+
+SystemdPlan plan_systemd(const config::LoadedRun& loaded, const std::string& out_dir) {
+  const config::RunConfig& run = loaded.run;
+  for (const auto& c : loaded.controllers) {
+    if (c.config.find('/') != std::string::npos || c.id != c.config) {
+      throw std::invalid_argument("controller '" + c.config + "' (id '" + c.id +
+                                  "'): aero-controller@NAME starts a config by its name, under "
+                                  "its own id; name a config whose id is its name");
+    }
+  }
+  if (run.has_rate_hz() || run.has_deadline_periods() || run.has_hold_limit_ms() ||
+      !run.auto_return() || run.has_auto_return_periods() || run.has_step_timeout_s() ||
+      run.has_design_model()) {
+    throw std::invalid_argument(
+        "the units pass no --rate, --deadline, --hold-limit, --auto-return, --step-timeout or "
+        "--design-model: a run with them is for tools/aero run");
+  }
+  const RunPlan p = plan_run(loaded, {"", out_dir});
+  const bool hil = run.plant() == "hil";
+  SystemdPlan s;
+  s.env = {{"AERO_DOMAIN_ID", std::to_string(run.domain())},
+           {"AERO_DDS_PROFILE", run.profile()},
+           {"AERO_SECURE_DIR", run.lab()},
+           {"AERO_SCENARIO", run.scenario()},
+           {"AERO_CONTROLLERS", joined(p.wire_ids)},
+           {"AERO_MODE", run.mode() == config::REALTIME ? "realtime" : "lockstep"},
+           {"AERO_PERIOD", p.period_s},
+           {"AERO_BACKEND", hil ? "hil" : "sim"},
+           {"AERO_PLANT", hil ? "nonlinear" : run.plant()},
+           {"AERO_HIL_CONFIG", run.hil_config()},
+           {"AERO_SENSORS", run.sensors()},
+           {"AERO_ESTIMATOR", run.estimator()},
+           {"AERO_OUT", out_dir}};
+  s.units = {"aero-plant.service", "aero-estimator.service", "aero-setpoint.service",
+             "aero-recorder.service"};
+  for (const auto& c : loaded.controllers)
+    s.units.push_back("aero-controller@" + c.config + ".service");
+  return s;
 }
 
 }  // namespace aero::plan

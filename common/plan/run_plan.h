@@ -39,6 +39,17 @@ struct RunPlan {
 
 RunPlan plan_run(const config::LoadedRun& run, const Places& places);
 
+// The same run under systemd (deploy/systemd): the environment file's settings, as
+// aero.env's KEY=VALUE (every aero-* unit reads them), and the units to enable, one
+// aero-controller@CONFIG.service per controller. Refused (std::invalid_argument) for what the
+// units cannot say: a controller whose id is not its config's name (the unit passes no --id),
+// a config given as a path, the rate and real-time options the plant's unit does not pass.
+struct SystemdPlan {
+  std::vector<std::pair<std::string, std::string>> env;
+  std::vector<std::string> units;
+};
+SystemdPlan plan_systemd(const config::LoadedRun& run, const std::string& out_dir);
+
 // A number as a command line says it: the shortest text that reads back the same.
 std::string number_text(double value);
 

@@ -51,6 +51,16 @@ pass "the launcher ran controller-extra: $periods of $periods periods answered, 
 "$PLAN" run --run "$TMP/three.pbtxt" --shadow mpc | jq -e '.wire_ids == ["cascade", "mpc"]' \
   > /dev/null || fail "--shadow over the file: $("$PLAN" run --run "$TMP/three.pbtxt" --shadow mpc | jq -c .wire_ids)"
 
+# Under systemd: the environment file's order and the units to enable follow.
+{ cat "$TMP/two.pbtxt"; echo 'controller { config: "mrac" }'; } > "$TMP/three_units.pbtxt"
+"$PLAN" systemd --run "$TMP/three_units.pbtxt" > "$TMP/aero.env" || fail "no aero.env of three_units.pbtxt"
+grep -qx 'AERO_CONTROLLERS=cascade,lqr,mrac' "$TMP/aero.env" || fail "aero.env: $(cat "$TMP/aero.env")"
+grep -q '^#.* aero-controller@mrac.service' "$TMP/aero.env" || fail "no unit for mrac: $(head -2 "$TMP/aero.env")"
+# An id the units cannot give (they pass no --id) is refused, not dropped.
+rc=0; "$PLAN" systemd --run "$TMP/three.pbtxt" > /dev/null 2>&1 || rc=$?
+[[ $rc == 2 ]] || fail "systemd of a controller with an id of its own: exit $rc"
+pass "under systemd the added controller is in AERO_CONTROLLERS and a unit of its own"
+
 # The grants follow: the lab's identity for it, its permissions in its own partition only.
 "$SECURE" init --out "$TMP/lab" --controller extra > "$TMP/init.log" 2>&1 ||
   fail "secure init: $(cat "$TMP/init.log")"

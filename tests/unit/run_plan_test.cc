@@ -162,6 +162,33 @@ TEST_F(RunPlanTest, AControllerAddedToTheRunIsStartedAwaitedAndGranted) {
   EXPECT_EQ(g.command_subscribe, "");
 }
 
+std::string env_of(const SystemdPlan& s, const std::string& key) {
+  for (const auto& [k, v] : s.env) {
+    if (k == key) return v;
+  }
+  return "(none)";
+}
+
+TEST_F(RunPlanTest, UnderSystemdAnAddedControllerIsAUnitAndInTheOrder) {
+  const SystemdPlan before = plan_systemd(load(kTwo), "/var/lib/aero/run");
+  const SystemdPlan after = plan_systemd(load(kTwo + "controller { config: \"mrac\" }\n"), "/r");
+  EXPECT_EQ(env_of(before, "AERO_CONTROLLERS"), "cascade,lqr");
+  EXPECT_EQ(env_of(after, "AERO_CONTROLLERS"), "cascade,lqr,mrac");
+  EXPECT_EQ(env_of(after, "AERO_OUT"), "/r");
+  EXPECT_EQ(env_of(after, "AERO_PERIOD"), "0.002");
+  EXPECT_EQ(env_of(after, "AERO_BACKEND"), "sim");
+  V want = before.units;
+  want.push_back("aero-controller@mrac.service");
+  EXPECT_EQ(after.units, want);
+  // What a unit cannot say is refused, not dropped: an id that is not the config's name.
+  EXPECT_THROW(plan_systemd(load(kTwo + "controller { config: \"mrac\" id: \"x\" }\n"), "/r"),
+               std::invalid_argument);
+  EXPECT_THROW(plan_systemd(load("controller { config: \"lqr_self_tuning\" }\n"), "/r"),
+               std::invalid_argument);
+  EXPECT_THROW(plan_systemd(load(kTwo + "deadline_periods: 3\nmode: REALTIME\n"), "/r"),
+               std::invalid_argument);
+}
+
 TEST_F(RunPlanTest, ASelfTuningControllerIsOneProcessAndTwoIds) {
   const RunPlan p = plan_run(load("controller { config: \"lqr_self_tuning\" }\n"
                                   "controller { config: \"cascade\" }\n"),

@@ -99,43 +99,78 @@ json plan_json(const config::LoadedRun& run, const plan::RunPlan& p) {
   return j;
 }
 
+std::vector<cli::Option> run_options() {
+  return {{"--run", "NAME", "", "runs/NAME (deploy/config/runs) or a RunConfig file"},
+          {"--scenario", "NAME", "test1", "scenarios/NAME or a path"},
+          {"--plant", "NAME", "nonlinear", "plant/NAME, a path, or hil"},
+          {"--hil-config", "NAME", "aero", "hil/NAME or a path"},
+          {"--design-model", "FILE", "", "LQR and MPC designed against this plant file"},
+          {"--controller", "NAME", "cascade", "the controller in charge"},
+          {"--shadow", "A,B", "", "more controllers, the failover order"},
+          {"--realtime", "", "", "on the wall clock instead of lockstep"},
+          {"--rate", "HZ", "", "real time: the loop's rate"},
+          {"--deadline", "N", "", "real time: periods to answer"},
+          {"--hold-limit", "MS", "", "real time: the last command held this long"},
+          {"--no-auto-return", "", "", "real time: the safe output stays until a select"},
+          {"--auto-return-periods", "N", "", "real time: answers that end the safe output"},
+          {"--estimator", "NAME", "passthrough", "estimators/NAME or a path"},
+          {"--sensors", "NAME", "ideal", "sensors/NAME or a path"},
+          {"--step-timeout", "S", "", "lockstep: wall time per period"},
+          {"--start-timeout", "S", "", "wall time to wait for every process"},
+          {"--secure", "DIR", "", "the lab (DDS-Security)"},
+          {"--domain", "N", "", "the DDS domain"},
+          {"--profile", "NAME", "", "the DDS profile: loopback or an XML file"},
+          {"--bin", "DIR", "", "where the programs are (default: their bare names)"},
+          {"--out", "DIR", "", "the run's directory"},
+          cli::config_dir_option()};
+}
+
+// The run file (--run) with the options over it.
+config::LoadedRun load(const cli::Args& a) {
+  const std::string dir = cli::config_dir(a);
+  const std::string run_file =
+      a.get("--run").empty() ? "" : cli::resolve_config(a.get("--run"), "runs", dir);
+  return config::load_run(run_file, options_of(a), dir);
+}
+
 int cmd_run(int argc, char** argv) {
   cli::Args a("aero_plan run",
               "The plan of one run: its processes in start order with their command lines, the "
               "controllers' ids (a self-tuning one's two), the start barrier's expectations and "
               "the grants of every identity, as JSON. The options are fields of the RunConfig "
               "(common/config/run.proto) over those of --run FILE.",
-              {{"--run", "NAME", "", "runs/NAME (deploy/config/runs) or a RunConfig file"},
-               {"--scenario", "NAME", "test1", "scenarios/NAME or a path"},
-               {"--plant", "NAME", "nonlinear", "plant/NAME, a path, or hil"},
-               {"--hil-config", "NAME", "aero", "hil/NAME or a path"},
-               {"--design-model", "FILE", "", "LQR and MPC designed against this plant file"},
-               {"--controller", "NAME", "cascade", "the controller in charge"},
-               {"--shadow", "A,B", "", "more controllers, the failover order"},
-               {"--realtime", "", "", "on the wall clock instead of lockstep"},
-               {"--rate", "HZ", "", "real time: the loop's rate"},
-               {"--deadline", "N", "", "real time: periods to answer"},
-               {"--hold-limit", "MS", "", "real time: the last command held this long"},
-               {"--no-auto-return", "", "", "real time: the safe output stays until a select"},
-               {"--auto-return-periods", "N", "", "real time: answers that end the safe output"},
-               {"--estimator", "NAME", "passthrough", "estimators/NAME or a path"},
-               {"--sensors", "NAME", "ideal", "sensors/NAME or a path"},
-               {"--step-timeout", "S", "", "lockstep: wall time per period"},
-               {"--start-timeout", "S", "", "wall time to wait for every process"},
-               {"--secure", "DIR", "", "the lab (DDS-Security)"},
-               {"--domain", "N", "", "the DDS domain"},
-               {"--profile", "NAME", "", "the DDS profile: loopback or an XML file"},
-               {"--bin", "DIR", "", "where the programs are (default: their bare names)"},
-               {"--out", "DIR", "", "the run's directory"},
-               cli::config_dir_option()},
-              {}, "Exit status: 0; 2 for a bad run (file, line and field said).");
+              run_options(), {}, "Exit status: 0; 2 for a bad run (file, line and field said).");
   a.parse(argc, argv, 2);
-  const std::string dir = cli::config_dir(a);
-  const std::string run_file =
-      a.get("--run").empty() ? "" : cli::resolve_config(a.get("--run"), "runs", dir);
-  const config::LoadedRun run = config::load_run(run_file, options_of(a), dir);
+  const config::LoadedRun run = load(a);
   const plan::RunPlan p = plan::plan_run(run, {a.get("--bin"), a.get("--out")});
   std::cout << plan_json(run, p).dump(2) << "\n";
+  return 0;
+}
+
+int cmd_systemd(int argc, char** argv) {
+  cli::Args a("aero_plan systemd",
+              "The run under systemd: the environment file every aero-* unit reads "
+              "(<prefix>/etc/aero/aero.env), KEY=VALUE, and in its first lines the units to "
+              "enable. The options are those of `aero_plan run`.",
+              run_options(), {}, "Exit status: 0; 2 for a run the units cannot start.");
+  a.parse(argc, argv, 2);
+  const config::LoadedRun run = load(a);
+  plan::SystemdPlan s;
+  try {
+    s = plan::plan_systemd(run, a.given("--out") ? a.get("--out") : "/var/lib/aero/run");
+  } catch (const std::invalid_argument& e) {
+    a.fail(e.what());
+  }
+  std::cout << "# The run " << (run.path.empty() ? "of the options" : run.path)
+            << " under systemd, by aero_plan systemd (common/plan/run_plan.h). Enable:\n#  ";
+  for (const auto& u : s.units) std::cout << " " << u;
+  std::cout << "\n";
+  for (const auto& [k, v] : s.env) {
+    if (v.find_first_of(" \t\n\"'\\") != std::string::npos) {
+      a.fail(k + " '" + v + "' has a space or a quote, which an environment file would split");
+    }
+    std::cout << k << "=" << v << "\n";
+  }
   return 0;
 }
 
@@ -183,12 +218,14 @@ int cmd_lab(int argc, char** argv) {
 int main(int argc, char** argv) {
   static const std::vector<cli::Command> kCommands = {
       {"run", "[--run NAME] [OPTIONS]", "the plan of one run"},
+      {"systemd", "[--run NAME] [OPTIONS]", "the run's environment file for the units"},
       {"grant", "IDENTITY", "one identity's permissions"},
       {"lab", "[--controller ID]...", "the identities of a lab"}};
   const auto& c = cli::command(argc, argv, "aero_plan", kCommands,
                                "The loop's topology and a run's processes, from one planner.");
   try {
     if (c.name == "run") return cmd_run(argc, argv);
+    if (c.name == "systemd") return cmd_systemd(argc, argv);
     if (c.name == "grant") return cmd_grant(argc, argv);
     return cmd_lab(argc, argv);
   } catch (const config::ConfigError& e) {
