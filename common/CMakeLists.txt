@@ -40,7 +40,7 @@ set(PROTO_GEN ${PROJECT_BINARY_DIR}/proto)
 file(MAKE_DIRECTORY ${PROTO_SRC_ROOT}/aero ${PROTO_GEN})
 file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/config ${PROTO_SRC_ROOT}/aero/config SYMBOLIC)
 set(PROTOS rules aero_config control_tuning log_record summary estimation hil sysid_report bench
-           table tool_output)
+           table tool_output run)
 set(PROTO_SRCS)
 foreach(p ${PROTOS})
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/config/${p}.proto)
@@ -82,7 +82,8 @@ aero_layer(log SOURCES ${log_SRCS} ${CMAKE_CURRENT_BINARY_DIR}/aero_idl_text.cc
            DEPENDS aero_proto aero_util ZLIB::ZLIB)
 aero_layer(util SOURCES ${util_SRCS} DEPENDS aero_model Threads::Threads)  # the rig's ranges for data checks
 aero_layer(config SOURCES ${config_SRCS}
-           DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation)
+           DEPENDS aero_proto aero_model aero_scenario aero_control aero_tuning aero_estimation
+                   aero_loop)
 aero_layer(studies SOURCES ${studies_SRCS} DEPENDS aero_config aero_sim aero_util)
 aero_layer(sysid SOURCES ${sysid_SRCS} DEPENDS aero_config aero_sim aero_util aero_report)
 # The offline tuner and what the table, the bound and the tuner share: cases, runs, anchored
@@ -92,6 +93,11 @@ aero_layer(tuner SOURCES ${tuner_SRCS} DEPENDS aero_config aero_sim aero_bound a
 # The command-line kit of every program and tool (options, --help, checked numbers) and the one
 # config-directory resolver: no DDS.
 aero_layer(cli SOURCES cli/args.cc cli/config_dir.cc DEPENDS aero_config)
+
+# The planner: a run's processes, their command lines, the start barrier and the grants, from
+# its RunConfig and the loop's topology (plan/topology.h), said once. Pure: no I/O.
+aero_sources(plan_SRCS plan)
+aero_layer(plan SOURCES ${plan_SRCS} DEPENDS aero_config aero_loop aero_secure)
 
 # Foxglove's live protocol and the rig's 3D scene in Foxglove's schemas: pure, JSON by Debian's
 # nlohmann-json (header-only), no socket (services/watch serves them).
