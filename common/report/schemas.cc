@@ -29,6 +29,9 @@ const std::vector<OutputSchema>& output_schemas() {
       {"watch_select", "what the live page sends (a select)", &WatchSelect::default_instance()},
       {"watch_select_answer", "aero_watch's answer to a select",
        &WatchSelectAnswer::default_instance()},
+      {"plan", "tools/aero plan run (aero_plan run)", &RunPlanOutput::default_instance()},
+      {"plan_grant", "aero_plan grant IDENTITY", &PlanGrant::default_instance()},
+      {"plan_lab", "aero_plan lab", &LabIdentities::default_instance()},
   };
   return schemas;
 }

@@ -84,4 +84,14 @@ check bench_core "$TMP/core.json"
 no_nan "$TMP/core.json"
 [[ $(jq '.sysid == null and .sysid_generate_s == null and (.controller_step_us.mpc.samples | type) == "number"' "$TMP/core.json") == true ]] \
   || fail "core.json: $(jq -c '{sysid, sysid_generate_s, mpc: .controller_step_us.mpc}' "$TMP/core.json")"
-pass "summary, latency, simulate, design, bound, table, sysid report and bench core hold to their schemas; what could not be computed is null"
+# The plan the launcher reads: a run's, an identity's grant, a lab's identities. What a role
+# does not have (the plant's id, the recorder's command partition) is null.
+"$CLI/aero_plan" run --shadow lqr > "$TMP/plan.json" || fail "aero_plan run failed"
+check plan "$TMP/plan.json"
+[[ $(jq '[.processes[] | select(.role == "plant")][0].id == null and .secure == null' "$TMP/plan.json") == true ]] \
+  || fail "plan: $(jq -c '{secure, plant: [.processes[] | select(.role == "plant")]}' "$TMP/plan.json")"
+"$CLI/aero_plan" grant recorder > "$TMP/grant.json" || fail "aero_plan grant failed"
+check plan_grant "$TMP/grant.json"
+"$CLI/aero_plan" lab > "$TMP/lab.json" || fail "aero_plan lab failed"
+check plan_lab "$TMP/lab.json"
+pass "summary, latency, simulate, design, bound, table, sysid report, bench core and the plan hold to their schemas; what could not be computed is null"

@@ -1,8 +1,8 @@
 // aero_plan: what a run starts and how, from its RunConfig (common/plan/run_plan.h), as JSON
-// the shell reads with jq: the launcher takes its processes from `run`, tools/aero secure its
-// permissions from `grant` and a lab's identities from `lab`. No shell reads a .pbtxt.
+// the shell reads with jq (its schema: tool_output.proto's RunPlanOutput, PlanGrant,
+// LabIdentities): the launcher takes its processes from `run`, tools/aero secure its permissions
+// from `grant` and a lab's identities from `lab`. No shell reads a .pbtxt.
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
@@ -11,20 +11,22 @@
 #include "aero/cli/config_dir.h"
 #include "aero/config/run_loader.h"
 #include "aero/config/text_proto.h"
+#include "aero/config/tool_output.pb.h"
 #include "aero/plan/run_plan.h"
+#include "aero/report/json.h"
 
 namespace {
 
 using namespace aero;
-using nlohmann::json;
 
-json grant_json(const plan::Grant& g) {
-  const auto or_null = [](const std::string& s) { return s.empty() ? json(nullptr) : json(s); };
-  return {{"identity", g.identity},
-          {"publish", g.publish},
-          {"subscribe", g.subscribe},
-          {"command_publish", or_null(g.command_publish)},
-          {"command_subscribe", or_null(g.command_subscribe)}};
+report::PlanGrant grant_message(const plan::Grant& g) {
+  report::PlanGrant m;
+  m.set_identity(g.identity);
+  for (const auto& t : g.publish) m.add_publish(t);
+  for (const auto& t : g.subscribe) m.add_subscribe(t);
+  if (!g.command_publish.empty()) m.set_command_publish(g.command_publish);
+  if (!g.command_subscribe.empty()) m.set_command_subscribe(g.command_subscribe);
+  return m;
 }
 
 // The options over the run file, as the RunConfig fields they set.
@@ -60,43 +62,42 @@ config::RunConfig options_of(const cli::Args& a) {
   return o;
 }
 
-json plan_json(const config::LoadedRun& run, const plan::RunPlan& p) {
-  json j;
-  j["run"] = run.path.empty() ? json(nullptr) : json(run.path);
-  j["scenario"] = run.run.scenario();
-  j["plant"] = run.run.plant();
-  j["design_model"] = run.run.has_design_model() ? json(run.run.design_model()) : json(nullptr);
-  j["mode"] = run.run.mode() == config::REALTIME ? "realtime" : "lockstep";
-  j["period_s"] = p.period_s;
-  j["secure"] = run.run.has_lab() ? json(run.run.lab()) : json(nullptr);
-  j["controllers"] = json::array();
+report::RunPlanOutput plan_message(const config::LoadedRun& run, const plan::RunPlan& p) {
+  report::RunPlanOutput m;
+  if (!run.path.empty()) m.set_run(run.path);
+  m.set_scenario(run.run.scenario());
+  m.set_plant(run.run.plant());
+  if (run.run.has_design_model()) m.set_design_model(run.run.design_model());
+  m.set_mode(run.run.mode() == config::REALTIME ? "realtime" : "lockstep");
+  m.set_period_s(p.period_s);
+  if (run.run.has_lab()) m.set_secure(run.run.lab());
   for (const auto& c : run.controllers) {
-    j["controllers"].push_back({{"config", c.config},
-                                {"id", c.id},
-                                {"self_tuning", c.self_tuning},
-                                {"wire_ids", c.wire_ids}});
+    report::PlanController* pc = m.add_controllers();
+    pc->set_config(c.config);
+    pc->set_id(c.id);
+    pc->set_self_tuning(c.self_tuning);
+    for (const auto& id : c.wire_ids) pc->add_wire_ids(id);
   }
-  j["wire_ids"] = p.wire_ids;
-  j["wire_configs"] = p.wire_configs;
-  j["env"] = p.env;
-  j["processes"] = json::array();
+  for (const auto& id : p.wire_ids) m.add_wire_ids(id);
+  for (const auto& c : p.wire_configs) m.add_wire_configs(c);
+  for (const auto& [k, v] : p.env) (*m.mutable_env())[k] = v;
   for (const auto& proc : p.processes) {
-    j["processes"].push_back({{"name", proc.name},
-                              {"role", plan::role_name(proc.role)},
-                              {"id", proc.id.empty() ? json(nullptr) : json(proc.id)},
-                              {"identity", proc.identity},
-                              {"argv", proc.argv}});
+    report::PlanProcess* pp = m.add_processes();
+    pp->set_name(proc.name);
+    pp->set_role(plan::role_name(proc.role));
+    if (!proc.id.empty()) pp->set_id(proc.id);
+    pp->set_identity(proc.identity);
+    for (const auto& arg : proc.argv) pp->add_argv(arg);
   }
-  j["barrier"] = json::array();
   for (const auto& [key, peers] : p.barrier.expected()) {
-    j["barrier"].push_back({{"process", key.process},
-                            {"topic", key.topic},
-                            {"writes", key.is_writer},
-                            {"peers", peers}});
+    report::PlanBarrierLink* l = m.add_barrier();
+    l->set_process(key.process);
+    l->set_topic(key.topic);
+    l->set_writes(key.is_writer);
+    l->set_peers(peers);
   }
-  j["grants"] = json::array();
-  for (const auto& g : p.grants) j["grants"].push_back(grant_json(g));
-  return j;
+  for (const auto& g : p.grants) *m.add_grants() = grant_message(g);
+  return m;
 }
 
 std::vector<cli::Option> run_options() {
@@ -143,7 +144,7 @@ int cmd_run(int argc, char** argv) {
   a.parse(argc, argv, 2);
   const config::LoadedRun run = load(a);
   const plan::RunPlan p = plan::plan_run(run, {a.get("--bin"), a.get("--out")});
-  std::cout << plan_json(run, p).dump(2) << "\n";
+  std::cout << report::to_json(plan_message(run, p)) << "\n";
   return 0;
 }
 
@@ -182,7 +183,7 @@ int cmd_grant(int argc, char** argv) {
               {{"IDENTITY", "plant, estimator, setpoint, recorder, operator or controller.ID"}});
   a.parse(argc, argv, 2);
   try {
-    std::cout << grant_json(plan::grant(a.positional("IDENTITY"))).dump(2) << "\n";
+    std::cout << report::to_json(grant_message(plan::grant(a.positional("IDENTITY")))) << "\n";
   } catch (const std::invalid_argument& e) {
     a.fail(e.what());
   }
@@ -209,7 +210,9 @@ int cmd_lab(int argc, char** argv) {
       if (seen.insert(id).second) ids.push_back(id);
     }
   }
-  std::cout << json{{"identities", plan::lab_identities(ids)}}.dump(2) << "\n";
+  report::LabIdentities lab;
+  for (const auto& identity : plan::lab_identities(ids)) lab.add_identities(identity);
+  std::cout << report::to_json(lab) << "\n";
   return 0;
 }
 
