@@ -5,9 +5,9 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 aero_layer(service DIR ${CMAKE_CURRENT_SOURCE_DIR}/common
-           SOURCES common/cli.cc common/shadow_prediction.cc common/notify.cc
+           SOURCES common/args.cc common/lifecycle.cc common/config_paths.cc common/shadow_prediction.cc common/notify.cc
            DEPENDS aero_cli aero_dds aero_config aero_plan aero_sim spdlog::spdlog PkgConfig::SYSTEMD)
-# No config path is compiled in (common/cli.h, config_dir): a program finds etc/aero beside
+# No config path is compiled in (common/config_paths.h, config_dir): a program finds etc/aero beside
 # its bin/. In the build tree that is this link to deploy/config; installed, <prefix>/etc/aero.
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/etc)
 file(CREATE_LINK ${PROJECT_SOURCE_DIR}/deploy/config ${PROJECT_BINARY_DIR}/etc/aero SYMBOLIC)

@@ -2,7 +2,7 @@
 // This process's part of the start handshake (loop/start_barrier.h): it says on aero/peers
 // how many peers each of its endpoints has matched, again whenever a count changes, until
 // the run has begun. The recorder also says there how far it has recorded. Secured, a
-// handshake left stuck until then starts the process again (cli.h, HandshakeStuck).
+// handshake left stuck until then starts the process again (lifecycle.h, HandshakeStuck).
 //
 // While an endpoint has no peer at all, it says every 10 s which processes it waits for and
 // where ("waiting for the plant on domain 3 (profile loopback)"): a process started by hand on
@@ -22,7 +22,8 @@
 #include "aero/loop/start_barrier.h"
 #include "aero/msg/aeroPubSubTypes.h"
 #include "aero/plan/topology.h"
-#include "aero/service/cli.h"
+#include "aero/service/args.h"
+#include "aero/service/lifecycle.h"
 
 namespace aero::service {
 

@@ -2,7 +2,7 @@
 
 #include "aero/config/controller_loader.h"
 #include "aero/config/plant_loader.h"
-#include "aero/service/cli.h"
+#include "aero/service/config_paths.h"
 
 namespace aero::service {
 

@@ -8,8 +8,8 @@
 #include "aero/loop/command_authority.h"
 #include "aero/loop/start_barrier.h"
 #include "aero/plan/topology.h"
-#include "aero/service/cli.h"
 #include "aero/service/hop_clock.h"
+#include "aero/service/lifecycle.h"
 #include "aero/service/notify.h"
 
 namespace aero::controller {

@@ -6,7 +6,9 @@
 #include "aero/config/text_proto.h"
 #include "aero/loop/command_authority.h"
 #include "aero/secure/security_files.h"
-#include "aero/service/cli.h"
+#include "aero/service/args.h"
+#include "aero/service/config_paths.h"
+#include "aero/service/lifecycle.h"
 #include "aero/service/peer_reporter.h"
 #include "controller_node.h"
 

@@ -17,7 +17,8 @@
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
 #include "aero/report/json.h"
-#include "aero/service/cli.h"
+#include "aero/service/args.h"
+#include "aero/service/lifecycle.h"
 
 namespace aero {
 namespace {

@@ -11,8 +11,9 @@
 #include "aero/dds/data_sharing.h"
 #include "aero/loop/command_authority.h"
 #include "aero/plan/topology.h"
-#include "aero/service/cli.h"
+#include "aero/service/args.h"
 #include "aero/service/hop_clock.h"
+#include "aero/service/lifecycle.h"
 #include "aero/service/notify.h"
 
 namespace aero::plant {

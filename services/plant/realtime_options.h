@@ -4,7 +4,7 @@
 // the plant model.
 #include <string>
 
-#include "aero/service/cli.h"
+#include "aero/service/args.h"
 #include "plant_node.h"
 
 namespace aero::plant {

@@ -8,7 +8,9 @@
 #include "aero/config/scenario_loader.h"
 #include "aero/config/text_proto.h"
 #include "aero/log/run_log.h"
-#include "aero/service/cli.h"
+#include "aero/service/args.h"
+#include "aero/service/config_paths.h"
+#include "aero/service/lifecycle.h"
 #include "aero/service/peer_reporter.h"
 #include "recorder_node.h"
 

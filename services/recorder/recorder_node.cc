@@ -7,7 +7,7 @@
 #include "aero/dds/convert.h"
 #include "aero/report/json.h"
 #include "aero/scoring/run_summary.h"
-#include "aero/service/cli.h"
+#include "aero/service/lifecycle.h"
 #include "aero/service/notify.h"
 #include "aero/service/shadow_prediction.h"
 

@@ -17,7 +17,8 @@
 #include "aero/dds/participant.h"
 #include "aero/dds/topics.h"
 #include "aero/msg/aeroPubSubTypes.h"
-#include "aero/service/cli.h"
+#include "aero/service/args.h"
+#include "aero/service/lifecycle.h"
 #include "sample_text.h"
 
 namespace aero {

@@ -21,7 +21,9 @@
 
 #include "aero/config/tool_output.pb.h"
 #include "aero/report/json.h"
-#include "aero/service/cli.h"
+#include "aero/service/args.h"
+#include "aero/service/config_paths.h"
+#include "aero/service/lifecycle.h"
 #include "foxglove_feed.h"
 #include "foxglove_server.h"
 #include "operator_select.h"

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <thread>
 
-#include "aero/service/cli.h"
+#include "aero/service/lifecycle.h"
 
 namespace aero::service {
 namespace {

@@ -1,4 +1,4 @@
-#include "cli.h"
+#include "lifecycle.h"
 
 #include <fcntl.h>
 #include <pthread.h>
@@ -22,7 +22,6 @@
 #include <sstream>
 #include <thread>
 
-#include "aero/cli/config_dir.h"
 #include "aero/config/text_proto.h"
 #include "aero/dds/data_sharing.h"
 #include "aero/dds/participant.h"
@@ -30,43 +29,6 @@
 #include "notify.h"
 
 namespace aero::service {
-namespace {
-
-// --config-dir of this process, if given (Args sets it: every program takes the option).
-std::string& config_dir_option() {
-  static std::string dir;
-  return dir;
-}
-
-}  // namespace
-
-Args::Args(int argc, char** argv, std::string program, std::string summary,
-           std::vector<Option> options)
-    : cli::Args(std::move(program), std::move(summary), std::move(options)) {
-  add({"--secure", "DIR", "",
-       "DDS-Security: the lab's certificates and permissions (tools/aero secure init; default "
-       "$AERO_SECURE_DIR, none: unsecured)"});
-  add({"--check", "", "",
-       "load and validate every file this process would use (configs, the lab's security "
-       "files), then exit: 0 good, 2 bad (file, line, field); no DDS"});
-  add(cli::config_dir_option());
-  parse(argc, argv);
-  config_dir_option() = get("--config-dir");
-}
-
-Option start_timeout_option() {
-  return {"--start-timeout", "S", "",
-          "give up after S s without a peer on some link (0: wait forever; default: forever "
-          "under systemd or with a log for stderr, 60 s on a terminal)"};
-}
-
-double start_timeout_s(const Args& args) {
-  if (args.get("--start-timeout").empty()) {
-    const bool systemd = std::getenv("NOTIFY_SOCKET") != nullptr;
-    return systemd || isatty(STDERR_FILENO) == 0 ? 0.0 : 60.0;
-  }
-  return args.number("--start-timeout", 0.0);
-}
 
 // SIGINT and SIGTERM are blocked in every thread and taken by one thread with sigwait, so
 // the stop can safely wake the waitset (a signal handler could not lock its mutex).
@@ -116,28 +78,6 @@ void log_cpu_usage() {
   getrusage(RUSAGE_SELF, &u);
   spdlog::info("cpu: user {:.3f} s, system {:.3f} s", u.ru_utime.tv_sec + u.ru_utime.tv_usec * 1e-6,
                u.ru_stime.tv_sec + u.ru_stime.tv_usec * 1e-6);
-}
-
-std::string config_dir() {
-  const std::string dir = cli::config_dir(config_dir_option());
-  static bool said = false;  // once: which configs a process runs on is worth one line
-  if (!said) spdlog::info("configs from {}", dir);
-  said = true;
-  return dir;
-}
-
-std::string resolve_config(const std::string& name_or_path, const std::string& subdir) {
-  if (cli::is_config_path(name_or_path)) return name_or_path;
-  return cli::resolve_config(name_or_path, subdir, config_dir());
-}
-
-dds::LoopTiming loop_timing(const Args& args) {
-  dds::LoopTiming t;
-  const std::string& mode = args.choice("--mode", {"lockstep", "realtime"});
-  t.mode = mode == "lockstep" ? dds::TimingMode::kLockstep : dds::TimingMode::kRealtime;
-  const double period_s = args.number("--period", 1e-4, 0.1);
-  t.period_ns = std::llround(period_s * 1e9);
-  return t;
 }
 
 namespace {
@@ -253,11 +193,6 @@ int run_main(const std::function<int()>& body) {
 
 bool secure_as(const Args& args, const std::string& identity) {
   return secure_as(args.get("--secure"), identity);
-}
-
-std::vector<Option> operator_security_options() {
-  return {{"--secure", "DIR", "", "DDS-Security with the lab in DIR (default $AERO_SECURE_DIR)"},
-          {"--identity", "NAME", "operator", "the lab identity to act as"}};
 }
 
 bool secure_as(std::string dir, const std::string& identity) {

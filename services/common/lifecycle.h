@@ -1,5 +1,7 @@
 #pragma once
-// The services' shared shell: command-line options with --help, signal handling, logging.
+// How a service process starts, runs and ends: the stop signal, logging, DDS-Security for its
+// participants, main()'s errors and exit codes, the restart of a stuck handshake, a bounded
+// teardown.
 #include <fastrtps/rtps/common/Time_t.h>
 
 #include <atomic>
@@ -7,32 +9,11 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
-#include <vector>
 
-#include "aero/cli/args.h"
 #include "aero/dds/participant.h"
-#include "aero/dds/topics.h"
+#include "aero/service/args.h"
 
 namespace aero::service {
-
-using cli::Option;
-
-// A service's options (aero/cli/args.h) and those every service takes after them: --secure DIR
-// (see secure_as), --check and --config-dir. Parses at once: --help exits 0, a refused command
-// line 2.
-class Args : public cli::Args {
- public:
-  Args(int argc, char** argv, std::string program, std::string summary,
-       std::vector<Option> options);
-  // --check: the process stops once its files are loaded and validated, before any DDS.
-  bool check_only() const { return flag("--check"); }
-};
-
-// --start-timeout S of a process that waits for the loop's peers (peer_reporter.h). Not given:
-// forever under systemd, or when stderr is not a terminal (the launcher's log: the plant's own
-// start timeout ends the run), else 60 s. Exits 2 naming the option on a negative value.
-Option start_timeout_option();
-double start_timeout_s(const Args& args);
 
 // SIGINT/SIGTERM set the stop flag and wake the waitset through the guard condition.
 // Call instance() first thing in main(), before any DDS thread exists.
@@ -47,10 +28,6 @@ class StopSignal {
   std::atomic<bool> stop_{false};
   eprosima::fastdds::dds::GuardCondition guard_;
 };
-
-// The loop's timing from the options --mode (lockstep|realtime) and --period (s); exits 2
-// naming the option on a bad value.
-dds::LoopTiming loop_timing(const Args& args);
 
 // main()'s body: a configuration error (file, line, field), a refused security file, an
 // AERO_DOMAIN_ID out of range or an AERO_DDS_PROFILE that does not load exits 2, any other
@@ -88,9 +65,6 @@ void restart_if_handshake_stuck(const dds::Participant& p);
 bool secure_as(const Args& args, const std::string& identity);
 // The same for a program without Args (aero_ctl): `dir` empty means $AERO_SECURE_DIR.
 bool secure_as(std::string dir, const std::string& identity);
-// An operator's tool (aero_ctl, aero_topic): --secure DIR and --identity NAME (default
-// operator), for secure_as(args.get("--secure"), args.get("--identity")).
-std::vector<Option> operator_security_options();
 
 // How long a process's waitset waits: briefly during the start handshake (a match does not
 // wake it, and its peer report should go out soon), longer once the run has begun.
@@ -103,12 +77,5 @@ void init_logging(const std::string& process_name, const std::string& level = "i
 
 // Logs this process's CPU time (getrusage), one line, for the benchmark.
 void log_cpu_usage();
-
-// This process's configs: cli::config_dir (aero/cli/config_dir.h) of its --config-dir, said
-// once in the log. Throws config::ConfigError as that does.
-std::string config_dir();
-
-// "NAME" → config_dir()/subdir/NAME.pbtxt; a path with '/' or ending in ".pbtxt" as given.
-std::string resolve_config(const std::string& name_or_path, const std::string& subdir);
 
 }  // namespace aero::service
