@@ -37,76 +37,57 @@ std::string bound_mark(const TuneCase& c) {
   return (c.bound_exact ? "" : "*") + std::string(c.bound_converged ? "" : "†");
 }
 
-}  // namespace
+std::vector<cli::Option> options(const std::string& cores) {
+  return {
+      {"--plant", "P[,P2...]", "",
+       "with --scenarios, the cases: every plant (a name in the configs' plant/ or a file, "
+       "e.g. an identified model.pbtxt) with every scenario"},
+      {"--scenarios", "S1,S2,...", "", "see --plant"},
+      {"--cases", "C1,...", "",
+       "or the table's names (linear_test1, nonlinear_test2, ..., identified_test1 with "
+       "--plant FILE) or PLANT:SCENARIO; default: the table's six"},
+      {"--objective", "max-ratio|sum", "max-ratio",
+       "max-ratio: the worst PI/bound; sum: the sum of PI/bound"},
+      {"--evaluations", "N", "300", "candidates tried, the thesis tuning included"},
+      {"--seed", "N", "1", "the search's seed: the same seed, the same result"},
+      {"--jobs", "N", cores, "runs at once (default: the cores)"},
+      {"--out", "FILE", "",
+       "default: CONTROLLER's folder/NAME_tuned.pbtxt; an existing file is refused without "
+       "--overwrite, CONTROLLER's own file always"},
+      {"--overwrite", "", "", "replace an existing --out"},
+      {"--report", "table|none", "table", "table: also report on the table's cases"},
+      {"--anchor", "LIST", "cascade,lqr,mpc,mrac", "the bounds' anchors"},
+      {"--sensors", "S", "aero", "what the controller sees (the table's)"},
+      {"--estimator", "E", "kalman", "what the controller sees (the table's)"},
+      {"--cache", "DIR|none", "",
+       "bounds kept by what they depend on (default $AERO_CACHE_DIR or ~/.cache/aero, "
+       "/bounds); none: compute every one"},
+      {"--json", "", "", "the report as one JSON object on stdout"},
+      cli::config_dir_option(),
+  };
+}
 
-int main(int argc, char** argv) {
-  const std::string cores = std::to_string(std::max(1u, std::thread::hardware_concurrency()));
-  const cli::Args args(
-      argc, argv, "aero_tune",
-      "Tunes CONTROLLER's weights (a cascade, lqr, mpc or mrac tuning in the configs' "
-      "controllers/ or a file: LQR Q, R and the observer; the MPC's weights, Laguerre "
-      "parameters, horizon and observer; the cascade's gains; MRAC's gains, reference models and "
-      "adaptation gains) by CMA-ES on the cases, for the lowest worst ratio of its index to each "
-      "case's bound (tools/aero bound, anchored on the best of --anchor there). Every candidate "
-      "passes the design's own checks first (LQR: 6 dB gain margin; MPC: stable unconstrained "
-      "loop and observer; its constraints are never tuned). Writes the tuning beside CONTROLLER "
-      "as NAME_tuned.pbtxt and reports both on every case, also those it was not tuned on.",
-      {
-          {"--plant", "P[,P2...]", "",
-           "with --scenarios, the cases: every plant (a name in the configs' plant/ or a file, "
-           "e.g. an identified model.pbtxt) with every scenario"},
-          {"--scenarios", "S1,S2,...", "", "see --plant"},
-          {"--cases", "C1,...", "",
-           "or the table's names (linear_test1, nonlinear_test2, ..., identified_test1 with "
-           "--plant FILE) or PLANT:SCENARIO; default: the table's six"},
-          {"--objective", "max-ratio|sum", "max-ratio",
-           "max-ratio: the worst PI/bound; sum: the sum of PI/bound"},
-          {"--evaluations", "N", "300", "candidates tried, the thesis tuning included"},
-          {"--seed", "N", "1", "the search's seed: the same seed, the same result"},
-          {"--jobs", "N", cores, "runs at once (default: the cores)"},
-          {"--out", "FILE", "",
-           "default: CONTROLLER's folder/NAME_tuned.pbtxt; an existing file is refused without "
-           "--overwrite, CONTROLLER's own file always"},
-          {"--overwrite", "", "", "replace an existing --out"},
-          {"--report", "table|none", "table", "table: also report on the table's cases"},
-          {"--anchor", "LIST", "cascade,lqr,mpc,mrac", "the bounds' anchors"},
-          {"--sensors", "S", "aero", "what the controller sees (the table's)"},
-          {"--estimator", "E", "kalman", "what the controller sees (the table's)"},
-          {"--cache", "DIR|none", "",
-           "bounds kept by what they depend on (default $AERO_CACHE_DIR or ~/.cache/aero, "
-           "/bounds); none: compute every one"},
-          {"--json", "", "", "the report as one JSON object on stdout"},
-          cli::config_dir_option(),
-      },
-      {{"CONTROLLER", "the tuning to start from: a name in the configs' controllers/ or a file"}},
-      "Exit status: 0 written, 2 bad arguments or an existing --out, 1 failure.");
-  const std::string& controller = args.positional("CONTROLLER");
-  const std::string& plants = args.get("--plant");
-  const std::string& scenarios = args.get("--scenarios");
-  const std::string& cases_arg = args.get("--cases");
-  const std::string& report = args.choice("--report", {"table", "none"});
-  std::string out_file = args.get("--out");
-  std::string cache = args.given("--cache") ? args.get("--cache") : default_bound_cache();
-  if (cache == "none") cache.clear();
-  const bool overwrite = args.flag("--overwrite"), json = args.flag("--json");
+// What the command line asks for, everything that can be refused refused before any run.
+struct Request {
   TuneOptions o;
-  o.objective = args.choice("--objective", {"max-ratio", "sum"}) == "sum" ? Objective::kSumRatio
-                                                                          : Objective::kMaxRatio;
-  o.search.evaluations = static_cast<int>(args.integer("--evaluations", 1, 1000000));
-  o.search.seed = static_cast<std::uint64_t>(args.integer("--seed", 0));
-  o.jobs = static_cast<int>(args.integer("--jobs", 1, 4096));
-  o.setup.sensors = args.get("--sensors");
-  o.setup.estimator = args.get("--estimator");
-  if (plants.empty() != scenarios.empty()) args.fail("--plant and --scenarios go together");
-  if (!plants.empty() && !cases_arg.empty())
-    args.fail("--cases or --plant with --scenarios, not both");
-  const std::string config_dir = cli::config_dir(args);
-  o.setup.config_dir = config_dir;
-
-  // Everything that can be refused is, before any run.
   LoadedController start;
   std::vector<CaseSpec> tuned_specs, report_specs;
   std::vector<LoadedController> anchors;
+  std::filesystem::path input;  // the tuning tuned
+  std::string out_file, cache, tuned_id;
+  bool json = false;
+};
+
+// The cases tuned on and those reported (the table's too, with --report table), the anchors.
+void load_specs(const cli::Args& args, const std::string& config_dir, Request& q) {
+  const std::string& controller = args.positional("CONTROLLER");
+  const std::string& plants = args.get("--plant");
+  const std::string& cases_arg = args.get("--cases");
+  const std::string& report = args.choice("--report", {"table", "none"});
+  LoadedController& start = q.start;
+  std::vector<CaseSpec>& tuned_specs = q.tuned_specs;
+  std::vector<CaseSpec>& report_specs = q.report_specs;
+  std::vector<LoadedController>& anchors = q.anchors;
   try {
     start = load_controller_config(config_path(config_dir, "controllers", controller));
     parameter_space(start.proto);
@@ -137,136 +118,241 @@ int main(int argc, char** argv) {
   } catch (const config::ConfigError& e) {
     args.fail(e.what());
   }
-  const std::filesystem::path input = std::filesystem::absolute(start.path);
-  if (out_file.empty()) {
-    out_file = (input.parent_path() / (input.stem().string() + "_tuned.pbtxt")).string();
+}
+
+Request request(const cli::Args& args) {
+  Request q;
+  const std::string& plants = args.get("--plant");
+  const std::string& scenarios = args.get("--scenarios");
+  const std::string& cases_arg = args.get("--cases");
+  q.out_file = args.get("--out");
+  q.cache = args.given("--cache") ? args.get("--cache") : default_bound_cache();
+  if (q.cache == "none") q.cache.clear();
+  const bool overwrite = args.flag("--overwrite");
+  q.json = args.flag("--json");
+  TuneOptions& o = q.o;
+  o.objective = args.choice("--objective", {"max-ratio", "sum"}) == "sum" ? Objective::kSumRatio
+                                                                          : Objective::kMaxRatio;
+  o.search.evaluations = static_cast<int>(args.integer("--evaluations", 1, 1000000));
+  o.search.seed = static_cast<std::uint64_t>(args.integer("--seed", 0));
+  o.jobs = static_cast<int>(args.integer("--jobs", 1, 4096));
+  o.setup.sensors = args.get("--sensors");
+  o.setup.estimator = args.get("--estimator");
+  if (plants.empty() != scenarios.empty()) args.fail("--plant and --scenarios go together");
+  if (!plants.empty() && !cases_arg.empty()) {
+    args.fail("--cases or --plant with --scenarios, not both");
+  }
+  const std::string config_dir = cli::config_dir(args);
+  o.setup.config_dir = config_dir;
+  load_specs(args, config_dir, q);
+  q.input = std::filesystem::absolute(q.start.path);
+  if (q.out_file.empty()) {
+    q.out_file = (q.input.parent_path() / (q.input.stem().string() + "_tuned.pbtxt")).string();
   }
   std::error_code ec;
-  if (std::filesystem::equivalent(out_file, input, ec)) {
-    args.fail("--out " + out_file + " is the tuning being tuned: it is never written over");
+  if (std::filesystem::equivalent(q.out_file, q.input, ec)) {
+    args.fail("--out " + q.out_file + " is the tuning being tuned: it is never written over");
   }
-  if (std::filesystem::exists(out_file) && !overwrite) {
-    args.fail(out_file + " exists: --overwrite to replace it, or --out another file");
+  if (std::filesystem::exists(q.out_file) && !overwrite) {
+    args.fail(q.out_file + " exists: --overwrite to replace it, or --out another file");
   }
-  const std::string tuned_id = start.id + "_tuned";
-  if (tuned_id.size() > 31) args.fail("the tuned id '" + tuned_id + "' is over 31 characters");
+  q.tuned_id = q.start.id + "_tuned";
+  if (q.tuned_id.size() > 31) args.fail("the tuned id '" + q.tuned_id + "' is over 31 characters");
+  return q;
+}
 
+struct Outcome {
+  std::vector<TuneCase> cases;  // the reported cases with their bounds
+  TuneResult r;
+  double seconds = 0.0, bound_s = 0.0;
+};
+
+const char* objective_name(const TuneOptions& o) {
+  return o.objective == Objective::kMaxRatio ? "max-ratio" : "sum";
+}
+
+// The tuned file: a header that says how it was tuned and how it did on every case, then the
+// tuning.
+std::string tuned_file_text(const cli::Args& args, const Request& q, const Outcome& u) {
+  const TuneResult& r = u.r;
+  const auto& cases = u.cases;
+  const auto& o = q.o;
+  const auto& start = q.start;
+  const auto& tuned_id = q.tuned_id;
+  const auto& tuned_specs = q.tuned_specs;
+  const auto& input = q.input;
+  const double seconds = u.seconds;
+  const char* objective_name = ::objective_name(o);
+  config::ControllerConfig tuned = r.tuned;
+  tuned.set_id(tuned_id);
+  std::ostringstream file;
+  const std::string command = "tools/aero tune " + args.arguments();
+  file << "# " << tuned_id << ": " << start.id << " (" << input.filename().string()
+       << ") tuned by `" << command << "`, docs/CONTROLLERS.md \"The tuner\".\n"
+       << "# Objective " << objective_name << " over";
+  for (const CaseSpec& s : tuned_specs) file << " " << s.name;
+  file << "; seed " << o.search.seed << ", " << r.search.evaluations << " candidates, "
+       << num(seconds, 0) << " s.\n# case: bound, " << start.id
+       << " PI (ratio), tuned PI (ratio)\n";
+  for (std::size_t j = 0; j < cases.size(); ++j) {
+    file << "#   " << cases[j].loaded.spec.name << (cases[j].tuned_on ? "" : " (not tuned on)")
+         << ": " << num(cases[j].bound) << bound_mark(cases[j]) << ", " << num(r.start.cases[j].pi)
+         << " (" << num(r.start.cases[j].ratio, 3) << "x), " << num(r.best.cases[j].pi) << " ("
+         << num(r.best.cases[j].ratio, 3) << "x)\n";
+  }
+  file << "# Design check: " << (r.best.check.empty() ? "none beyond building it" : r.best.check)
+       << "\n"
+       << tuning_text(tuned);
+  return file.str();
+}
+
+// The file is complete or absent: written beside, then renamed over; what was written loads.
+void write_tuned(const std::string& out_file, const std::string& text) {
+  const std::string tmp = out_file + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << text;
+    if (!f) throw std::runtime_error("cannot write " + tmp);
+  }
+  std::filesystem::rename(tmp, out_file);
+  load_controller_config(out_file);
+}
+
+void print_json(const Request& q, const Outcome& u) {
+  const TuneResult& r = u.r;
+  const auto& cases = u.cases;
+  const auto& o = q.o;
+  const auto& start = q.start;
+  const auto& out_file = q.out_file;
+  const double seconds = u.seconds, bound_s = u.bound_s;
+  const char* objective_name = ::objective_name(o);
+  aero::report::TuneReport out;
+  out.set_controller(start.id);
+  out.set_out(out_file);
+  out.set_objective(objective_name);
+  out.set_seed(o.search.seed);
+  out.set_evaluations(r.search.evaluations);
+  out.set_generations(r.search.generations);
+  out.set_seconds(seconds);
+  out.set_bound_seconds(bound_s);
+  out.set_start_objective(r.start.objective);
+  out.set_tuned_objective(r.best.objective);
+  for (std::size_t j = 0; j < cases.size(); ++j) {
+    const TuneCase& c = cases[j];
+    aero::report::TuneCaseReport* row = out.add_cases();
+    row->set_case_(c.loaded.spec.name);
+    row->set_tuned_on(c.tuned_on);
+    row->set_bound(c.bound);
+    row->set_bound_exact(c.bound_exact);
+    row->set_bound_converged(c.bound_converged);
+    row->set_start_pi(r.start.cases[j].pi);
+    row->set_start_ratio(r.start.cases[j].ratio);
+    row->set_tuned_pi(r.best.cases[j].pi);
+    row->set_tuned_ratio(r.best.cases[j].ratio);
+  }
+  for (std::size_t i = 0; i < r.space.size(); ++i) {
+    aero::report::TuneParameter* p = out.add_parameters();
+    p->set_name(r.space[i].name);
+    p->set_start(r.start_values[i]);
+    p->set_tuned(r.tuned_values[i]);
+  }
+  std::cout << aero::report::to_json(out, aero::report::JsonLayout::kCompact) << "\n";
+}
+
+void print_table(const Request& q, const Outcome& u) {
+  const TuneResult& r = u.r;
+  const auto& cases = u.cases;
+  const auto& o = q.o;
+  const auto& start = q.start;
+  const auto& out_file = q.out_file;
+  const auto& tuned_id = q.tuned_id;
+  const auto& tuned_specs = q.tuned_specs;
+  const double seconds = u.seconds, bound_s = u.bound_s;
+  const char* objective_name = ::objective_name(o);
+  std::printf(
+      "%s tuned (%s over %zu cases, seed %llu): %s %.4f -> %.4f, %d candidates, "
+      "%.0f s (bounds %.0f s)\nwrote %s\n\n",
+      start.id.c_str(), objective_name, tuned_specs.size(),
+      static_cast<unsigned long long>(o.search.seed), objective_name, r.start.objective,
+      r.best.objective, r.search.evaluations, seconds, bound_s, out_file.c_str());
+  std::printf("%-26s %10s %20s %20s\n", "case", "bound", start.id.c_str(), tuned_id.c_str());
+  for (std::size_t j = 0; j < cases.size(); ++j) {
+    const TuneCase& c = cases[j];
+    std::printf("%-26s %10s %11s (%5sx) %11s (%5sx)\n",
+                (c.loaded.spec.name + (c.tuned_on ? "" : " (not tuned)")).c_str(),
+                (num(c.bound) + bound_mark(c)).c_str(), num(r.start.cases[j].pi).c_str(),
+                num(r.start.cases[j].ratio, 3).c_str(), num(r.best.cases[j].pi).c_str(),
+                num(r.best.cases[j].ratio, 3).c_str());
+  }
+  std::printf(
+      "(* an upper estimate of the bound: a local optimum, the true one may be lower; "
+      "† not converged)\n\n%-34s %12s %12s\n",
+      "parameter", "from", "tuned");
+  for (std::size_t i = 0; i < r.space.size(); ++i) {
+    std::printf("%-34s %12.5g %12.5g\n", r.space[i].name.c_str(), r.start_values[i],
+                r.tuned_values[i]);
+  }
+  std::printf("design check: %s\n",
+              r.best.check.empty() ? "none beyond building it" : r.best.check.c_str());
+}
+
+// The cases' bounds (cached), then the search, with its progress line.
+Outcome run_tune(const Request& q) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto elapsed = [&]() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
+  Outcome u;
+  for (std::size_t i = 0; i < q.report_specs.size(); ++i) {
+    TuneCase c;
+    c.loaded = load_case(q.report_specs[i]);
+    c.tuned_on = i < q.tuned_specs.size();
+    u.cases.push_back(std::move(c));
+  }
+  BoundOptions bo;
+  bo.jobs = q.o.jobs;
+  bound_cases(u.cases, q.anchors, q.o.setup, bo, q.cache,
+              [](const std::string& line) { std::cerr << "aero_tune: " << line << "\n"; });
+  u.bound_s = elapsed();
+  const bool tty = isatty(STDERR_FILENO);
+  u.r = tune(q.start, u.cases, q.o, [&](const SearchProgress& p) {
+    std::fprintf(stderr,
+                 "%saero_tune %s: generation %d, %d/%d candidates on %zu cases, best %s %.4f, "
+                 "step %.3f, %.0f s%s",
+                 tty ? "\r" : "", q.start.id.c_str(), p.generation, p.evaluations,
+                 q.o.search.evaluations, q.tuned_specs.size(), objective_name(q.o), p.best, p.sigma,
+                 elapsed(), tty ? "   " : "\n");
+  });
+  if (tty) std::fprintf(stderr, "\n");
+  u.seconds = elapsed();
+  return u;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string cores = std::to_string(std::max(1u, std::thread::hardware_concurrency()));
+  const cli::Args args(
+      argc, argv, "aero_tune",
+      "Tunes CONTROLLER's weights (a cascade, lqr, mpc or mrac tuning in the configs' "
+      "controllers/ or a file: LQR Q, R and the observer; the MPC's weights, Laguerre "
+      "parameters, horizon and observer; the cascade's gains; MRAC's gains, reference models and "
+      "adaptation gains) by CMA-ES on the cases, for the lowest worst ratio of its index to each "
+      "case's bound (tools/aero bound, anchored on the best of --anchor there). Every candidate "
+      "passes the design's own checks first (LQR: 6 dB gain margin; MPC: stable unconstrained "
+      "loop and observer; its constraints are never tuned). Writes the tuning beside CONTROLLER "
+      "as NAME_tuned.pbtxt and reports both on every case, also those it was not tuned on.",
+      options(cores),
+      {{"CONTROLLER", "the tuning to start from: a name in the configs' controllers/ or a file"}},
+      "Exit status: 0 written, 2 bad arguments or an existing --out, 1 failure.");
+  const Request q = request(args);
   try {
-    std::vector<TuneCase> cases;
-    for (std::size_t i = 0; i < report_specs.size(); ++i) {
-      TuneCase c;
-      c.loaded = load_case(report_specs[i]);
-      c.tuned_on = i < tuned_specs.size();
-      cases.push_back(std::move(c));
-    }
-    BoundOptions bo;
-    bo.jobs = o.jobs;
-    bound_cases(cases, anchors, o.setup, bo, cache,
-                [](const std::string& line) { std::cerr << "aero_tune: " << line << "\n"; });
-    const double bound_s = elapsed();
-    const bool tty = isatty(STDERR_FILENO);
-    const char* objective_name = o.objective == Objective::kMaxRatio ? "max-ratio" : "sum";
-    const TuneResult r = tune(start, cases, o, [&](const SearchProgress& p) {
-      std::fprintf(stderr,
-                   "%saero_tune %s: generation %d, %d/%d candidates on %zu cases, best %s %.4f, "
-                   "step %.3f, %.0f s%s",
-                   tty ? "\r" : "", start.id.c_str(), p.generation, p.evaluations,
-                   o.search.evaluations, tuned_specs.size(), objective_name, p.best, p.sigma,
-                   elapsed(), tty ? "   " : "\n");
-    });
-    if (tty) std::fprintf(stderr, "\n");
-    const double seconds = elapsed();
-    config::ControllerConfig tuned = r.tuned;
-    tuned.set_id(tuned_id);
-    std::ostringstream file;
-    const std::string command = "tools/aero tune " + args.arguments();
-    file << "# " << tuned_id << ": " << start.id << " (" << input.filename().string()
-         << ") tuned by `" << command << "`, docs/CONTROLLERS.md \"The tuner\".\n"
-         << "# Objective " << objective_name << " over";
-    for (const CaseSpec& s : tuned_specs) file << " " << s.name;
-    file << "; seed " << o.search.seed << ", " << r.search.evaluations << " candidates, "
-         << num(seconds, 0) << " s.\n# case: bound, " << start.id
-         << " PI (ratio), tuned PI (ratio)\n";
-    for (std::size_t j = 0; j < cases.size(); ++j) {
-      file << "#   " << cases[j].loaded.spec.name << (cases[j].tuned_on ? "" : " (not tuned on)")
-           << ": " << num(cases[j].bound) << bound_mark(cases[j]) << ", "
-           << num(r.start.cases[j].pi) << " (" << num(r.start.cases[j].ratio, 3) << "x), "
-           << num(r.best.cases[j].pi) << " (" << num(r.best.cases[j].ratio, 3) << "x)\n";
-    }
-    file << "# Design check: " << (r.best.check.empty() ? "none beyond building it" : r.best.check)
-         << "\n"
-         << tuning_text(tuned);
-    // The file is complete or absent: written beside, then renamed over.
-    const std::string tmp = out_file + ".tmp";
-    {
-      std::ofstream f(tmp);
-      f << file.str();
-      if (!f) throw std::runtime_error("cannot write " + tmp);
-    }
-    std::filesystem::rename(tmp, out_file);
-    load_controller_config(out_file);  // what was written loads
-    if (json) {
-      aero::report::TuneReport out;
-      out.set_controller(start.id);
-      out.set_out(out_file);
-      out.set_objective(objective_name);
-      out.set_seed(o.search.seed);
-      out.set_evaluations(r.search.evaluations);
-      out.set_generations(r.search.generations);
-      out.set_seconds(seconds);
-      out.set_bound_seconds(bound_s);
-      out.set_start_objective(r.start.objective);
-      out.set_tuned_objective(r.best.objective);
-      for (std::size_t j = 0; j < cases.size(); ++j) {
-        const TuneCase& c = cases[j];
-        aero::report::TuneCaseReport* row = out.add_cases();
-        row->set_case_(c.loaded.spec.name);
-        row->set_tuned_on(c.tuned_on);
-        row->set_bound(c.bound);
-        row->set_bound_exact(c.bound_exact);
-        row->set_bound_converged(c.bound_converged);
-        row->set_start_pi(r.start.cases[j].pi);
-        row->set_start_ratio(r.start.cases[j].ratio);
-        row->set_tuned_pi(r.best.cases[j].pi);
-        row->set_tuned_ratio(r.best.cases[j].ratio);
-      }
-      for (std::size_t i = 0; i < r.space.size(); ++i) {
-        aero::report::TuneParameter* p = out.add_parameters();
-        p->set_name(r.space[i].name);
-        p->set_start(r.start_values[i]);
-        p->set_tuned(r.tuned_values[i]);
-      }
-      std::cout << aero::report::to_json(out, aero::report::JsonLayout::kCompact) << "\n";
+    const Outcome u = run_tune(q);
+    write_tuned(q.out_file, tuned_file_text(args, q, u));
+    if (q.json) {
+      print_json(q, u);
     } else {
-      std::printf(
-          "%s tuned (%s over %zu cases, seed %llu): %s %.4f -> %.4f, %d candidates, "
-          "%.0f s (bounds %.0f s)\nwrote %s\n\n",
-          start.id.c_str(), objective_name, tuned_specs.size(),
-          static_cast<unsigned long long>(o.search.seed), objective_name, r.start.objective,
-          r.best.objective, r.search.evaluations, seconds, bound_s, out_file.c_str());
-      std::printf("%-26s %10s %20s %20s\n", "case", "bound", start.id.c_str(), tuned_id.c_str());
-      for (std::size_t j = 0; j < cases.size(); ++j) {
-        const TuneCase& c = cases[j];
-        std::printf("%-26s %10s %11s (%5sx) %11s (%5sx)\n",
-                    (c.loaded.spec.name + (c.tuned_on ? "" : " (not tuned)")).c_str(),
-                    (num(c.bound) + bound_mark(c)).c_str(), num(r.start.cases[j].pi).c_str(),
-                    num(r.start.cases[j].ratio, 3).c_str(), num(r.best.cases[j].pi).c_str(),
-                    num(r.best.cases[j].ratio, 3).c_str());
-      }
-      std::printf(
-          "(* an upper estimate of the bound: a local optimum, the true one may be lower; "
-          "† not converged)\n\n%-34s %12s %12s\n",
-          "parameter", "from", "tuned");
-      for (std::size_t i = 0; i < r.space.size(); ++i) {
-        std::printf("%-34s %12.5g %12.5g\n", r.space[i].name.c_str(), r.start_values[i],
-                    r.tuned_values[i]);
-      }
-      std::printf("design check: %s\n",
-                  r.best.check.empty() ? "none beyond building it" : r.best.check.c_str());
+      print_table(q, u);
     }
   } catch (const std::exception& e) {
     std::cerr << "aero_tune: " << e.what() << "\n";
