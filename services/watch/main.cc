@@ -17,7 +17,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "aero/config/tool_output.pb.h"
 #include "aero/report/json.h"
@@ -106,7 +109,36 @@ watch::FoxgloveServer::OnPublish select_on_publish(watch::OperatorSelect& select
   };
 }
 
-}  // namespace
+std::vector<cli::Option> options() {
+  return {
+      {"--port", "PORT", "8470", "the page's TCP port (0: any free port, printed)"},
+      {"--foxglove", "", "",
+       "also serve the loop to Foxglove (WebSocket foxglove.websocket.v1) on --foxglove-port"},
+      {"--foxglove-port", "PORT", "8765", "the Foxglove server's TCP port (0: any free port)"},
+      {"--listen", "ADDR", "127.0.0.1",
+       "the address both servers listen on (README: what another one exposes)"},
+      {"--controllers", "ID,ID,...", "cascade", "the run's controllers"},
+      {"--controller-configs", "NAME,NAME,...", "",
+       "their config files, for the shadows' predicted index (none: no prediction)"},
+      {"--model", "NAME|FILE", "nonlinear", "plant model the shadows are predicted on"},
+      {"--design-model", "FILE", "", "the controllers' replaced design model (aero_controller)"},
+      {"--mode", "MODE", "lockstep", "lockstep or realtime (the run's)"},
+      {"--period", "S", "0.002", "the run's control period"},
+      {"--frames-per-s", "N", "25", "WebSocket frames a second"},
+      {"--history", "S", "10", "plant seconds of plot a page is given when it connects"},
+      {"--operator", "", "",
+       "allow selects from the page and from Foxglove clients (with --secure: as --identity)"},
+      {"--identity", "NAME", "operator", "the lab identity aero_ctl selects as"},
+      {"--reader-identity", "NAME", "recorder",
+       "with --secure: the lab identity this watch reads as (one that reads every topic)"},
+      {"--netns", "FILE", "",
+       "join this network namespace (/proc/PID/ns/net of the run's launcher) for DDS, after "
+       "opening the page's port here: the page stays on this 127.0.0.1"},
+      {"--web", "DIR", "",
+       "the page's files (default: $AERO_WEB_DIR, else share/aero/web beside this program's "
+       "bin/: in the build tree a link to web/, with node_modules from setup)"},
+      {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}};
+}
 
 // As the configs are found (service::config_dir): told, else beside the program. No path is
 // compiled in, so an installed watch never reads the source tree.
@@ -119,6 +151,76 @@ std::string web_dir(const std::string& told) {
   return ec ? std::string("web") : (exe.parent_path().parent_path() / "share/aero/web").string();
 }
 
+// The run the watch follows, from its options.
+watch::WatchConfig watch_config(const service::Args& args) {
+  watch::WatchConfig cfg;
+  cfg.controllers = args.list("--controllers");
+  for (const auto& c : args.list("--controller-configs")) {
+    cfg.controller_configs.push_back(service::resolve_config(c, "controllers"));
+  }
+  cfg.plant_path = service::resolve_config(args.get("--model"), "plant");
+  cfg.design_model = args.get("--design-model");
+  cfg.timing = service::loop_timing(args);
+  cfg.period_s = args.number("--period", 1e-4, 0.1);
+  cfg.history_s = args.number("--history", 1.0, 3600.0);
+  cfg.operator_mode = args.flag("--operator");
+  return cfg;
+}
+
+// The Foxglove server (--foxglove): a client may publish only with --operator.
+std::unique_ptr<watch::FoxgloveServer> foxglove_server(const service::Args& args,
+                                                       const watch::WatchConfig& cfg,
+                                                       const std::string& address,
+                                                       std::uint16_t port) {
+  if (!args.flag("--foxglove")) return nullptr;
+  watch::FoxgloveServer::Options options;
+  options.client_publish = cfg.operator_mode;
+  options.refusal =
+      "publishing is refused: this aero_watch was started without --operator (read-only)";
+  options.metadata = {{"controllers", args.get("--controllers")},
+                      {"mode", args.get("--mode")},
+                      {"period_s", args.get("--period")},
+                      {"operator", cfg.operator_mode ? "true" : "false"}};
+  return std::make_unique<watch::FoxgloveServer>(address, port, options);
+}
+
+// The page: a select from it goes through aero_ctl (only with --operator), the answer back.
+watch::WebServer::Handlers page_handlers(watch::WatchNode& node, const watch::WatchConfig& cfg,
+                                         watch::OperatorSelect& selects) {
+  watch::WebServer::Handlers handlers;
+  handlers.on_open = [&node] { return node.hello(); };
+  handlers.on_message = [&cfg, &selects](const std::string& text,
+                                         std::function<void(std::string)> reply) {
+    const std::string order = select_of(text);
+    if (order.empty()) return;
+    if (!cfg.operator_mode) {
+      reply(select_answer(order, 2, "read-only: this watch was started without --operator"));
+      return;
+    }
+    spdlog::info("select {} from the page", order);
+    selects.select(order, [reply](const watch::SelectAnswer& a) {
+      spdlog::info("select {}: exit {}: {}", a.order, a.exit_code, a.text);
+      reply(select_answer(a.order, a.exit_code, a.text));
+    });
+  };
+  return handlers;
+}
+
+// Frames to the page at --frames-per-s until a stop is asked; the node polled between them.
+void serve(watch::WatchNode& node, watch::WebServer& server, double frames_per_s) {
+  const auto frame_period = std::chrono::duration<double>(1.0 / frames_per_s);
+  auto next_frame = Clock::now();
+  while (!service::StopSignal::instance().requested()) {
+    node.poll();
+    if (Clock::now() < next_frame) continue;
+    next_frame += std::chrono::duration_cast<Clock::duration>(frame_period);
+    if (next_frame < Clock::now()) next_frame = Clock::now();
+    server.broadcast(node.frame());
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   service::StopSignal::instance();
   service::Args args(
@@ -128,48 +230,12 @@ int main(int argc, char** argv) {
       "ws://127.0.0.1:FOXGLOVE-PORT (every topic, the rig in 3D, the plant's events).\n"
       "Read-only on the DDS domain; with --operator the page and Foxglove clients can select\n"
       "who is in charge, through aero_ctl select (the plant's own answer is shown).",
-      {{"--port", "PORT", "8470", "the page's TCP port (0: any free port, printed)"},
-       {"--foxglove", "", "",
-        "also serve the loop to Foxglove (WebSocket foxglove.websocket.v1) on --foxglove-port"},
-       {"--foxglove-port", "PORT", "8765", "the Foxglove server's TCP port (0: any free port)"},
-       {"--listen", "ADDR", "127.0.0.1",
-        "the address both servers listen on (README: what another one exposes)"},
-       {"--controllers", "ID,ID,...", "cascade", "the run's controllers"},
-       {"--controller-configs", "NAME,NAME,...", "",
-        "their config files, for the shadows' predicted index (none: no prediction)"},
-       {"--model", "NAME|FILE", "nonlinear", "plant model the shadows are predicted on"},
-       {"--design-model", "FILE", "", "the controllers' replaced design model (aero_controller)"},
-       {"--mode", "MODE", "lockstep", "lockstep or realtime (the run's)"},
-       {"--period", "S", "0.002", "the run's control period"},
-       {"--frames-per-s", "N", "25", "WebSocket frames a second"},
-       {"--history", "S", "10", "plant seconds of plot a page is given when it connects"},
-       {"--operator", "", "",
-        "allow selects from the page and from Foxglove clients (with --secure: as --identity)"},
-       {"--identity", "NAME", "operator", "the lab identity aero_ctl selects as"},
-       {"--reader-identity", "NAME", "recorder",
-        "with --secure: the lab identity this watch reads as (one that reads every topic)"},
-       {"--netns", "FILE", "",
-        "join this network namespace (/proc/PID/ns/net of the run's launcher) for DDS, after "
-        "opening the page's port here: the page stays on this 127.0.0.1"},
-       {"--web", "DIR", "",
-        "the page's files (default: $AERO_WEB_DIR, else share/aero/web beside this program's "
-        "bin/: in the build tree a link to web/, with node_modules from setup)"},
-       {"--log-level", "LEVEL", "info", "trace, debug, info, warn, error"}});
+      options());
   service::init_logging("watch", args.get("--log-level"));
   return service::run_main([&] {
     const std::string secure_dir = args.get("--secure");
     service::secure_as(args, args.get("--reader-identity"));
-    watch::WatchConfig cfg;
-    cfg.controllers = args.list("--controllers");
-    for (const auto& c : args.list("--controller-configs")) {
-      cfg.controller_configs.push_back(service::resolve_config(c, "controllers"));
-    }
-    cfg.plant_path = service::resolve_config(args.get("--model"), "plant");
-    cfg.design_model = args.get("--design-model");
-    cfg.timing = service::loop_timing(args);
-    cfg.period_s = args.number("--period", 1e-4, 0.1);
-    cfg.history_s = args.number("--history", 1.0, 3600.0);
-    cfg.operator_mode = args.flag("--operator");
+    const watch::WatchConfig cfg = watch_config(args);
     const double frames_per_s = args.number("--frames-per-s", 1.0, 100.0);
     const std::string web = web_dir(args.get("--web"));
     const std::string vendor = web + "/node_modules/uplot/dist";
@@ -190,18 +256,8 @@ int main(int argc, char** argv) {
       return 2;
     }
     watch::WebServer server(address, port, web, vendor);
-    std::unique_ptr<watch::FoxgloveServer> foxglove;
-    if (args.flag("--foxglove")) {
-      watch::FoxgloveServer::Options options;
-      options.client_publish = cfg.operator_mode;
-      options.refusal =
-          "publishing is refused: this aero_watch was started without --operator (read-only)";
-      options.metadata = {{"controllers", args.get("--controllers")},
-                          {"mode", args.get("--mode")},
-                          {"period_s", args.get("--period")},
-                          {"operator", cfg.operator_mode ? "true" : "false"}};
-      foxglove = std::make_unique<watch::FoxgloveServer>(address, foxglove_port, options);
-    }
+    std::unique_ptr<watch::FoxgloveServer> foxglove =
+        foxglove_server(args, cfg, address, foxglove_port);
     if (address != "127.0.0.1") {
       spdlog::warn("listening on {}: whoever reaches it sees the run{}", address,
                    cfg.operator_mode ? ", and can select who is in charge" : "");
@@ -215,22 +271,7 @@ int main(int argc, char** argv) {
           *foxglove, static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9)));
       node.attach(feed.get());
     }
-    watch::WebServer::Handlers handlers;
-    handlers.on_open = [&] { return node.hello(); };
-    handlers.on_message = [&](const std::string& text, std::function<void(std::string)> reply) {
-      const std::string order = select_of(text);
-      if (order.empty()) return;
-      if (!cfg.operator_mode) {
-        reply(select_answer(order, 2, "read-only: this watch was started without --operator"));
-        return;
-      }
-      spdlog::info("select {} from the page", order);
-      selects.select(order, [reply](const watch::SelectAnswer& a) {
-        spdlog::info("select {}: exit {}: {}", a.order, a.exit_code, a.text);
-        reply(select_answer(a.order, a.exit_code, a.text));
-      });
-    };
-    server.start(handlers);
+    server.start(page_handlers(node, cfg, selects));
     std::printf("aero_watch: http://%s:%u/ (%s)\n", address.c_str(), server.port(),
                 cfg.operator_mode ? "operator: selects allowed" : "read-only");
     if (foxglove) {
@@ -241,15 +282,7 @@ int main(int argc, char** argv) {
                   cfg.operator_mode ? "operator: select on aero/select" : "read-only");
     }
     std::fflush(stdout);
-    const auto frame_period = std::chrono::duration<double>(1.0 / frames_per_s);
-    auto next_frame = Clock::now();
-    while (!service::StopSignal::instance().requested()) {
-      node.poll();
-      if (Clock::now() < next_frame) continue;
-      next_frame += std::chrono::duration_cast<Clock::duration>(frame_period);
-      if (next_frame < Clock::now()) next_frame = Clock::now();
-      server.broadcast(node.frame());
-    }
+    serve(node, server, frames_per_s);
     if (foxglove) foxglove->stop();  // before the node and the feed its handlers use go
     server.stop();
     service::log_cpu_usage();
