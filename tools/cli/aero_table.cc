@@ -134,98 +134,74 @@ std::string bound_text(const CaseBound& b, int digits) {
   return fmt(b.pi, digits) + (b.exact ? "" : "*") + (b.converged ? "" : "†");
 }
 
-}  // namespace
+std::vector<cli::Option> options() {
+  return {
+      {"--out", "DIR", "", "where the table goes; required"},
+      {"--controllers", "a,b,...", "",
+       "controller files in the configs' controllers/ (default: cascade,lqr,mpc,mrac,"
+       "mrac_mit,mrac_normalized,mrac_fixed,lqr_self_tuning,mpc_self_tuning and each of "
+       "cascade_tuned,lqr_tuned,mpc_tuned,mrac_tuned there is)"},
+      {"--cases", "c,...", "",
+       "subset of linear_test1,nonlinear_test1,linear_test2,nonlinear_test2,"
+       "linear_test1_edited,nonlinear_test1_edited"},
+      {"--sensors", "S", "aero",
+       "the simulated sensors: a name in the configs' sensors/ or a .pbtxt (aero: the AERO's "
+       "encoders and gyro; 'ideal': the true state)"},
+      {"--estimator", "E", "kalman",
+       "the state estimator: a name in the configs' estimators/ or a .pbtxt ('passthrough' "
+       "with ideal sensors is the noise-free table)"},
+      {"--seed", "N", "",
+       "sensor noise seed, the same for every cell (default: the sensor file's)"},
+      {"--no-plots", "", "", "no PNG per cell"},
+      {"--no-bound", "", "",
+       "skip the performance bound of each case (tools/aero bound, anchored on the case's "
+       "best row; a nonlinear one takes about a minute), printed beside every PI as a ratio"},
+      {"--cache", "DIR|none", "",
+       "bounds kept by what they depend on (default $AERO_CACHE_DIR or ~/.cache/aero, "
+       "/bounds; 'none')"},
+      {"--plant", "FILE", "",
+       "also the cases identified_test1 and identified_test1_edited on this plant (tools/aero "
+       "sysid's DIR/model.pbtxt), each LQR and MPC twice: as the thesis designed it, and "
+       "re-designed on FILE (its linear design)"},
+      cli::config_dir_option(),
+  };
+}
 
-int main(int argc, char** argv) {
-  const cli::Args args(
-      argc, argv, "aero_table",
-      "Runs every controller in-process on {linear, nonlinear} x {test1, test2, test1_edited} and "
-      "writes DIR/table.md (thesis Tables 5-6 form), DIR/table.json and one PNG per cell.",
-      {
-          {"--out", "DIR", "", "where the table goes; required"},
-          {"--controllers", "a,b,...", "",
-           "controller files in the configs' controllers/ (default: cascade,lqr,mpc,mrac,"
-           "mrac_mit,mrac_normalized,mrac_fixed,lqr_self_tuning,mpc_self_tuning and each of "
-           "cascade_tuned,lqr_tuned,mpc_tuned,mrac_tuned there is)"},
-          {"--cases", "c,...", "",
-           "subset of linear_test1,nonlinear_test1,linear_test2,nonlinear_test2,"
-           "linear_test1_edited,nonlinear_test1_edited"},
-          {"--sensors", "S", "aero",
-           "the simulated sensors: a name in the configs' sensors/ or a .pbtxt (aero: the AERO's "
-           "encoders and gyro; 'ideal': the true state)"},
-          {"--estimator", "E", "kalman",
-           "the state estimator: a name in the configs' estimators/ or a .pbtxt ('passthrough' "
-           "with ideal sensors is the noise-free table)"},
-          {"--seed", "N", "",
-           "sensor noise seed, the same for every cell (default: the sensor file's)"},
-          {"--no-plots", "", "", "no PNG per cell"},
-          {"--no-bound", "", "",
-           "skip the performance bound of each case (tools/aero bound, anchored on the case's "
-           "best row; a nonlinear one takes about a minute), printed beside every PI as a ratio"},
-          {"--cache", "DIR|none", "",
-           "bounds kept by what they depend on (default $AERO_CACHE_DIR or ~/.cache/aero, "
-           "/bounds; 'none')"},
-          {"--plant", "FILE", "",
-           "also the cases identified_test1 and identified_test1_edited on this plant (tools/aero "
-           "sysid's DIR/model.pbtxt), each LQR and MPC twice: as the thesis designed it, and "
-           "re-designed on FILE (its linear design)"},
-          cli::config_dir_option(),
-      });
-  const std::string out_dir = args.get("--out");
-  if (out_dir.empty()) args.fail("--out DIR is required");
-  const std::string config_dir = cli::config_dir(args);
-  const std::string& estimator_name = args.get("--estimator");
-  const std::string& sensors_name = args.get("--sensors");
+// What the command line asks for: the rows, the cases, what the controllers see.
+struct Request {
+  std::string out_dir, config_dir, estimator_name, sensors_name, identified, cache;
   std::optional<std::uint64_t> seed;
-  if (args.given("--seed")) seed = static_cast<std::uint64_t>(args.integer("--seed", 0));
-  const bool default_controllers = !args.given("--controllers");
-  std::vector<std::string> controllers = args.list("--controllers");
-  if (default_controllers) {
-    controllers = {"cascade",
-                   "lqr",
-                   "mpc",
-                   "mrac",
-                   "mrac_mit",
-                   "mrac_normalized",
-                   "mrac_fixed",
-                   "lqr_self_tuning",
-                   "mpc_self_tuning"};
-    for (const std::string family : {"cascade", "lqr", "mpc", "mrac"}) {
-      controllers.push_back(family + "_tuned");
+  std::uint64_t seed_used = 0;  // the sensors' noise seed; 0: no noise to draw
+  std::vector<std::string> controllers;
+  std::vector<Case> cases;
+  bool plots = true, with_bound = true;
+};
+
+// The rows: the given controllers, or the default ones with each tuned tuning there is.
+std::vector<std::string> rows_of(const cli::Args& args, const std::string& config_dir) {
+  if (args.given("--controllers")) return args.list("--controllers");
+  std::vector<std::string> controllers = {"cascade",
+                                          "lqr",
+                                          "mpc",
+                                          "mrac",
+                                          "mrac_mit",
+                                          "mrac_normalized",
+                                          "mrac_fixed",
+                                          "lqr_self_tuning",
+                                          "mpc_self_tuning"};
+  // A tuned tuning is a row when it is there (tools/aero tune writes them).
+  for (const std::string family : {"cascade", "lqr", "mpc", "mrac"}) {
+    const std::string c = family + "_tuned";
+    if (std::filesystem::is_regular_file(config_dir + "/controllers/" + c + ".pbtxt")) {
+      controllers.push_back(c);
     }
   }
-  std::string cache = args.given("--cache") ? args.get("--cache") : tuner::default_bound_cache();
-  if (cache == "none") cache.clear();
+  return controllers;
+}
+
+// {linear, nonlinear} x {test1, test2, test1_edited}, the identified plant's two, filtered.
+std::vector<Case> cases_of(const cli::Args& args, const std::string& identified) {
   const std::vector<std::string> case_filter = args.list("--cases");
-  const std::string& identified = args.get("--plant");
-  const bool plots = !args.flag("--no-plots");
-  const bool with_bound = !args.flag("--no-bound");
-  if (default_controllers) {
-    // A tuned tuning is a row when it is there (tools/aero tune writes them).
-    std::vector<std::string> present;
-    for (const std::string& c : controllers) {
-      if (c.size() < 6 || c.compare(c.size() - 6, 6, "_tuned") != 0 ||
-          std::filesystem::is_regular_file(config_dir + "/controllers/" + c + ".pbtxt")) {
-        present.push_back(c);
-      }
-    }
-    controllers = present;
-  }
-  // Both are built once here so that a bad name fails before any run.
-  std::uint64_t seed_used = 0;
-  try {
-    auto probe = make_sensor_model(sensors_name, config_dir, seed);
-    make_estimator(estimator_name, config_dir);
-    // The seed only matters when there is noise to draw.
-    const auto* aero_sensors = dynamic_cast<const AeroSensors*>(probe.get());
-    if (aero_sensors && (aero_sensors->config().gyro_noise_rad_s > 0.0 ||
-                         aero_sensors->config().gyro_bias_walk_rad_s_sqrt_s > 0.0)) {
-      seed_used = aero_sensors->config().seed;
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "aero_table: " << e.what() << "\n";
-    return 2;
-  }
   std::vector<Case> cases;
   for (const std::string plant : {"linear", "nonlinear"}) {
     cases.push_back({plant, "test1", "plant/" + plant + ".pbtxt", "scenarios/test1.pbtxt"});
@@ -249,117 +225,192 @@ int main(int argc, char** argv) {
     }
     cases = kept;
   }
+  return cases;
+}
 
+Request request(const cli::Args& args) {
+  Request q;
+  q.out_dir = args.get("--out");
+  if (q.out_dir.empty()) args.fail("--out DIR is required");
+  q.config_dir = cli::config_dir(args);
+  q.estimator_name = args.get("--estimator");
+  q.sensors_name = args.get("--sensors");
+  if (args.given("--seed")) q.seed = static_cast<std::uint64_t>(args.integer("--seed", 0));
+  q.controllers = rows_of(args, q.config_dir);
+  q.cache = args.given("--cache") ? args.get("--cache") : tuner::default_bound_cache();
+  if (q.cache == "none") q.cache.clear();
+  q.identified = args.get("--plant");
+  q.plots = !args.flag("--no-plots");
+  q.with_bound = !args.flag("--no-bound");
+  q.cases = cases_of(args, q.identified);
+  return q;
+}
+
+// The sensors and the estimator built once, so that a bad name fails before any run; the
+// noise seed they draw with (only when there is noise to draw). Throws what they throw.
+std::uint64_t probe_seed(const Request& q) {
+  const std::string& config_dir = q.config_dir;
+  const std::string& sensors_name = q.sensors_name;
+  const std::string& estimator_name = q.estimator_name;
+  const auto& seed = q.seed;
+  std::uint64_t seed_used = 0;
+  auto probe = make_sensor_model(sensors_name, config_dir, seed);
+  make_estimator(estimator_name, config_dir);
+  // The seed only matters when there is noise to draw.
+  const auto* aero_sensors = dynamic_cast<const AeroSensors*>(probe.get());
+  if (aero_sensors && (aero_sensors->config().gyro_noise_rad_s > 0.0 ||
+                       aero_sensors->config().gyro_bias_walk_rad_s_sqrt_s > 0.0)) {
+    seed_used = aero_sensors->config().seed;
+  }
+  return seed_used;
+}
+
+std::string path_of(const std::string& config_dir, const std::string& f) {
+  return f.find('/') == 0 || f.rfind("./", 0) == 0 || std::filesystem::exists(f)
+             ? f
+             : config_dir + "/" + f;
+}
+
+// The rows of a case: each controller, and on an identified plant each LQR and MPC also
+// re-designed on it: (row name, design model).
+std::vector<std::pair<std::string, std::string>> entries_for(
+    const Request& q, const std::vector<LoadedController>& loaded, const Case& cs) {
+  std::vector<std::pair<std::string, std::string>> e;
+  for (std::size_t c = 0; c < loaded.size(); ++c) {
+    e.push_back({q.controllers[c], ""});
+    const std::string& alg = loaded[c].algorithm;
+    if (cs.plant == "identified" && (alg == "lqr" || alg == "mpc")) {
+      e.push_back({q.controllers[c] + " re-designed", cs.plant_file});
+    }
+  }
+  return e;
+}
+
+// One row on one case: its run (kept for the bound's anchor), its numbers, its plot.
+Cell run_cell(const Request& q, const LoadedController& loaded, const std::string& row,
+              const std::string& design_model, const Case& cs, const Scenario& scenario,
+              const PlantSimulator& sim, std::size_t index, std::size_t total,
+              ClosedLoopResult& r_out) {
+  const std::string& config_dir = q.config_dir;
+  const std::string& sensors_name = q.sensors_name;
+  const std::string& estimator_name = q.estimator_name;
+  const auto& seed = q.seed;
+  const bool plots = q.plots;
+  const std::string& out_dir = q.out_dir;
+  Cell cell;
+  cell.controller = row;
+  cell.plant = cs.plant;
+  cell.test = cs.test;
+  std::cerr << "[" << index + 1 << "/" << total << "] " << cell.controller << " on " << cs.name()
+            << " ... " << std::flush;
+  const auto start = std::chrono::steady_clock::now();
+  auto controller = make_controller(loaded, config_dir, design_model);
+  auto sensors = make_sensor_model(sensors_name, config_dir, seed);
+  auto estimator = make_estimator(estimator_name, config_dir);
+  ClosedLoopOptions options;
+  options.keep_trace = true;
+  const ClosedLoopResult& r = r_out =
+      run_closed_loop(scenario, sim, *sensors, *estimator, *controller, options);
+  cell.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  cell.pi = r.performance_index;
+  cell.finite = std::isfinite(r.performance_index);
+  cell.max_pitch_deg = rad_to_deg(r.max_abs_pitch_rad);
+  long saturated = 0;
+  for (const TraceSample& t : r.trace) {
+    saturated += t.u.cwiseAbs().maxCoeff() >= options.voltage_limit_v - 1e-9;
+  }
+  cell.saturated_fraction = static_cast<double>(saturated) / r.steps;
+  cell.settled_error_deg = settled_error_deg(r, scenario);
+  std::cerr << "PI " << fmt(cell.pi, 2) << " (" << fmt(cell.seconds, 1) << " s)\n";
+  if (plots) {
+    std::string file = cell.controller;
+    std::replace(file.begin(), file.end(), ' ', '_');
+    plot_cell(
+        out_dir + "/" + file + "_" + cs.name() + ".png",
+        cell.controller + " on the " + cs.plant + " model, " + cs.test + ", PI " + fmt(cell.pi, 2),
+        r);
+  }
+  return cell;
+}
+
+// The case's bound on the plant itself (no sensors, no estimator), each segment from where
+// the best row of the case stood: no row is below it.
+CaseBound case_bound(const Request& q, const Case& cs, const config::LoadedPlant& plant,
+                     const Scenario& scenario, const std::vector<Cell>& cells,
+                     const std::vector<ClosedLoopResult>& runs) {
+  const std::string& config_dir = q.config_dir;
+  const std::string& cache = q.cache;
+  // On the plant itself (no sensors, no estimator), each segment from where the best row
+  // of the case stood: no row is below it.
+  std::vector<tuner::NamedRun> named;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    named.push_back({cells[cells.size() - runs.size() + i].controller, &runs[i]});
+  }
+  std::cerr << "bound on " << cs.name() << " ... " << std::flush;
+  const auto start = std::chrono::steady_clock::now();
+  const tuner::LoadedCase lc{
+      {cs.name(), path_of(config_dir, cs.plant_file), config_dir + "/" + cs.scenario_file},
+      plant,
+      scenario,
+      std::make_shared<PlantSimulator>(plant.model, scenario.period_s)};
+  BoundOptions bo;
+  bo.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  bool cached = false;
+  const PerformanceBound b = tuner::cached_anchored_bound(lc, named, bo, cache, &cached);
+  CaseBound cb;
+  cb = {b.performance_index, b.converged, tuner::bound_is_exact(plant.params), b.relative_gap(),
+        b.anchor};
+  std::cerr
+      << "PI " << bound_text(cb, 3) << ", anchored on " << b.anchor << " ("
+      << (cached
+              ? "from " + cache
+              : fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+                    1) +
+                    " s")
+      << ")\n";
+  return cb;
+}
+
+struct Results {
   std::vector<Cell> cells;
   std::map<std::string, CaseBound> bounds;
-  try {
-    std::filesystem::create_directories(out_dir);
-    std::vector<LoadedController> loaded;
-    for (const std::string& name : controllers) {
-      loaded.push_back(load_controller_config(config_dir + "/controllers/" + name + ".pbtxt"));
-    }
-    // On an identified plant each LQR and MPC also re-designed on it.
-    const auto entries_for = [&](const Case& cs) {
-      std::vector<std::pair<std::string, std::string>> e;  // (row name, design model)
-      for (std::size_t c = 0; c < loaded.size(); ++c) {
-        e.push_back({controllers[c], ""});
-        const std::string& alg = loaded[c].algorithm;
-        if (cs.plant == "identified" && (alg == "lqr" || alg == "mpc")) {
-          e.push_back({controllers[c] + " re-designed", cs.plant_file});
-        }
-      }
-      return e;
-    };
-    std::size_t total = 0;
-    for (const Case& cs : cases) total += entries_for(cs).size();
-    for (const Case& cs : cases) {
-      const auto path_of = [&](const std::string& f) {
-        return f.find('/') == 0 || f.rfind("./", 0) == 0 || std::filesystem::exists(f)
-                   ? f
-                   : config_dir + "/" + f;
-      };
-      const auto plant = config::load_plant(path_of(cs.plant_file));
-      const Scenario scenario = config::load_scenario(config_dir + "/" + cs.scenario_file);
-      const PlantSimulator sim(plant.model, scenario.period_s);
-      std::vector<ClosedLoopResult> runs;  // every row's, to anchor the bound on the best
-      for (const auto& [row, design_model] : entries_for(cs)) {
-        const std::size_t c = static_cast<std::size_t>(
-            std::find(controllers.begin(), controllers.end(), row.substr(0, row.find(' '))) -
-            controllers.begin());
-        Cell cell;
-        cell.controller = row;
-        cell.plant = cs.plant;
-        cell.test = cs.test;
-        std::cerr << "[" << cells.size() + 1 << "/" << total << "] " << cell.controller << " on "
-                  << cs.name() << " ... " << std::flush;
-        const auto start = std::chrono::steady_clock::now();
-        auto controller = make_controller(loaded[c], config_dir, design_model);
-        auto sensors = make_sensor_model(sensors_name, config_dir, seed);
-        auto estimator = make_estimator(estimator_name, config_dir);
-        ClosedLoopOptions options;
-        options.keep_trace = true;
-        const ClosedLoopResult r =
-            run_closed_loop(scenario, sim, *sensors, *estimator, *controller, options);
-        cell.seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        cell.pi = r.performance_index;
-        cell.finite = std::isfinite(r.performance_index);
-        cell.max_pitch_deg = rad_to_deg(r.max_abs_pitch_rad);
-        long saturated = 0;
-        for (const TraceSample& t : r.trace) {
-          saturated += t.u.cwiseAbs().maxCoeff() >= options.voltage_limit_v - 1e-9;
-        }
-        cell.saturated_fraction = static_cast<double>(saturated) / r.steps;
-        cell.settled_error_deg = settled_error_deg(r, scenario);
-        std::cerr << "PI " << fmt(cell.pi, 2) << " (" << fmt(cell.seconds, 1) << " s)\n";
-        if (plots) {
-          std::string file = cell.controller;
-          std::replace(file.begin(), file.end(), ' ', '_');
-          plot_cell(out_dir + "/" + file + "_" + cs.name() + ".png",
-                    cell.controller + " on the " + cs.plant + " model, " + cs.test + ", PI " +
-                        fmt(cell.pi, 2),
-                    r);
-        }
-        cells.push_back(cell);
-        runs.push_back(r);
-        runs.back().trace.shrink_to_fit();
-      }
-      if (with_bound) {
-        // On the plant itself (no sensors, no estimator), each segment from where the best row
-        // of the case stood: no row is below it.
-        std::vector<tuner::NamedRun> named;
-        for (std::size_t i = 0; i < runs.size(); ++i) {
-          named.push_back({cells[cells.size() - runs.size() + i].controller, &runs[i]});
-        }
-        std::cerr << "bound on " << cs.name() << " ... " << std::flush;
-        const auto start = std::chrono::steady_clock::now();
-        const tuner::LoadedCase lc{
-            {cs.name(), path_of(cs.plant_file), config_dir + "/" + cs.scenario_file},
-            plant,
-            scenario,
-            std::make_shared<PlantSimulator>(plant.model, scenario.period_s)};
-        BoundOptions bo;
-        bo.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-        bool cached = false;
-        const PerformanceBound b = tuner::cached_anchored_bound(lc, named, bo, cache, &cached);
-        CaseBound& cb = bounds[cs.name()];
-        cb = {b.performance_index, b.converged, tuner::bound_is_exact(plant.params),
-              b.relative_gap(), b.anchor};
-        std::cerr << "PI " << bound_text(cb, 3) << ", anchored on " << b.anchor << " ("
-                  << (cached ? "from " + cache
-                             : fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                                                 start)
-                                       .count(),
-                                   1) +
-                                   " s")
-                  << ")\n";
-      }
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "aero_table: " << e.what() << "\n";
-    return 1;
-  }
+};
 
+// Every row on every case, and each case's bound.
+Results run_table(const Request& q) {
+  Results res;
+  std::filesystem::create_directories(q.out_dir);
+  std::vector<LoadedController> loaded;
+  for (const std::string& name : q.controllers) {
+    loaded.push_back(load_controller_config(q.config_dir + "/controllers/" + name + ".pbtxt"));
+  }
+  std::size_t total = 0;
+  for (const Case& cs : q.cases) total += entries_for(q, loaded, cs).size();
+  for (const Case& cs : q.cases) {
+    const auto plant = config::load_plant(path_of(q.config_dir, cs.plant_file));
+    const Scenario scenario = config::load_scenario(q.config_dir + "/" + cs.scenario_file);
+    const PlantSimulator sim(plant.model, scenario.period_s);
+    std::vector<ClosedLoopResult> runs;  // every row's, to anchor the bound on the best
+    for (const auto& [row, design_model] : entries_for(q, loaded, cs)) {
+      const std::size_t c = static_cast<std::size_t>(
+          std::find(q.controllers.begin(), q.controllers.end(), row.substr(0, row.find(' '))) -
+          q.controllers.begin());
+      ClosedLoopResult r;
+      res.cells.push_back(
+          run_cell(q, loaded[c], row, design_model, cs, scenario, sim, res.cells.size(), total, r));
+      runs.push_back(std::move(r));
+      runs.back().trace.shrink_to_fit();
+    }
+    if (q.with_bound) res.bounds[cs.name()] = case_bound(q, cs, plant, scenario, res.cells, runs);
+  }
+  return res;
+}
+
+// DIR/table.md: the thesis' Tables 5-6, the settled error, the comparison with the thesis.
+void write_markdown(const Request& q, const Results& res) {
+  const std::vector<Cell>& cells = res.cells;
+  const std::map<std::string, CaseBound>& bounds = res.bounds;
+  const std::vector<Case>& cases = q.cases;
   const auto thesis = thesis_values();
   auto bound_of = [&](const std::string& cname) {
     const auto it = bounds.find(cname);
@@ -377,13 +428,13 @@ int main(int argc, char** argv) {
     const auto jt = it->second.find(cname);
     return jt == it->second.end() ? NAN : double(jt->second);
   };
-  std::ofstream md(out_dir + "/table.md");
-  const std::string noise_text =
-      seed_used ? ", seed " + std::to_string(seed_used) + " (the same noise stream in every cell)"
-                : " (no noise)";
-  md << "# Controller performance (in-process, sensors: " << sensors_name
-     << ", estimator: " << estimator_name << ")\n\n"
-     << "Sensors `" << sensors_name << "`" << noise_text << ", estimator `" << estimator_name
+  std::ofstream md(q.out_dir + "/table.md");
+  const std::string noise_text = q.seed_used ? ", seed " + std::to_string(q.seed_used) +
+                                                   " (the same noise stream in every cell)"
+                                             : " (no noise)";
+  md << "# Controller performance (in-process, sensors: " << q.sensors_name
+     << ", estimator: " << q.estimator_name << ")\n\n"
+     << "Sensors `" << q.sensors_name << "`" << noise_text << ", estimator `" << q.estimator_name
      << "`: the controllers see the estimate, the index is scored on the true angles. "
      << "Default `--sensors aero --estimator kalman` (the rig's sensors); `--sensors ideal "
      << "--estimator passthrough` gives the noise-free table.\n\n"
@@ -404,12 +455,12 @@ int main(int argc, char** argv) {
     std::vector<std::string> cols, rows;
   };
   std::vector<Table> tables = {
-      {"Test 1 (Table 5)", {"linear_test1", "nonlinear_test1"}, controllers},
-      {"Test 2, actuator damage (Table 6)", {"linear_test2", "nonlinear_test2"}, controllers},
+      {"Test 1 (Table 5)", {"linear_test1", "nonlinear_test1"}, q.controllers},
+      {"Test 2, actuator damage (Table 6)", {"linear_test2", "nonlinear_test2"}, q.controllers},
       {"Edited Test 1 (sec. 6.5.4: pitch ±30°, yaw ±90°, together)",
        {"linear_test1_edited", "nonlinear_test1_edited"},
-       controllers}};
-  if (!identified.empty()) {
+       q.controllers}};
+  if (!q.identified.empty()) {
     // The thesis' designs beside the same tunings re-designed on the identified plant.
     std::vector<std::string> rows;
     for (const Cell& c : cells) {
@@ -418,7 +469,7 @@ int main(int argc, char** argv) {
         rows.push_back(c.controller);
       }
     }
-    tables.push_back({"On the identified plant (" + identified +
+    tables.push_back({"On the identified plant (" + q.identified +
                           "): the thesis' designs and LQR, MPC re-designed on it",
                       {"identified_test1", "identified_test1_edited"},
                       rows});
@@ -460,7 +511,7 @@ int main(int argc, char** argv) {
   md << "\n|---|";
   for (std::size_t i = 0; i < cases.size(); ++i) md << "---|";
   md << "\n";
-  for (const std::string& ctrl : controllers) {
+  for (const std::string& ctrl : q.controllers) {
     md << "| " << ctrl << " |";
     for (const Case& c : cases) md << " " << fmt(settled_of(ctrl, c.name()), 2) << " |";
     md << "\n";
@@ -501,9 +552,24 @@ int main(int argc, char** argv) {
      << "; settled error, nonlinear Test 2: " << fmt(settled_of("mrac", "nonlinear_test2"), 2)
      << "° → " << fmt(settled_of("mrac_fixed", "nonlinear_test2"), 2) << "°.\n";
   md << "\nSee docs/CONTROLLERS.md for why the numbers differ from the thesis.\n";
+}
 
+// DIR/table.json, from its schema (table.proto).
+void write_table_json(const Request& q, const Results& res) {
+  const auto& bounds = res.bounds;
+  const auto thesis = thesis_values();
+  const auto bound_of = [&](const std::string& cname) {
+    const auto it = bounds.find(cname);
+    return it == bounds.end() ? NAN : it->second.pi;
+  };
+  const auto thesis_of = [&](const std::string& ctrl, const std::string& cname) -> double {
+    const auto it = thesis.find(ctrl);
+    if (it == thesis.end()) return NAN;
+    const auto jt = it->second.find(cname);
+    return jt == it->second.end() ? NAN : double(jt->second);
+  };
   aero::report::Table js;
-  for (const Case& c : cases) {
+  for (const Case& c : q.cases) {
     aero::report::CaseBound& b = (*js.mutable_bounds())[c.name()];
     const auto it = bounds.find(c.name());
     if (it == bounds.end()) continue;
@@ -513,10 +579,10 @@ int main(int argc, char** argv) {
     b.set_relative_gap(it->second.relative_gap);
     b.set_anchor(it->second.anchor);
   }
-  js.set_sensors(sensors_name);
-  js.set_sensor_seed(seed_used);
-  js.set_estimator(estimator_name);
-  for (const Cell& c : cells) {
+  js.set_sensors(q.sensors_name);
+  js.set_sensor_seed(q.seed_used);
+  js.set_estimator(q.estimator_name);
+  for (const Cell& c : res.cells) {
     aero::report::TableCell* row = js.add_cells();
     row->set_controller(c.controller);
     row->set_plant(c.plant);
@@ -529,8 +595,34 @@ int main(int argc, char** argv) {
     row->set_settled_error_deg(c.settled_error_deg);
     row->set_run_seconds(c.seconds);
   }
-  aero::report::write_json(out_dir + "/table.json", js);
-  std::cerr << "aero_table: wrote " << out_dir << "/table.md, table.json"
-            << (plots ? " and plots" : "") << "\n";
+  aero::report::write_json(q.out_dir + "/table.json", js);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const cli::Args args(
+      argc, argv, "aero_table",
+      "Runs every controller in-process on {linear, nonlinear} x {test1, test2, test1_edited} and "
+      "writes DIR/table.md (thesis Tables 5-6 form), DIR/table.json and one PNG per cell.",
+      options());
+  Request q = request(args);
+  try {
+    q.seed_used = probe_seed(q);
+  } catch (const std::exception& e) {
+    std::cerr << "aero_table: " << e.what() << "\n";
+    return 2;
+  }
+  Results res;
+  try {
+    res = run_table(q);
+  } catch (const std::exception& e) {
+    std::cerr << "aero_table: " << e.what() << "\n";
+    return 1;
+  }
+  write_markdown(q, res);
+  write_table_json(q, res);
+  std::cerr << "aero_table: wrote " << q.out_dir << "/table.md, table.json"
+            << (q.plots ? " and plots" : "") << "\n";
   return 0;
 }
