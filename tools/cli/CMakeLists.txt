@@ -27,6 +27,6 @@ target_link_libraries(tool_tune PRIVATE aero_tuner aero_report)
 # The published outputs' strict reader.
 target_link_libraries(tool_json_check PRIVATE aero_report)
 target_link_libraries(tool_predict PRIVATE aero_sysid)
-find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(tool_plan PRIVATE aero_plan aero_report)
 target_sources(tool_export PRIVATE mcap_export.cc)
+target_sources(tool_table PRIVATE table_report.cc)

@@ -37,50 +37,12 @@
 #include "aero/sim/closed_loop.h"
 #include "aero/tuner/bound_cache.h"
 #include "aero/util/plot.h"
+#include "table_report.h"
 
 namespace {
 
 using namespace aero;
-
-struct Case {
-  std::string plant;                      // linear | nonlinear | identified
-  std::string test;                       // test1 | test2 | test1_edited
-  std::string plant_file, scenario_file;  // relative to the config dir, or a path
-  std::string name() const { return plant + "_" + test; }
-};
-
-// The no-preview bound of a case (docs/CONTROLLERS.md, "The bound"), NAN when not computed.
-struct CaseBound {
-  double pi = NAN;
-  bool converged = false;
-  bool exact = false;  // convex: the optimum; else a local one, an upper estimate
-  double relative_gap = 0.0;
-  std::string anchor;
-};
-
-// "5.34", "4.56*" (an upper estimate), "5.23*†" (not converged either).
-std::string bound_text(const CaseBound& b, int digits);
-
-// A controller of the table: its file, and the plant it is re-designed on ("" as tuned).
-struct Entry {
-  std::string name, file, design_model;
-};
-
-struct Cell {
-  std::string controller, plant, test;
-  double pi = NAN, max_pitch_deg = NAN, saturated_fraction = NAN, seconds = NAN;
-  double settled_error_deg = NAN;  // RMS of |e| over the last 2 s of every hold
-  bool finite = false;
-  std::string error;
-};
-
-// The thesis' Tables 5 and 6 (nonlinear Test 2 was not run there).
-std::map<std::string, std::map<std::string, double>> thesis_values() {
-  return {{"cascade", {{"linear_test1", 6}, {"nonlinear_test1", 79}, {"linear_test2", 6}}},
-          {"lqr", {{"linear_test1", 74}, {"nonlinear_test1", 78}, {"linear_test2", 167}}},
-          {"mpc", {{"linear_test1", 27}, {"nonlinear_test1", 71}, {"linear_test2", 108}}},
-          {"mrac", {{"linear_test1", 16}, {"nonlinear_test1", 75}, {"linear_test2", 11}}}};
-}
+using namespace aero::table;
 
 void plot_cell(const std::string& png, const std::string& title, const ClosedLoopResult& r) {
   PlotSeries pitch{"pitch", {}, {}}, pitch_ref{"pitch command", {}, {}, "steps"};
@@ -122,18 +84,6 @@ double settled_error_deg(const ClosedLoopResult& r, const Scenario& scenario) {
   return n ? rad_to_deg(std::sqrt(sum / n)) : NAN;
 }
 
-std::string fmt(double v, int digits = 1) {
-  if (!std::isfinite(v)) return "—";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
-std::string bound_text(const CaseBound& b, int digits) {
-  if (!std::isfinite(b.pi)) return "n/a";
-  return fmt(b.pi, digits) + (b.exact ? "" : "*") + (b.converged ? "" : "†");
-}
-
 std::vector<cli::Option> options() {
   return {
       {"--out", "DIR", "", "where the table goes; required"},
@@ -166,16 +116,6 @@ std::vector<cli::Option> options() {
       cli::config_dir_option(),
   };
 }
-
-// What the command line asks for: the rows, the cases, what the controllers see.
-struct Request {
-  std::string out_dir, config_dir, estimator_name, sensors_name, identified, cache;
-  std::optional<std::uint64_t> seed;
-  std::uint64_t seed_used = 0;  // the sensors' noise seed; 0: no noise to draw
-  std::vector<std::string> controllers;
-  std::vector<Case> cases;
-  bool plots = true, with_bound = true;
-};
 
 // The rows: the given controllers, or the default ones with each tuned tuning there is.
 std::vector<std::string> rows_of(const cli::Args& args, const std::string& config_dir) {
@@ -371,11 +311,6 @@ CaseBound case_bound(const Request& q, const Case& cs, const config::LoadedPlant
   return cb;
 }
 
-struct Results {
-  std::vector<Cell> cells;
-  std::map<std::string, CaseBound> bounds;
-};
-
 // Every row on every case, and each case's bound.
 Results run_table(const Request& q) {
   Results res;
@@ -404,198 +339,6 @@ Results run_table(const Request& q) {
     if (q.with_bound) res.bounds[cs.name()] = case_bound(q, cs, plant, scenario, res.cells, runs);
   }
   return res;
-}
-
-// DIR/table.md: the thesis' Tables 5-6, the settled error, the comparison with the thesis.
-void write_markdown(const Request& q, const Results& res) {
-  const std::vector<Cell>& cells = res.cells;
-  const std::map<std::string, CaseBound>& bounds = res.bounds;
-  const std::vector<Case>& cases = q.cases;
-  const auto thesis = thesis_values();
-  auto bound_of = [&](const std::string& cname) {
-    const auto it = bounds.find(cname);
-    return it == bounds.end() ? NAN : it->second.pi;
-  };
-  auto pi_of = [&](const std::string& ctrl, const std::string& cname) -> double {
-    for (const Cell& c : cells) {
-      if (c.controller == ctrl && c.plant + "_" + c.test == cname) return c.pi;
-    }
-    return NAN;
-  };
-  auto thesis_of = [&](const std::string& ctrl, const std::string& cname) -> double {
-    const auto it = thesis.find(ctrl);
-    if (it == thesis.end()) return NAN;
-    const auto jt = it->second.find(cname);
-    return jt == it->second.end() ? NAN : double(jt->second);
-  };
-  std::ofstream md(q.out_dir + "/table.md");
-  const std::string noise_text = q.seed_used ? ", seed " + std::to_string(q.seed_used) +
-                                                   " (the same noise stream in every cell)"
-                                             : " (no noise)";
-  md << "# Controller performance (in-process, sensors: " << q.sensors_name
-     << ", estimator: " << q.estimator_name << ")\n\n"
-     << "Sensors `" << q.sensors_name << "`" << noise_text << ", estimator `" << q.estimator_name
-     << "`: the controllers see the estimate, the index is scored on the true angles. "
-     << "Default `--sensors aero --estimator kalman` (the rig's sensors); `--sensors ideal "
-     << "--estimator passthrough` gives the noise-free table.\n\n"
-     << "Performance index PI = ∫(e_pitch² + e_yaw²) dt [rad² s] (Eq. 159), lower is better. "
-     << "In brackets: the thesis' value (Tables 5-6; its command signal is not published as "
-     << "numbers, so absolute values differ). Test 2 = actuator damage, controllers not "
-     << "re-tuned.\n\n"
-     << "Beside each PI: its ratio to the bound of that case, the best a controller without "
-     << "preview of set-point changes could reach on the plant itself under ±24 V (`tools/aero "
-     << "bound`, docs/CONTROLLERS.md): each segment from where the case's best row stood at "
-     << "the change, so no row is below it; n/a when not computed (`--no-bound`). * marks an "
-     << "upper estimate: on a nonlinear plant the optimiser finds a local optimum, the true "
-     << "one may be lower, and then every ratio beside it would be higher. † marks one whose "
-     << "optimiser did not converge (table.json: its relative gap, the decrease it still "
-     << "predicted).\n\n";
-  struct Table {
-    std::string title;
-    std::vector<std::string> cols, rows;
-  };
-  std::vector<Table> tables = {
-      {"Test 1 (Table 5)", {"linear_test1", "nonlinear_test1"}, q.controllers},
-      {"Test 2, actuator damage (Table 6)", {"linear_test2", "nonlinear_test2"}, q.controllers},
-      {"Edited Test 1 (sec. 6.5.4: pitch ±30°, yaw ±90°, together)",
-       {"linear_test1_edited", "nonlinear_test1_edited"},
-       q.controllers}};
-  if (!q.identified.empty()) {
-    // The thesis' designs beside the same tunings re-designed on the identified plant.
-    std::vector<std::string> rows;
-    for (const Cell& c : cells) {
-      if (c.plant == "identified" &&
-          std::find(rows.begin(), rows.end(), c.controller) == rows.end()) {
-        rows.push_back(c.controller);
-      }
-    }
-    tables.push_back({"On the identified plant (" + q.identified +
-                          "): the thesis' designs and LQR, MPC re-designed on it",
-                      {"identified_test1", "identified_test1_edited"},
-                      rows});
-  }
-  for (const auto& [title, cols, rows] : tables) {
-    md << "## " << title << "\n\n| controller |";
-    for (const auto& c : cols) md << " " << c << " |";
-    md << "\n|---|";
-    for (std::size_t i = 0; i < cols.size(); ++i) md << "---|";
-    md << "\n| **bound** |";
-    for (const auto& c : cols) {
-      const auto it = bounds.find(c);
-      md << " " << (it == bounds.end() ? "n/a" : bound_text(it->second, 2)) << " |";
-    }
-    md << "\n";
-    for (const std::string& ctrl : rows) {
-      md << "| " << ctrl << " |";
-      for (const auto& c : cols) {
-        const double ratio = pi_of(ctrl, c) / bound_of(c);
-        md << " " << fmt(pi_of(ctrl, c), 2) << " ("
-           << (std::isfinite(ratio) ? fmt(ratio, 3) + "×" : std::string("n/a")) << ")";
-        const double t = thesis_of(ctrl, c);
-        if (std::isfinite(t)) md << " (" << fmt(t, 0) << ")";
-        md << " |";
-      }
-      md << "\n";
-    }
-    md << "\n";
-  }
-  auto settled_of = [&](const std::string& ctrl, const std::string& cname) -> double {
-    for (const Cell& c : cells) {
-      if (c.controller == ctrl && c.plant + "_" + c.test == cname) return c.settled_error_deg;
-    }
-    return NAN;
-  };
-  md << "## Settled error (RMS over the last 2 s of every hold, deg) — sec. 9\n\n"
-     << "| controller |";
-  for (const Case& c : cases) md << " " << c.name() << " |";
-  md << "\n|---|";
-  for (std::size_t i = 0; i < cases.size(); ++i) md << "---|";
-  md << "\n";
-  for (const std::string& ctrl : q.controllers) {
-    md << "| " << ctrl << " |";
-    for (const Case& c : cases) md << " " << fmt(settled_of(ctrl, c.name()), 2) << " |";
-    md << "\n";
-  }
-  md << "\n";
-  // Ranking and degradation, computed from the numbers above.
-  auto ranking = [&](const std::string& cname, const std::vector<std::string>& ctrls) {
-    std::vector<std::pair<double, std::string>> v;
-    for (const auto& c : ctrls) {
-      const double p = pi_of(c, cname);
-      if (std::isfinite(p)) v.emplace_back(p, c);
-    }
-    std::sort(v.begin(), v.end());
-    std::string s;
-    for (const auto& [p, c] : v) s += (s.empty() ? "" : " < ") + c;
-    return s;
-  };
-  const std::vector<std::string> four = {"cascade", "lqr", "mpc", "mrac"};
-  md << "## Comparison with the thesis\n\n"
-     << "- Ranking, linear Test 1: ours " << ranking("linear_test1", four)
-     << "; thesis cascade < mrac < mpc < lqr.\n"
-     << "- Ranking, nonlinear Test 1: ours " << ranking("nonlinear_test1", four)
-     << "; thesis mpc < mrac < lqr < cascade, all within 11 %.\n- Test 2 / Test 1 on the "
-     << "linear model (thesis: cascade 1.0, lqr 2.3, mpc 4.0, mrac 0.7): ours";
-  for (const auto& c : four) {
-    md << " " << c << " " << fmt(pi_of(c, "linear_test2") / pi_of(c, "linear_test1"), 2);
-  }
-  md << ".\n- Test 2 / Test 1 on the nonlinear model (not run in the thesis; its AERO rig: "
-     << "cascade 1.7, lqr 1.7, mpc 1.4, mrac 2.6): ours";
-  for (const auto& c : four) {
-    md << " " << c << " " << fmt(pi_of(c, "nonlinear_test2") / pi_of(c, "nonlinear_test1"), 2);
-  }
-  md << ".\n- MRAC before/after the sec. 9 fix (outer integral), nonlinear Test 2: mrac "
-     << fmt(pi_of("mrac", "nonlinear_test2"), 2) << " → mrac_fixed "
-     << fmt(pi_of("mrac_fixed", "nonlinear_test2"), 2)
-     << "; edited Test 1: " << fmt(pi_of("mrac", "nonlinear_test1_edited"), 2) << " → "
-     << fmt(pi_of("mrac_fixed", "nonlinear_test1_edited"), 2)
-     << "; settled error, nonlinear Test 2: " << fmt(settled_of("mrac", "nonlinear_test2"), 2)
-     << "° → " << fmt(settled_of("mrac_fixed", "nonlinear_test2"), 2) << "°.\n";
-  md << "\nSee docs/CONTROLLERS.md for why the numbers differ from the thesis.\n";
-}
-
-// DIR/table.json, from its schema (table.proto).
-void write_table_json(const Request& q, const Results& res) {
-  const auto& bounds = res.bounds;
-  const auto thesis = thesis_values();
-  const auto bound_of = [&](const std::string& cname) {
-    const auto it = bounds.find(cname);
-    return it == bounds.end() ? NAN : it->second.pi;
-  };
-  const auto thesis_of = [&](const std::string& ctrl, const std::string& cname) -> double {
-    const auto it = thesis.find(ctrl);
-    if (it == thesis.end()) return NAN;
-    const auto jt = it->second.find(cname);
-    return jt == it->second.end() ? NAN : double(jt->second);
-  };
-  aero::report::Table js;
-  for (const Case& c : q.cases) {
-    aero::report::CaseBound& b = (*js.mutable_bounds())[c.name()];
-    const auto it = bounds.find(c.name());
-    if (it == bounds.end()) continue;
-    b.set_performance_index(it->second.pi);
-    b.set_converged(it->second.converged);
-    b.set_exact(it->second.exact);
-    b.set_relative_gap(it->second.relative_gap);
-    b.set_anchor(it->second.anchor);
-  }
-  js.set_sensors(q.sensors_name);
-  js.set_sensor_seed(q.seed_used);
-  js.set_estimator(q.estimator_name);
-  for (const Cell& c : res.cells) {
-    aero::report::TableCell* row = js.add_cells();
-    row->set_controller(c.controller);
-    row->set_plant(c.plant);
-    row->set_test(c.test);
-    row->set_performance_index(c.pi);
-    row->set_ratio_to_bound(c.pi / bound_of(c.plant + "_" + c.test));
-    row->set_thesis_performance_index(thesis_of(c.controller, c.plant + "_" + c.test));
-    row->set_max_abs_pitch_deg(c.max_pitch_deg);
-    row->set_saturated_fraction(c.saturated_fraction);
-    row->set_settled_error_deg(c.settled_error_deg);
-    row->set_run_seconds(c.seconds);
-  }
-  aero::report::write_json(q.out_dir + "/table.json", js);
 }
 
 }  // namespace
