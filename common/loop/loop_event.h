@@ -63,6 +63,15 @@ struct LoopEvent {
   std::uint64_t newest_k = 0;    // the newest period `controller` answered, where it matters;
                                  // kHold: the last period held (`k`: the first)
 
+  // An event of `kind` at period k, for `reason`; the caller fills in the rest.
+  static LoopEvent at(EventKind kind, std::uint64_t k, EventReason reason = EventReason::kNone) {
+    LoopEvent e;
+    e.kind = kind;
+    e.k = k;
+    e.reason = reason;
+    return e;
+  }
+
   bool operator==(const LoopEvent& o) const {
     return kind == o.kind && reason == o.reason && k == o.k && controller == o.controller &&
            next == o.next && request_id == o.request_id && newest_k == o.newest_k;

@@ -63,15 +63,6 @@ std::int64_t hop_ns(Clock::time_point t) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
 }
 
-loop::LoopEvent event_of(loop::EventKind kind, std::uint64_t k,
-                         loop::EventReason reason = loop::EventReason::kNone) {
-  loop::LoopEvent e;
-  e.kind = kind;
-  e.k = k;
-  e.reason = reason;
-  return e;
-}
-
 }  // namespace
 
 PlantNode::PlantNode(PlantNodeConfig config, std::unique_ptr<PlantBackend> backend)
@@ -208,76 +199,6 @@ bool PlantNode::wait_for_recorder(Lock& lock, std::uint64_t k) {
   return true;
 }
 
-// A command claiming an id its writer is not bound to: dropped before the arbiter sees it,
-// counted, and said once per (claimed id, writer's id).
-void PlantNode::reject_not_its_id(std::uint64_t k, const std::string& claimed,
-                                  const std::optional<std::string>& bound) {
-  ++not_its_id_;
-  if (!not_its_id_said_.insert({claimed, bound.value_or("")}).second) return;
-  loop::LoopEvent e = event_of(loop::EventKind::kCommandRejected, k, loop::EventReason::kNotItsId);
-  e.controller = claimed;
-  e.next = bound.value_or("");
-  publish(e);
-}
-
-void PlantNode::take_commands(std::uint64_t k) {
-  commands_.take_all([&](const msg::Command& c, const fdds::SampleInfo& info) {
-    const std::string id = c.controller_id().to_string();
-    const auto writer = participant_.remote_writer(dds::writer_of(info));
-    const auto bound = writer ? loop::bound_controller(writer->partitions) : std::nullopt;
-    if (loop::authority(bound, id) != loop::Authority::kOwn) {
-      reject_not_its_id(k, id, bound);
-      return;
-    }
-    if (!from_its_writer(k, c.k(), id, dds::writer_of(info))) return;
-    const loop::HopTimes times{sensors_written_ns_, c.sensors_taken_ns(), c.state_written_ns(),
-                               c.state_taken_ns(),  c.written_ns(),       service::hop_clock_ns()};
-    const loop::Offer offer =
-        arbiter_.offer(id, c.k(), dds::voltages(c), c.hand_over_to().to_string(), times);
-    if (offer == loop::Offer::kAccepted && config_.timing.mode == dds::TimingMode::kRealtime) {
-      ledger_.answered(c.k(), times);
-    }
-    if (offer == loop::Offer::kAccepted && c.k() == k && id == arbiter_.active() && hops_k_ != k) {
-      hops_.add(times);
-      hops_k_ = k;
-    }
-    if (offer != loop::Offer::kUnknown && offer != loop::Offer::kFuture) return;
-    // Said once per writer id; every one is counted (Arbiter::unknown_commands, future_commands).
-    if (std::find(rejected_.begin(), rejected_.end(), id) != rejected_.end()) return;
-    rejected_.push_back(id);
-    loop::LoopEvent e =
-        event_of(loop::EventKind::kCommandRejected, k,
-                 offer == loop::Offer::kUnknown ? loop::EventReason::kUnknownController
-                                                : loop::EventReason::kFuturePeriod);
-    e.controller = id;
-    e.newest_k = c.k();
-    publish(e);
-  });
-}
-
-// A command for a period the plant has reached, of an id of the run, from a writer bound to that
-// id: taken only from the id's first writer. A second one is ignored, counted (by the recorder,
-// which writes summary.json) and said once per writer.
-bool PlantNode::from_its_writer(std::uint64_t k, std::uint64_t command_k, const std::string& id,
-                                const loop::WriterId& writer) {
-  // Unknown ids and periods the plant has not reached: the arbiter rejects and counts them.
-  if (!arbiter_.is_known(id) || command_k > arbiter_.period()) return true;
-  const auto verdict =
-      writers_.admit(id, writer, command_k, service::hop_clock_ns(),
-                     [&](const auto& w) { return participant_.writer_present(w); });
-  if (verdict == loop::CommandWriters::Verdict::kNewWriter && k > 0) {
-    spdlog::info("k={}: commands of '{}' now from writer {}", k, id, loop::writer_hex(writer));
-  }
-  if (verdict != loop::CommandWriters::Verdict::kIgnoredFirst) {
-    return loop::CommandWriters::taken(verdict);
-  }
-  loop::LoopEvent e = event_of(loop::EventKind::kSecondWriter, k);
-  e.controller = id;
-  e.next = loop::writer_hex(writer);
-  publish(e);
-  return false;
-}
-
 void PlantNode::take_selects() {
   select_.take_all([&](const msg::Select& s, const fdds::SampleInfo&) {
     std::vector<std::string> order;
@@ -313,7 +234,7 @@ void PlantNode::report(std::uint64_t k, std::int64_t t_ns, const loop::Decision&
   for (const auto& e : d.events) publish(e);
   // A heartbeat of the run's status once per second of plant time, for `aero ctl status`.
   if (d.events.empty() && k % kHeartbeatEvery == 0) {
-    publish(event_of(loop::EventKind::kHeartbeat, k));
+    publish(loop::LoopEvent::at(loop::EventKind::kHeartbeat, k));
   }
   // Progress in tenths of the run, for the log and the launcher's progress line.
   if (config_.steps >= 10 && k > 0 && (k * 10) % config_.steps < 10) {
@@ -480,8 +401,8 @@ bool PlantNode::run_lockstep() {
   while (k_ < config_.steps) {
     if (!period_.open) {
       if (!wait_for_recorder(lock, k_)) {
-        publish_status(msg::PLANT_FAILED,
-                       event_of(loop::EventKind::kStopped, k_, loop::EventReason::kRecorderSilent));
+        publish_status(msg::PLANT_FAILED, loop::LoopEvent::at(loop::EventKind::kStopped, k_,
+                                                              loop::EventReason::kRecorderSilent));
         return false;
       }
       open_lockstep(k_);
@@ -536,13 +457,14 @@ bool PlantNode::run_realtime() {
 }
 
 int PlantNode::run() {
-  publish_status(msg::PLANT_STARTING, event_of(loop::EventKind::kHeartbeat, 0));
+  publish_status(msg::PLANT_STARTING, loop::LoopEvent::at(loop::EventKind::kHeartbeat, 0));
   const auto started_waiting = Clock::now();
   if (!wait_for_peers()) {
-    publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, 0,
-                                               service::StopSignal::instance().requested()
-                                                   ? loop::EventReason::kSignal
-                                                   : loop::EventReason::kPeersMissing));
+    publish_status(msg::PLANT_FAILED,
+                   loop::LoopEvent::at(loop::EventKind::kStopped, 0,
+                                       service::StopSignal::instance().requested()
+                                           ? loop::EventReason::kSignal
+                                           : loop::EventReason::kPeersMissing));
     return 1;
   }
   if (config_.timing.mode == dds::TimingMode::kRealtime) {
@@ -560,7 +482,7 @@ int PlantNode::run() {
       std::chrono::duration<double, std::milli>(Clock::now() - started_waiting).count(),
       config_.steps, config_.timing.period_ns / 1e6, arbiter_.active(),
       fmt::join(arbiter_.order(), ","));
-  publish_status(msg::PLANT_RUNNING, event_of(loop::EventKind::kStarted, 0));
+  publish_status(msg::PLANT_RUNNING, loop::LoopEvent::at(loop::EventKind::kStarted, 0));
   bool ok = false;
   try {
     ok = config_.timing.mode == dds::TimingMode::kLockstep ? run_lockstep() : run_realtime();
@@ -568,7 +490,7 @@ int PlantNode::run() {
     commands_.stop_listening();
     backend_->safe();
     // Every process ends with the run, and the recorder says how far it got.
-    publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, k_));
+    publish_status(msg::PLANT_FAILED, loop::LoopEvent::at(loop::EventKind::kStopped, k_));
     status_.wait_acknowledged(1.0);
     throw;
   }
@@ -577,12 +499,14 @@ int PlantNode::run() {
   backend_->safe();
   if (ok) {
     k_ = config_.steps;
-    publish_status(msg::PLANT_FINISHED, event_of(loop::EventKind::kFinished, config_.steps));
+    publish_status(msg::PLANT_FINISHED,
+                   loop::LoopEvent::at(loop::EventKind::kFinished, config_.steps));
   } else if (mode_ != msg::PLANT_FAILED) {
-    publish_status(msg::PLANT_FAILED, event_of(loop::EventKind::kStopped, k_,
-                                               service::StopSignal::instance().requested()
-                                                   ? loop::EventReason::kSignal
-                                                   : loop::EventReason::kNone));
+    publish_status(msg::PLANT_FAILED,
+                   loop::LoopEvent::at(loop::EventKind::kStopped, k_,
+                                       service::StopSignal::instance().requested()
+                                           ? loop::EventReason::kSignal
+                                           : loop::EventReason::kNone));
   }
   // Reliable samples still in flight reach the recorder before the participant goes away.
   sensors_.wait_acknowledged(5.0);
