@@ -58,7 +58,7 @@ bool RunScorer::add_command(const std::string& id, std::uint64_t k, const InputV
   }
   if (!add(it->second, k)) return false;
   commands_[id][k] = u_v;
-  taken_from_[id][writer_guid].push_back(k);
+  it->second.taken_from[writer_guid].push_back(k);
   return true;
 }
 
@@ -67,10 +67,10 @@ std::uint64_t RunScorer::retract_commands(const std::string& id, const std::stri
   if (it == command_streams_.end()) return 0;
   Stream& s = it->second;
   s.writers.erase(writer_guid);
-  const auto from = taken_from_[id].find(writer_guid);
-  if (from == taken_from_[id].end()) return 0;
+  const auto from = s.taken_from.find(writer_guid);
+  if (from == s.taken_from.end()) return 0;
   const std::vector<std::uint64_t> ks = std::move(from->second);
-  taken_from_[id].erase(from);
+  s.taken_from.erase(from);
   for (const std::uint64_t k : ks) {
     s.seen[k] = false;
     --s.received;

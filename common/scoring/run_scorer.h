@@ -106,6 +106,8 @@ class RunScorer {
     std::uint64_t received = 0;
     std::optional<std::uint64_t> newest;
     std::map<std::string, Sequence> writers;  // by DDS GUID: a restarted writer numbers anew
+    // A command stream's periods taken from each writer, by DDS GUID (retract_commands).
+    std::map<std::string, std::vector<std::uint64_t>> taken_from;
   };
   struct Truth {
     std::int64_t t_ns;
@@ -128,8 +130,6 @@ class RunScorer {
   std::map<std::uint64_t, Truth> truth_;
   std::map<std::uint64_t, Applied> applied_;
   std::map<std::string, std::map<std::uint64_t, InputVector>> commands_;
-  // The periods taken from each writer, by id then writer GUID (for retract_commands).
-  std::map<std::string, std::map<std::string, std::vector<std::uint64_t>>> taken_from_;
   std::map<std::string, std::uint64_t> unknown_writers_;
   std::uint64_t outside_run_ = 0, repeats_ = 0;
 };

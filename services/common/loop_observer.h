@@ -132,8 +132,8 @@ class LoopObserver {
   }
 
  private:
-  // Commands ignored here as a second writer's, kept for the plant's word: a few seconds of
-  // periods, which it says within one.
+  // Commands ignored here as a second writer's, kept for the plant's word, which it says on
+  // the first command of that writer it sees: 4096 is seconds of periods at 1 kHz.
   static constexpr std::size_t kHeldPerId = 4096;
   struct Held {
     dds::RawSample<msg::Command> r;

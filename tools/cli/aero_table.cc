@@ -189,13 +189,9 @@ Request request(const cli::Args& args) {
 // The sensors and the estimator built once, so that a bad name fails before any run; the
 // noise seed they draw with (only when there is noise to draw). Throws what they throw.
 std::uint64_t probe_seed(const Request& q) {
-  const std::string& config_dir = q.config_dir;
-  const std::string& sensors_name = q.sensors_name;
-  const std::string& estimator_name = q.estimator_name;
-  const auto& seed = q.seed;
   std::uint64_t seed_used = 0;
-  auto probe = make_sensor_model(sensors_name, config_dir, seed);
-  make_estimator(estimator_name, config_dir);
+  auto probe = make_sensor_model(q.sensors_name, q.config_dir, q.seed);
+  make_estimator(q.estimator_name, q.config_dir);
   // The seed only matters when there is noise to draw.
   const auto* aero_sensors = dynamic_cast<const AeroSensors*>(probe.get());
   if (aero_sensors && (aero_sensors->config().gyro_noise_rad_s > 0.0 ||
@@ -231,12 +227,6 @@ Cell run_cell(const Request& q, const LoadedController& loaded, const std::strin
               const std::string& design_model, const Case& cs, const Scenario& scenario,
               const PlantSimulator& sim, std::size_t index, std::size_t total,
               ClosedLoopResult& r_out) {
-  const std::string& config_dir = q.config_dir;
-  const std::string& sensors_name = q.sensors_name;
-  const std::string& estimator_name = q.estimator_name;
-  const auto& seed = q.seed;
-  const bool plots = q.plots;
-  const std::string& out_dir = q.out_dir;
   Cell cell;
   cell.controller = row;
   cell.plant = cs.plant;
@@ -244,9 +234,9 @@ Cell run_cell(const Request& q, const LoadedController& loaded, const std::strin
   std::cerr << "[" << index + 1 << "/" << total << "] " << cell.controller << " on " << cs.name()
             << " ... " << std::flush;
   const auto start = std::chrono::steady_clock::now();
-  auto controller = make_controller(loaded, config_dir, design_model);
-  auto sensors = make_sensor_model(sensors_name, config_dir, seed);
-  auto estimator = make_estimator(estimator_name, config_dir);
+  auto controller = make_controller(loaded, q.config_dir, design_model);
+  auto sensors = make_sensor_model(q.sensors_name, q.config_dir, q.seed);
+  auto estimator = make_estimator(q.estimator_name, q.config_dir);
   ClosedLoopOptions options;
   options.keep_trace = true;
   const ClosedLoopResult& r = r_out =
@@ -262,11 +252,11 @@ Cell run_cell(const Request& q, const LoadedController& loaded, const std::strin
   cell.saturated_fraction = static_cast<double>(saturated) / r.steps;
   cell.settled_error_deg = settled_error_deg(r, scenario);
   std::cerr << "PI " << fmt(cell.pi, 2) << " (" << fmt(cell.seconds, 1) << " s)\n";
-  if (plots) {
+  if (q.plots) {
     std::string file = cell.controller;
     std::replace(file.begin(), file.end(), ' ', '_');
     plot_cell(
-        out_dir + "/" + file + "_" + cs.name() + ".png",
+        q.out_dir + "/" + file + "_" + cs.name() + ".png",
         cell.controller + " on the " + cs.plant + " model, " + cs.test + ", PI " + fmt(cell.pi, 2),
         r);
   }
@@ -278,8 +268,6 @@ Cell run_cell(const Request& q, const LoadedController& loaded, const std::strin
 CaseBound case_bound(const Request& q, const Case& cs, const config::LoadedPlant& plant,
                      const Scenario& scenario, const std::vector<Cell>& cells,
                      const std::vector<ClosedLoopResult>& runs) {
-  const std::string& config_dir = q.config_dir;
-  const std::string& cache = q.cache;
   // On the plant itself (no sensors, no estimator), each segment from where the best row
   // of the case stood: no row is below it.
   std::vector<tuner::NamedRun> named;
@@ -289,21 +277,21 @@ CaseBound case_bound(const Request& q, const Case& cs, const config::LoadedPlant
   std::cerr << "bound on " << cs.name() << " ... " << std::flush;
   const auto start = std::chrono::steady_clock::now();
   const tuner::LoadedCase lc{
-      {cs.name(), path_of(config_dir, cs.plant_file), config_dir + "/" + cs.scenario_file},
+      {cs.name(), path_of(q.config_dir, cs.plant_file), q.config_dir + "/" + cs.scenario_file},
       plant,
       scenario,
       std::make_shared<PlantSimulator>(plant.model, scenario.period_s)};
   BoundOptions bo;
   bo.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   bool cached = false;
-  const PerformanceBound b = tuner::cached_anchored_bound(lc, named, bo, cache, &cached);
+  const PerformanceBound b = tuner::cached_anchored_bound(lc, named, bo, q.cache, &cached);
   CaseBound cb;
   cb = {b.performance_index, b.converged, tuner::bound_is_exact(plant.params), b.relative_gap(),
         b.anchor};
   std::cerr
       << "PI " << bound_text(cb, 3) << ", anchored on " << b.anchor << " ("
       << (cached
-              ? "from " + cache
+              ? "from " + q.cache
               : fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
                     1) +
                     " s")

@@ -174,34 +174,25 @@ const char* objective_name(const TuneOptions& o) {
 // The tuned file: a header that says how it was tuned and how it did on every case, then the
 // tuning.
 std::string tuned_file_text(const cli::Args& args, const Request& q, const Outcome& u) {
-  const TuneResult& r = u.r;
-  const auto& cases = u.cases;
-  const auto& o = q.o;
-  const auto& start = q.start;
-  const auto& tuned_id = q.tuned_id;
-  const auto& tuned_specs = q.tuned_specs;
-  const auto& input = q.input;
-  const double seconds = u.seconds;
-  const char* objective_name = ::objective_name(o);
-  config::ControllerConfig tuned = r.tuned;
-  tuned.set_id(tuned_id);
+  config::ControllerConfig tuned = u.r.tuned;
+  tuned.set_id(q.tuned_id);
   std::ostringstream file;
   const std::string command = "tools/aero tune " + args.arguments();
-  file << "# " << tuned_id << ": " << start.id << " (" << input.filename().string()
+  file << "# " << q.tuned_id << ": " << q.start.id << " (" << q.input.filename().string()
        << ") tuned by `" << command << "`, docs/CONTROLLERS.md \"The tuner\".\n"
-       << "# Objective " << objective_name << " over";
-  for (const CaseSpec& s : tuned_specs) file << " " << s.name;
-  file << "; seed " << o.search.seed << ", " << r.search.evaluations << " candidates, "
-       << num(seconds, 0) << " s.\n# case: bound, " << start.id
+       << "# Objective " << objective_name(q.o) << " over";
+  for (const CaseSpec& s : q.tuned_specs) file << " " << s.name;
+  file << "; seed " << q.o.search.seed << ", " << u.r.search.evaluations << " candidates, "
+       << num(u.seconds, 0) << " s.\n# case: bound, " << q.start.id
        << " PI (ratio), tuned PI (ratio)\n";
-  for (std::size_t j = 0; j < cases.size(); ++j) {
-    file << "#   " << cases[j].loaded.spec.name << (cases[j].tuned_on ? "" : " (not tuned on)")
-         << ": " << num(cases[j].bound) << bound_mark(cases[j]) << ", " << num(r.start.cases[j].pi)
-         << " (" << num(r.start.cases[j].ratio, 3) << "x), " << num(r.best.cases[j].pi) << " ("
-         << num(r.best.cases[j].ratio, 3) << "x)\n";
+  for (std::size_t j = 0; j < u.cases.size(); ++j) {
+    file << "#   " << u.cases[j].loaded.spec.name << (u.cases[j].tuned_on ? "" : " (not tuned on)")
+         << ": " << num(u.cases[j].bound) << bound_mark(u.cases[j]) << ", "
+         << num(u.r.start.cases[j].pi) << " (" << num(u.r.start.cases[j].ratio, 3) << "x), "
+         << num(u.r.best.cases[j].pi) << " (" << num(u.r.best.cases[j].ratio, 3) << "x)\n";
   }
-  file << "# Design check: " << (r.best.check.empty() ? "none beyond building it" : r.best.check)
-       << "\n"
+  file << "# Design check: "
+       << (u.r.best.check.empty() ? "none beyond building it" : u.r.best.check) << "\n"
        << tuning_text(tuned);
   return file.str();
 }
@@ -219,81 +210,65 @@ void write_tuned(const std::string& out_file, const std::string& text) {
 }
 
 void print_json(const Request& q, const Outcome& u) {
-  const TuneResult& r = u.r;
-  const auto& cases = u.cases;
-  const auto& o = q.o;
-  const auto& start = q.start;
-  const auto& out_file = q.out_file;
-  const double seconds = u.seconds, bound_s = u.bound_s;
-  const char* objective_name = ::objective_name(o);
   aero::report::TuneReport out;
-  out.set_controller(start.id);
-  out.set_out(out_file);
-  out.set_objective(objective_name);
-  out.set_seed(o.search.seed);
-  out.set_evaluations(r.search.evaluations);
-  out.set_generations(r.search.generations);
-  out.set_seconds(seconds);
-  out.set_bound_seconds(bound_s);
-  out.set_start_objective(r.start.objective);
-  out.set_tuned_objective(r.best.objective);
-  for (std::size_t j = 0; j < cases.size(); ++j) {
-    const TuneCase& c = cases[j];
+  out.set_controller(q.start.id);
+  out.set_out(q.out_file);
+  out.set_objective(objective_name(q.o));
+  out.set_seed(q.o.search.seed);
+  out.set_evaluations(u.r.search.evaluations);
+  out.set_generations(u.r.search.generations);
+  out.set_seconds(u.seconds);
+  out.set_bound_seconds(u.bound_s);
+  out.set_start_objective(u.r.start.objective);
+  out.set_tuned_objective(u.r.best.objective);
+  for (std::size_t j = 0; j < u.cases.size(); ++j) {
+    const TuneCase& c = u.cases[j];
     aero::report::TuneCaseReport* row = out.add_cases();
     row->set_case_(c.loaded.spec.name);
     row->set_tuned_on(c.tuned_on);
     row->set_bound(c.bound);
     row->set_bound_exact(c.bound_exact);
     row->set_bound_converged(c.bound_converged);
-    row->set_start_pi(r.start.cases[j].pi);
-    row->set_start_ratio(r.start.cases[j].ratio);
-    row->set_tuned_pi(r.best.cases[j].pi);
-    row->set_tuned_ratio(r.best.cases[j].ratio);
+    row->set_start_pi(u.r.start.cases[j].pi);
+    row->set_start_ratio(u.r.start.cases[j].ratio);
+    row->set_tuned_pi(u.r.best.cases[j].pi);
+    row->set_tuned_ratio(u.r.best.cases[j].ratio);
   }
-  for (std::size_t i = 0; i < r.space.size(); ++i) {
+  for (std::size_t i = 0; i < u.r.space.size(); ++i) {
     aero::report::TuneParameter* p = out.add_parameters();
-    p->set_name(r.space[i].name);
-    p->set_start(r.start_values[i]);
-    p->set_tuned(r.tuned_values[i]);
+    p->set_name(u.r.space[i].name);
+    p->set_start(u.r.start_values[i]);
+    p->set_tuned(u.r.tuned_values[i]);
   }
   std::cout << aero::report::to_json(out, aero::report::JsonLayout::kCompact) << "\n";
 }
 
 void print_table(const Request& q, const Outcome& u) {
-  const TuneResult& r = u.r;
-  const auto& cases = u.cases;
-  const auto& o = q.o;
-  const auto& start = q.start;
-  const auto& out_file = q.out_file;
-  const auto& tuned_id = q.tuned_id;
-  const auto& tuned_specs = q.tuned_specs;
-  const double seconds = u.seconds, bound_s = u.bound_s;
-  const char* objective_name = ::objective_name(o);
   std::printf(
       "%s tuned (%s over %zu cases, seed %llu): %s %.4f -> %.4f, %d candidates, "
       "%.0f s (bounds %.0f s)\nwrote %s\n\n",
-      start.id.c_str(), objective_name, tuned_specs.size(),
-      static_cast<unsigned long long>(o.search.seed), objective_name, r.start.objective,
-      r.best.objective, r.search.evaluations, seconds, bound_s, out_file.c_str());
-  std::printf("%-26s %10s %20s %20s\n", "case", "bound", start.id.c_str(), tuned_id.c_str());
-  for (std::size_t j = 0; j < cases.size(); ++j) {
-    const TuneCase& c = cases[j];
+      q.start.id.c_str(), objective_name(q.o), q.tuned_specs.size(),
+      static_cast<unsigned long long>(q.o.search.seed), objective_name(q.o), u.r.start.objective,
+      u.r.best.objective, u.r.search.evaluations, u.seconds, u.bound_s, q.out_file.c_str());
+  std::printf("%-26s %10s %20s %20s\n", "case", "bound", q.start.id.c_str(), q.tuned_id.c_str());
+  for (std::size_t j = 0; j < u.cases.size(); ++j) {
+    const TuneCase& c = u.cases[j];
     std::printf("%-26s %10s %11s (%5sx) %11s (%5sx)\n",
                 (c.loaded.spec.name + (c.tuned_on ? "" : " (not tuned)")).c_str(),
-                (num(c.bound) + bound_mark(c)).c_str(), num(r.start.cases[j].pi).c_str(),
-                num(r.start.cases[j].ratio, 3).c_str(), num(r.best.cases[j].pi).c_str(),
-                num(r.best.cases[j].ratio, 3).c_str());
+                (num(c.bound) + bound_mark(c)).c_str(), num(u.r.start.cases[j].pi).c_str(),
+                num(u.r.start.cases[j].ratio, 3).c_str(), num(u.r.best.cases[j].pi).c_str(),
+                num(u.r.best.cases[j].ratio, 3).c_str());
   }
   std::printf(
       "(* an upper estimate of the bound: a local optimum, the true one may be lower; "
       "† not converged)\n\n%-34s %12s %12s\n",
       "parameter", "from", "tuned");
-  for (std::size_t i = 0; i < r.space.size(); ++i) {
-    std::printf("%-34s %12.5g %12.5g\n", r.space[i].name.c_str(), r.start_values[i],
-                r.tuned_values[i]);
+  for (std::size_t i = 0; i < u.r.space.size(); ++i) {
+    std::printf("%-34s %12.5g %12.5g\n", u.r.space[i].name.c_str(), u.r.start_values[i],
+                u.r.tuned_values[i]);
   }
   std::printf("design check: %s\n",
-              r.best.check.empty() ? "none beyond building it" : r.best.check.c_str());
+              u.r.best.check.empty() ? "none beyond building it" : u.r.best.check.c_str());
 }
 
 // The cases' bounds (cached), then the search, with its progress line.

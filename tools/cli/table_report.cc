@@ -56,14 +56,10 @@ class Lookup {
 
 // Ranking and degradation against the thesis, computed from the numbers of the table.
 void md_comparison(std::ostream& md, const Lookup& look) {
-  const auto pi_of = [&](const std::string& r, const std::string& c) { return look.pi(r, c); };
-  const auto settled_of = [&](const std::string& r, const std::string& c) {
-    return look.settled(r, c);
-  };
   auto ranking = [&](const std::string& cname, const std::vector<std::string>& ctrls) {
     std::vector<std::pair<double, std::string>> v;
     for (const auto& c : ctrls) {
-      const double p = pi_of(c, cname);
+      const double p = look.pi(c, cname);
       if (std::isfinite(p)) v.emplace_back(p, c);
     }
     std::sort(v.begin(), v.end());
@@ -79,20 +75,20 @@ void md_comparison(std::ostream& md, const Lookup& look) {
      << "; thesis mpc < mrac < lqr < cascade, all within 11 %.\n- Test 2 / Test 1 on the "
      << "linear model (thesis: cascade 1.0, lqr 2.3, mpc 4.0, mrac 0.7): ours";
   for (const auto& c : four) {
-    md << " " << c << " " << fmt(pi_of(c, "linear_test2") / pi_of(c, "linear_test1"), 2);
+    md << " " << c << " " << fmt(look.pi(c, "linear_test2") / look.pi(c, "linear_test1"), 2);
   }
   md << ".\n- Test 2 / Test 1 on the nonlinear model (not run in the thesis; its AERO rig: "
      << "cascade 1.7, lqr 1.7, mpc 1.4, mrac 2.6): ours";
   for (const auto& c : four) {
-    md << " " << c << " " << fmt(pi_of(c, "nonlinear_test2") / pi_of(c, "nonlinear_test1"), 2);
+    md << " " << c << " " << fmt(look.pi(c, "nonlinear_test2") / look.pi(c, "nonlinear_test1"), 2);
   }
   md << ".\n- MRAC before/after the sec. 9 fix (outer integral), nonlinear Test 2: mrac "
-     << fmt(pi_of("mrac", "nonlinear_test2"), 2) << " → mrac_fixed "
-     << fmt(pi_of("mrac_fixed", "nonlinear_test2"), 2)
-     << "; edited Test 1: " << fmt(pi_of("mrac", "nonlinear_test1_edited"), 2) << " → "
-     << fmt(pi_of("mrac_fixed", "nonlinear_test1_edited"), 2)
-     << "; settled error, nonlinear Test 2: " << fmt(settled_of("mrac", "nonlinear_test2"), 2)
-     << "° → " << fmt(settled_of("mrac_fixed", "nonlinear_test2"), 2) << "°.\n";
+     << fmt(look.pi("mrac", "nonlinear_test2"), 2) << " → mrac_fixed "
+     << fmt(look.pi("mrac_fixed", "nonlinear_test2"), 2)
+     << "; edited Test 1: " << fmt(look.pi("mrac", "nonlinear_test1_edited"), 2) << " → "
+     << fmt(look.pi("mrac_fixed", "nonlinear_test1_edited"), 2)
+     << "; settled error, nonlinear Test 2: " << fmt(look.settled("mrac", "nonlinear_test2"), 2)
+     << "° → " << fmt(look.settled("mrac_fixed", "nonlinear_test2"), 2) << "°.\n";
 }
 
 }  // namespace
@@ -115,11 +111,6 @@ void write_markdown(const Request& q, const Results& res) {
   const std::map<std::string, CaseBound>& bounds = res.bounds;
   const std::vector<Case>& cases = q.cases;
   const Lookup look(res);
-  const auto bound_of = [&](const std::string& c) { return look.bound(c); };
-  const auto pi_of = [&](const std::string& r, const std::string& c) { return look.pi(r, c); };
-  const auto thesis_of = [&](const std::string& r, const std::string& c) {
-    return look.thesis(r, c);
-  };
   std::ofstream md(q.out_dir + "/table.md");
   const std::string noise_text = q.seed_used ? ", seed " + std::to_string(q.seed_used) +
                                                    " (the same noise stream in every cell)"
@@ -180,10 +171,10 @@ void write_markdown(const Request& q, const Results& res) {
     for (const std::string& ctrl : rows) {
       md << "| " << ctrl << " |";
       for (const auto& c : cols) {
-        const double ratio = pi_of(ctrl, c) / bound_of(c);
-        md << " " << fmt(pi_of(ctrl, c), 2) << " ("
+        const double ratio = look.pi(ctrl, c) / look.bound(c);
+        md << " " << fmt(look.pi(ctrl, c), 2) << " ("
            << (std::isfinite(ratio) ? fmt(ratio, 3) + "×" : std::string("n/a")) << ")";
-        const double t = thesis_of(ctrl, c);
+        const double t = look.thesis(ctrl, c);
         if (std::isfinite(t)) md << " (" << fmt(t, 0) << ")";
         md << " |";
       }
@@ -191,9 +182,6 @@ void write_markdown(const Request& q, const Results& res) {
     }
     md << "\n";
   }
-  const auto settled_of = [&](const std::string& r, const std::string& c) {
-    return look.settled(r, c);
-  };
   md << "## Settled error (RMS over the last 2 s of every hold, deg) — sec. 9\n\n"
      << "| controller |";
   for (const Case& c : cases) md << " " << c.name() << " |";
@@ -202,7 +190,7 @@ void write_markdown(const Request& q, const Results& res) {
   md << "\n";
   for (const std::string& ctrl : q.controllers) {
     md << "| " << ctrl << " |";
-    for (const Case& c : cases) md << " " << fmt(settled_of(ctrl, c.name()), 2) << " |";
+    for (const Case& c : cases) md << " " << fmt(look.settled(ctrl, c.name()), 2) << " |";
     md << "\n";
   }
   md << "\n";
